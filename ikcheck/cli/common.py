@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import json
-import math
 import shlex
 import sys
+from collections.abc import Iterable
 
 import click
 from rich.console import Console
@@ -65,25 +65,27 @@ def consoles(json_path: str | None) -> tuple[Console, Console]:
     return out, err
 
 
-def _strict(value):
-    """Refuse NaN/Infinity: strict JSON (docs/json.md)."""
-    if isinstance(value, float) and not math.isfinite(value):
-        raise ValueError(f"non-finite number {value} in JSON output")
-    return value
-
-
 def write_json(json_path: str | None, payload) -> None:
     """Write ``payload`` as strict JSON to ``json_path`` ('-' is stdout); no-op for None."""
+    if json_path is not None:
+        write_json_text(json_path, [json.dumps(payload, indent=2, allow_nan=False) + "\n"])
+
+
+def write_json_text(json_path: str | None, chunks: Iterable[str]) -> None:
+    """Write JSON text given in pieces to ``json_path`` ('-' is stdout) as they come.
+
+    The pieces are written one by one, so a long output is never held whole in
+    memory; a file that cannot be written is a usage error (exit 2). No-op for None.
+    """
     if json_path is None:
         return
-    text = json.dumps(payload, indent=2, allow_nan=False) + "\n"
     if json_path == "-":
-        sys.stdout.write(text)
+        sys.stdout.writelines(chunks)
         sys.stdout.flush()
         return
     try:
         with open(json_path, "w", encoding="utf-8") as fh:
-            fh.write(text)
+            fh.writelines(chunks)
     except OSError as exc:
         raise UsageError(f"--json {json_path}: cannot write: {exc.strerror or exc}") from None
 

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import functools
+import json
+from collections import Counter
+from collections.abc import Iterator
+
 import click
 import numpy as np
 from rich.console import Console
@@ -20,12 +25,20 @@ from .common import (
     plot_option,
     plot_write,
     robot_argument,
-    write_json,
+    write_json_text,
     xacro_option,
 )
 
 #: Configurations drawn by --plot (a file of poses may have thousands).
 MAX_PLOT_PANELS = 32
+
+#: A file of more poses than this gets a summary instead of one table per pose
+#: (``--table`` prints them all): 100 tables are about 1,500 lines.
+MAX_TABLE_POSES = 100
+
+#: Poses per piece of the streamed JSON of solve (about 2.5 MB of text): the whole
+#: output of a long batch is never held in memory at once.
+JSON_CHUNK_POSES = 1000
 
 #: Decimals shown for a joint value, by unit: about 1e-6 rad or 1e-6 m in every
 #: unit (1e-4 deg = 1.7e-6 rad), the resolution of verify's default tolerances.
@@ -111,6 +124,13 @@ def pose_options(command):
     is_flag=True,
     help="Show (and write to JSON) only the solutions inside the joint limits.",
 )
+@click.option(
+    "--table",
+    "all_tables",
+    is_flag=True,
+    help=f"Print the table of every pose even for a file of more than {MAX_TABLE_POSES} poses"
+    " (which otherwise gets a summary: use --json to keep every solution).",
+)
 @json_option
 @plot_option
 def solve_command(
@@ -122,6 +142,7 @@ def solve_command(
     poses_path: str | None,
     all_turns: bool,
     within_limits: bool,
+    all_tables: bool,
     json_path: str | None,
     plot_path: str | None,
 ) -> None:
@@ -131,7 +152,8 @@ def solve_command(
     in the robot file's units. Each solution is shown with its configuration name,
     its joint values (file units), whether it is inside the joint limits, and the
     FK error of the solution against the pose. An unreachable pose is a valid
-    answer ("no solution", exit 0).
+    answer ("no solution", exit 0). A file of more than 100 poses gets
+    a summary of the batch instead of its tables (--table prints them).
 
     \b
     Example:
@@ -146,8 +168,11 @@ def solve_command(
         raise UsageError(str(exc)) from None
     shown = sol.valid & (sol.within_limits if within_limits else True)
     out, err = consoles(json_path)
-    print_solutions(out, model, T, sol, shown)
-    write_json(json_path, solutions_json(T, sol, shown))
+    if all_tables or T.shape[0] <= MAX_TABLE_POSES:
+        print_solutions(out, model, T, sol, shown)
+    else:
+        print_summary(out, model, sol, shown, json_path)
+    write_json_text(json_path, solutions_json_chunks(T, sol, shown))
     if plot_path is not None:
         panels = plot_panels(model, sol, shown)
         if len(panels) > MAX_PLOT_PANELS:
@@ -203,42 +228,85 @@ def _read_poses(robot: Robot, matrix, xyz, quat, rpy, poses_path: str | None) ->
 # ---------------------------------------------------------------- JSON
 
 
-def solutions_json(T: np.ndarray, sol, shown: np.ndarray) -> list[dict]:
-    """The JSON of ``solve`` (docs/json.md): one object per pose, SI.
+def solutions_json_chunks(T: np.ndarray, sol, shown: np.ndarray) -> Iterator[str]:
+    """The JSON text of ``solve`` (docs/json.md) in pieces of ``JSON_CHUNK_POSES`` poses, SI.
 
     ``T`` (N, 4, 4); ``sol`` the reference ``Solutions``; ``shown`` (N, K) bool,
-    the slots to list. Each object: ``pose`` (4x4), ``reachable``, ``reason``
-    ("" when reachable), ``singular`` (names), ``method`` (the solver that ran:
-    "spherical wrist", "three parallel axes" or "general 6R"), ``solutions`` (``q``, ``config``,
-    ``within_limits``, ``translation_error``, ``rotation_error``).
+    the slots to list. One object per pose: ``pose`` (4x4), ``reachable``,
+    ``reason`` ("" when reachable), ``singular`` (names), ``method`` (the solver
+    that ran: "spherical wrist", "three parallel axes" or "general 6R"),
+    ``solutions`` (``q``, ``config``, ``within_limits``, ``translation_error``,
+    ``rotation_error``). Laid out one line per pose and one per solution.
+
+    Numbers are written by ``repr`` of the Python float, which is what ``json``
+    writes (the shortest text that reads back to the same float), without the
+    generic encoder's walk over every element: 10,000 poses take 0.4 s, not 3 s.
+    Strict JSON: a NaN or infinity among the written numbers raises ``ValueError``.
     """
-    q = sol.q.tolist()
-    config = sol.config.tolist()
-    inside = sol.within_limits.tolist()
-    et = sol.translation_error.tolist()
-    er = sol.rotation_error.tolist()
-    result = []
-    for i in range(T.shape[0]):
-        result.append(
-            {
-                "pose": T[i].tolist(),
-                "reachable": bool(sol.reachable[i]),
-                "reason": str(sol.reason[i]),
-                "singular": list(sol.singular_names(i)),
-                "method": sol.method,
-                "solutions": [
-                    {
-                        "q": q[i][k],
-                        "config": config[i][k],
-                        "within_limits": bool(inside[i][k]),
-                        "translation_error": et[i][k],
-                        "rotation_error": er[i][k],
-                    }
-                    for k in np.flatnonzero(shown[i])
-                ],
-            }
+    _check_finite(T, sol, shown)
+    yield "["
+    for start in range(0, T.shape[0], JSON_CHUNK_POSES):
+        part = slice(start, start + JSON_CHUNK_POSES)
+        lists = (
+            T[part].tolist(),
+            sol.q[part].tolist(),
+            sol.config[part].tolist(),
+            sol.within_limits[part].tolist(),
+            sol.translation_error[part].tolist(),
+            sol.rotation_error[part].tolist(),
+            shown[part].tolist(),
         )
-    return result
+        objects = [_pose_json(sol, start + i, *values) for i, values in enumerate(zip(*lists))]
+        yield ("," if start else "") + ",".join(objects)
+    yield "\n]\n"
+
+
+def _pose_json(sol, i: int, pose, q, config, inside, et, er, keep) -> str:
+    """The JSON object of pose ``i``: its values as Python lists of one pose's slots."""
+    singular = ", ".join(_json_string(str(s)) for s in sol.singular_names(i))
+    head = (
+        f'\n{{"pose": {_json_floats(pose)},'
+        f' "reachable": {_JSON_BOOL[bool(sol.reachable[i])]},'
+        f' "reason": {_json_string(str(sol.reason[i]))}, "singular": [{singular}],'
+        f' "method": {_json_string(sol.method)}, "solutions": ['
+    )
+    rows = [
+        f'\n {{"q": {_json_floats(q[k])}, "config": {_json_string(config[k])},'
+        f' "within_limits": {_JSON_BOOL[inside[k]]},'
+        f' "translation_error": {et[k]!r}, "rotation_error": {er[k]!r}}}'
+        for k, listed in enumerate(keep)
+        if listed
+    ]
+    return head + ",".join(rows) + ("\n]}" if rows else "]}")
+
+
+_JSON_BOOL = {True: "true", False: "false"}
+
+
+@functools.cache
+def _json_string(text: str) -> str:
+    """``text`` as a JSON string (cached: a batch repeats a few names and reasons)."""
+    return json.dumps(text)
+
+
+def _json_floats(values: list) -> str:
+    """A (nested) list of finite Python floats as JSON text."""
+    if values and isinstance(values[0], list):
+        return "[" + ", ".join(_json_floats(v) for v in values) + "]"
+    return "[" + ", ".join(map(repr, values)) + "]"
+
+
+def _check_finite(T: np.ndarray, sol, shown: np.ndarray) -> None:
+    """Refuse to write NaN or infinity (docs/json.md: strict JSON), checked once per array."""
+    arrays = {
+        "pose": T,
+        "q": sol.q[shown],
+        "translation_error": sol.translation_error[shown],
+        "rotation_error": sol.rotation_error[shown],
+    }
+    for name, values in arrays.items():
+        if not np.isfinite(values).all():
+            raise ValueError(f"non-finite {name} in the JSON of solve (strict JSON has no NaN)")
 
 
 # ---------------------------------------------------------------- tables
@@ -280,7 +348,57 @@ def print_solutions(out: Console, robot: Robot, T: np.ndarray, sol, shown: np.nd
                 count = f"{rows.size} solution{'s' if rows.size != 1 else ''}"
                 block.append(f"  {count}, {units_line(robot)}\n", style="dim")
                 block.append_text(solution_table(robot, sol, i, rows))
-        out.print(block, soft_wrap=True, end="")
+        _print_text(out, block)
+
+
+def _print_text(out: Console, text: Text) -> None:
+    """Print ``text`` unwrapped; without colour (a file, a pipe, NO_COLOR) as its plain
+    string, which is what rich would write, at a tenth of rich's cost per line."""
+    if out.color_system is None:
+        out.file.write(text.plain)
+    else:
+        out.print(text, soft_wrap=True, end="")
+
+
+def print_summary(out: Console, robot: Robot, sol, shown: np.ndarray, json_path) -> None:
+    """The counts of a batch too long for one table per pose (``MAX_TABLE_POSES``).
+
+    Poses reachable and not (by reason), solutions shown and inside the limits,
+    poses with a singular flag (by flag), and where the solutions themselves are.
+    """
+    n_poses = len(sol)
+    valid = sol.valid.sum(axis=1)
+    inside = (sol.valid & sol.within_limits).sum(axis=1)
+    reasons = Counter(str(r) for r in sol.reason[~sol.reachable])
+    why = ", ".join(f"{reason} {count}" for reason, count in sorted(reasons.items()))
+    flags = {
+        "wrist": sol.wrist_singular,
+        "shoulder": sol.shoulder_singular,
+        "boundary": sol.boundary,
+    }
+    where = (
+        "every solution is in the JSON"
+        if json_path is not None
+        else "--json PATH writes every solution"
+    )
+    block = Text.assemble(
+        (f"{robot.name}, {n_poses} poses", "bold"),
+        (f"\n  method: {sol.method}\n", "dim"),
+        f"  reachable: {int(sol.reachable.sum())}, unreachable: {int((~sol.reachable).sum())}"
+        + (f" ({why})" if why else "")
+        + "\n",
+        f"  solutions: {int(valid.sum())}, inside the joint limits: {int(inside.sum())}"
+        + (" (only these listed: --within-limits)" if shown.sum() < valid.sum() else "")
+        + f"; poses with none inside the limits: {int(((valid > 0) & (inside == 0)).sum())}\n",
+        "  singular poses: "
+        + ", ".join(f"{name} {int(f.sum())}" for name, f in flags.items())
+        + "\n",
+        (
+            f"  no table per pose past {MAX_TABLE_POSES} poses: --table prints them; {where}\n",
+            "dim",
+        ),
+    )
+    _print_text(out, block)
 
 
 def solution_table(robot: Robot, sol, i: int, rows: np.ndarray) -> Text:

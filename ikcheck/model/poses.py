@@ -24,6 +24,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -360,7 +361,13 @@ def _csv_batch(text: str, where: str) -> _Batch:
                 f"{where}: line {line}: expected {len(header)} values ({','.join(header)}),"
                 f" found {len(cells)}"
             )
-        values = [_csv_number(cells[col], where, line, name) for name, col in zip(header, order)]
+        try:  # the common case in one pass; a bad cell is then named by _csv_number
+            values = [float(cells[col]) for col in order]
+            plain = all(map(math.isfinite, values))
+        except ValueError:
+            plain = False
+        if not plain:
+            values = [_csv_number(cells[c], where, line, name) for name, c in zip(header, order)]
         batch.add(f"line {line}", kind, values)
     if header is None:
         raise IkcheckError(f"{where}: no header: expected a line {_LAYOUTS}")
