@@ -9,8 +9,9 @@ the robot file's units) is written to a temporary folder, then these are timed, 
 * ``API solve``: ``ikcheck.solve(robot, T)`` on the poses already in memory;
 * ``API read+solve``: ``poses_from_file`` then ``ikcheck.solve``, what the CLI computes;
 * ``write JSON``: the library user's way to the same JSON file: the same objects as
-  ``solve --json`` (docs/json.md) built from the ``Solutions`` arrays and written by
-  ``json.dump`` (the C encoder, no indent);
+  ``solve --json`` (docs/json.md) built from the ``Solutions`` arrays, encoded by
+  ``json.dumps`` (its C encoder: no indent; ``json.dump`` to a file takes the pure-Python
+  encoder, 5-10x slower) and written;
 * ``CLI``: ``python -m ikcheck solve ROBOT --poses FILE`` as a fresh process (its
   interpreter start and imports included, ``start`` below), stdout to /dev/null (a summary
   past ``MAX_TABLE_POSES`` poses);
@@ -18,8 +19,9 @@ the robot file's units) is written to a temporary folder, then these are timed, 
 * ``start``: ``python -m ikcheck --version``, the fixed cost of a fresh process.
 
 Ratios: ``CLI / API read+solve`` and ``CLI --json / (API read+solve + write JSON)`` (the goal of
-issue 20: within 3x), the latter also without the fixed ``start``. On the smallest N, the CLI's JSON is read back and compared with the
-library's objects (same content, to the last bit of every float). The load average is
+issue 20: within 3x), the latter also without the fixed ``start``. On the smallest N, the
+CLI's JSON is read back and compared with the library's objects (same content, to the last
+bit of every float). The load average is
 printed: on a shared 2-core machine the times vary by tens of percent; ratios within one run
 are what counts.
 """
@@ -102,7 +104,7 @@ def measure(robot_name: str, n: int, runs: int, folder: Path, compare: bool) -> 
 
     def write_library_json() -> None:
         with open(folder / "library.json", "w", encoding="utf-8") as fh:
-            json.dump(library_objects(T, sol), fh, allow_nan=False)
+            fh.write(json.dumps(library_objects(T, sol), allow_nan=False))
 
     cli = ("solve", robot_name, "--poses", str(poses))
     steps = {
