@@ -427,3 +427,122 @@ front down flip     37.9802 -41.5350   17.5659   0.0000 -156.0309 -142.0198  out
 front up noflip     37.9802  63.4215 -192.1827 180.0000   51.2389   37.9802  out   x.xe-xx x.xe-xx
 front up flip       37.9802  63.4215 -192.1827   0.0000  -51.2389 -142.0198   ok   x.xe-xx x.xe-xx
 """
+
+
+# ---------------------------------------------------------------- batches (issue 20)
+
+
+def plain_objects(T: np.ndarray, sol, shown: np.ndarray) -> list[dict]:
+    """The JSON of solve (docs/json.md) built the plain way, to compare the fast writer with."""
+    return [
+        {
+            "pose": T[i].tolist(),
+            "reachable": bool(sol.reachable[i]),
+            "reason": str(sol.reason[i]),
+            "singular": [str(s) for s in sol.singular_names(i)],
+            "method": sol.method,
+            "solutions": [
+                {
+                    "q": sol.q[i, k].tolist(),
+                    "config": str(sol.config[i, k]),
+                    "within_limits": bool(sol.within_limits[i, k]),
+                    "translation_error": float(sol.translation_error[i, k]),
+                    "rotation_error": float(sol.rotation_error[i, k]),
+                }
+                for k in np.flatnonzero(shown[i])
+            ],
+        }
+        for i in range(len(T))
+    ]
+
+
+def batch_file(robot, tmp_path, q: np.ndarray, far: int = 1) -> tuple[Path, np.ndarray]:
+    """A YAML pose file of FK(q) plus ``far`` unreachable poses; returns (path, T as read)."""
+    from ikcheck.model.poses import poses_from_file, poses_to_yaml
+
+    T = fk(robot, q)
+    T_far = np.repeat(np.eye(4)[None], far, axis=0)
+    T_far[:, 0, 3] = 10.0
+    path = tmp_path / "batch.yaml"
+    path.write_text(poses_to_yaml(robot, np.concatenate([T, T_far])), encoding="utf-8")
+    return path, poses_from_file(robot, path)
+
+
+@pytest.mark.parametrize(
+    ("robot_name", "options"),
+    [
+        ("puma560", []),
+        ("puma560", ["--within-limits"]),
+        ("puma560", ["--all-turns"]),
+        ("ur5", []),
+        ("stanford", []),
+    ],
+)
+def test_batch_json_holds_every_value_of_the_solutions(
+    invoke, tmp_path, monkeypatch, robot_name, options
+):
+    """The fast JSON writer, its pieces joined across poses, gives exactly (every float to
+    the last bit) the objects built from the arrays: generic, singular, unreachable poses."""
+    from ikcheck.cli import solve as solve_module
+
+    monkeypatch.setattr(solve_module, "JSON_CHUNK_POSES", 3)  # pieces end mid-batch
+    robot = load_robot(robot_name)
+    rng = np.random.default_rng(7)
+    q = rng.uniform(robot.lower, robot.upper, size=(6, robot.n))
+    q[1, 4] = 0.0  # wrist singular (PUMA, Stanford: q5 = 0)
+    path, T = batch_file(robot, tmp_path, q)
+    entries = solve_json(invoke, robot_name, "--poses", str(path), *options)
+    sol = solve(robot, T, all_turns="--all-turns" in options)
+    shown = sol.valid & (sol.within_limits if "--within-limits" in options else True)
+    assert entries == plain_objects(T, sol, shown)
+    # Stanford's slide reaches any distance when the limits are ignored.
+    assert entries[-1]["reachable"] is (robot_name == "stanford")
+
+
+def test_batch_json_layout_one_line_per_pose_and_per_solution(invoke, tmp_path):
+    """docs/json.md: ``[``, then one line per pose and one per solution, then ``]``."""
+    robot = load_robot("puma560")
+    path, _ = batch_file(robot, tmp_path, np.radians([Q_GENERIC_DEG]), far=1)
+    result = invoke("solve", "puma560", "--poses", str(path), "--json", "-")
+    lines = result.stdout.splitlines()
+    assert lines[0] == "[" and lines[-1] == "]"
+    assert lines[1].startswith('{"pose": [[') and lines[1].endswith('"solutions": [')
+    assert all(ln.startswith(' {"q": [') for ln in lines[2:10])
+    assert lines[10] == "]},"
+    assert lines[11].startswith('{"pose": [[') and lines[11].endswith('"solutions": []}')
+    assert len(lines) == 13
+
+
+def test_json_writer_refuses_a_nan():
+    from ikcheck.cli.solve import solutions_json_chunks
+
+    robot = load_robot("puma560")
+    T = fk(robot, np.radians([Q_GENERIC_DEG]))
+    sol = solve(robot, T)
+    sol.translation_error[0, 0] = np.nan
+    with pytest.raises(ValueError, match="non-finite translation_error"):
+        "".join(solutions_json_chunks(T, sol, sol.valid))
+
+
+def test_long_batch_gets_a_summary_and_table_prints_every_table(invoke, tmp_path, monkeypatch):
+    from ikcheck.cli import solve as solve_module
+
+    monkeypatch.setattr(solve_module, "MAX_TABLE_POSES", 3)
+    robot = load_robot("puma560")
+    q = np.radians([Q_GENERIC_DEG, [10, -20, 30, 40, 0, 60], [5, 5, 5, 5, 5, 5]])
+    path, _ = batch_file(robot, tmp_path, q, far=1)
+    out = invoke("solve", "puma560", "--poses", str(path), catch_exceptions=False).stdout
+    sol = solve(robot, fk(robot, q))
+    inside = sol.valid & sol.within_limits
+    none_inside = int((~inside.any(axis=1)).sum())
+    assert out.splitlines() == [
+        "PUMA 560, 4 poses",
+        "  method: spherical wrist",
+        "  reachable: 3, unreachable: 1 (out of reach 1)",
+        f"  solutions: {int(sol.valid.sum())}, inside the joint limits: {int(inside.sum())};"
+        f" poses with none inside the limits: {none_inside}",
+        "  singular poses: wrist 1, shoulder 0, boundary 0",
+        "  no table per pose past 3 poses: --table prints them; --json PATH writes every solution",
+    ]
+    tables = invoke("solve", "puma560", "--poses", str(path), "--table").stdout
+    assert tables.count("PUMA 560, pose ") == 4 and "pose 4 of 4" in tables

@@ -348,16 +348,7 @@ def print_solutions(out: Console, robot: Robot, T: np.ndarray, sol, shown: np.nd
                 count = f"{rows.size} solution{'s' if rows.size != 1 else ''}"
                 block.append(f"  {count}, {units_line(robot)}\n", style="dim")
                 block.append_text(solution_table(robot, sol, i, rows))
-        _print_text(out, block)
-
-
-def _print_text(out: Console, text: Text) -> None:
-    """Print ``text`` unwrapped; without colour (a file, a pipe, NO_COLOR) as its plain
-    string, which is what rich would write, at a tenth of rich's cost per line."""
-    if out.color_system is None:
-        out.file.write(text.plain)
-    else:
-        out.print(text, soft_wrap=True, end="")
+        out.print(block, soft_wrap=True, end="")
 
 
 def print_summary(out: Console, robot: Robot, sol, shown: np.ndarray, json_path) -> None:
@@ -398,7 +389,7 @@ def print_summary(out: Console, robot: Robot, sol, shown: np.ndarray, json_path)
             "dim",
         ),
     )
-    _print_text(out, block)
+    out.print(block, soft_wrap=True, end="")
 
 
 def solution_table(robot: Robot, sol, i: int, rows: np.ndarray) -> Text:
