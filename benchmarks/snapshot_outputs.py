@@ -49,7 +49,13 @@ def _without_timing(text: str) -> str:
             return [strip(v) for v in obj]
         return obj
 
-    return json.dumps(strip(json.loads(text)), indent=1, sort_keys=True) + "\n"
+    return _dump(strip(json.loads(text)))
+
+
+def _dump(obj) -> str:
+    """One layout for every record, so that records compare content, not layout (solve's
+    changed in issue 20 from one number per line to one line per solution)."""
+    return json.dumps(obj, indent=1, sort_keys=True) + "\n"
 
 
 def outputs() -> dict[str, str]:
@@ -59,9 +65,8 @@ def outputs() -> dict[str, str]:
         out[f"fk_{robot}.json"] = _ikcheck(["fk", robot, "--json", "-", *["10"] * 6])
     for robot in ("puma560", "puma560_mdh", "kuka_kr6", "abb_irb120", "abb_irb2400",
                   "stanford", "general6r"):
-        out[f"solve_{robot}.json"] = _ikcheck(
-            ["solve", robot, "--poses", "samples/poses/puma560.yaml", "--json", "-"]
-        )
+        text = _ikcheck(["solve", robot, "--poses", "samples/poses/puma560.yaml", "--json", "-"])
+        out[f"solve_{robot}.json"] = _dump(json.loads(text))
     for name, ik in IK_RUNS:
         for seed in (0, 1, 2):
             text = _ikcheck(["verify", "puma560", *ik, "--seed", str(seed), "--json", "-"])
