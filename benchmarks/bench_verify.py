@@ -11,6 +11,10 @@ Verifies, on all 64 sign quadrants x SAMPLES samples (plus the hard cases):
   issue's target: ikcheck's own overhead below 10 % of the run);
 * ``sample``: the closed-form student IK of ``samples/puma560_ik.py``, for scale.
 
+A last line (``--no-hangs`` skips it) verifies an IK that hangs on every call with
+verify's defaults (10 samples, 2 s per call): the wall time until verify gives up on it
+(``stopped_early``; issue 17: well under a minute instead of ~25 min), once.
+
 "ikcheck" is everything but the time measured inside the tested calls, split into:
 
 * ``start``: until the first call: the worker's start (a fresh interpreter importing
@@ -89,6 +93,30 @@ def _write_targets(robot, samples: int, seed: int, folder: Path) -> dict[str, st
     return targets
 
 
+HANGS = """
+import time
+
+
+def ik(T):
+    time.sleep(1000)
+"""
+
+
+def _hangs_line(robot, folder: Path) -> str:
+    """verify of an always-hanging IK at the defaults: wall time, calls made, why it stopped."""
+    path = folder / "ik_hangs.py"
+    path.write_text(HANGS)
+    start = time.perf_counter()
+    report = ikcheck.verify(robot, f"{path}:ik")
+    wall = time.perf_counter() - start
+    stopped = report.get("stopped_early") or {"calls_made": report["totals"]["cases"]}
+    return (
+        f"always hangs, verify defaults (samples 10, timeout 2 s): {wall:.1f} s wall,"
+        f" {stopped['calls_made']} of {report['totals']['cases']} calls made,"
+        f" {report['totals']['timeouts']} timeouts; {stopped.get('reason', 'not stopped')}"
+    )
+
+
 def _cpu() -> float:
     usage = resource.getrusage(resource.RUSAGE_SELF)
     return usage.ru_utime + usage.ru_stime
@@ -128,6 +156,7 @@ def main() -> None:
     parser.add_argument("--robot", default="puma560")
     parser.add_argument("--no-sample", action="store_true", help="Skip samples/puma560_ik.py.")
     parser.add_argument("--repeat", type=int, default=5, help="Runs per target (median shown).")
+    parser.add_argument("--no-hangs", action="store_true", help="Skip the always-hanging IK.")
     args = parser.parse_args()
     robot = ikcheck.load_robot(args.robot)
     with tempfile.TemporaryDirectory() as tmp:
@@ -148,6 +177,8 @@ def main() -> None:
                 runs.append((time.perf_counter() - start, _cpu() - cpu, report))
             wall, cpu, report = sorted(runs, key=lambda r: r[0])[len(runs) // 2]
             print(_row(name, report, wall, cpu, SPIN if name == "50us" else None))
+        if not args.no_hangs:
+            print(_hangs_line(robot, Path(tmp)))
         print(f"load average afterwards {os.getloadavg()[0]:.2f}")
 
 if __name__ == "__main__":

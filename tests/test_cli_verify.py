@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import sys
 from pathlib import Path
@@ -240,7 +241,62 @@ def test_total_timeout_bounds_a_run_where_every_call_hangs(invoke):
     assert totals["timeouts"] == totals["cases"] and totals["solutions"] == 0
 
 
+def test_an_ik_that_always_hangs_is_given_up_and_the_report_says_so(invoke, monkeypatch):
+    """Five timeouts in a row end the calls; every case counts as a timeout; the JSON's
+    ``stopped_early`` and the table say why; progress lines reach a stderr that is not a
+    terminal (the CliRunner's), at the rate of ``PROGRESS_LINE_SECONDS`` (0 here)."""
+    monkeypatch.setattr("ikcheck.cli.common.PROGRESS_LINE_SECONDS", 0.0)
+    result = invoke("verify", "puma560", "--ik", f"{HOSTILE}:hangs", *FAST, "--timeout", "0.2",
+                    "--json", "-")
+    assert result.exit_code == 1
+    report = json.loads(result.stdout)
+    totals = report["totals"]
+    assert totals["timeouts"] == totals["cases"] and totals["solutions"] == 0
+    assert report["stopped_early"] == {
+        "reason": "the IK timed out on 5 calls in a row; ikcheck stopped calling it",
+        "calls_made": 5,
+        "not_run": totals["cases"] - 5,
+    }
+    assert report["tested_output"]["restarts"] == 4
+    text = " ".join(result.stderr.split())  # the table (on stderr with --json -), unwrapped
+    assert f"stopped early: {report['stopped_early']['reason']}; the {totals['cases'] - 5}" in text
+    lines = [ln for ln in result.stderr.splitlines() if ln.startswith("verifying: ")]
+    assert lines and all(f" of {totals['cases']} (" in ln for ln in lines)
+
+
+def test_reports_without_stopping_early_have_no_such_key(invoke):
+    result = invoke("verify", "puma560", "--ik", f"{REF}:ik", *FAST, "--json", "-")
+    assert result.exit_code == 0 and "stopped_early" not in json.loads(result.stdout)
+
+
 def test_an_ik_cmd_that_cannot_start_exits_2(invoke):
     result = invoke("verify", "puma560", "--ik-cmd", "no-such-program-ikcheck --flag", *FAST)
     assert result.exit_code == 2
     assert result.stderr.strip().startswith("Error: cannot start 'no-such-program-ikcheck --flag'")
+
+
+def test_line_progress_prints_a_line_every_few_seconds_only():
+    """On a stderr that is not a terminal: one line per ``PROGRESS_LINE_SECONDS`` (5 s),
+    none for a run shorter than that; descriptions are rich markup, printed plain."""
+    from rich.console import Console
+
+    from ikcheck.cli.common import PROGRESS_LINE_SECONDS, LineProgress
+
+    now = [100.0]
+    console = Console(file=io.StringIO(), width=200)
+    bar = LineProgress(console, clock=lambda: now[0])
+    task = bar.add_task("verifying", total=None)
+    for done in range(1, 21):  # a call every 0.5 s: 10 s in all
+        now[0] += 0.5
+        bar.update(task, completed=done, total=20)
+    other = bar.add_task("graded \\[x]", total=4)  # rich markup: an escaped bracket
+    bar.update(other, completed=1)  # less than 5 s after the last line: none
+    now[0] += 5
+    bar.update(other, completed=2)
+    lines = console.file.getvalue().splitlines()
+    assert PROGRESS_LINE_SECONDS == 5.0
+    assert lines == [
+        "verifying: 10 of 20 (50%), 5 s",
+        "verifying: 20 of 20 (100%), 10 s",
+        "graded [x]: 2 of 4 (50%), 15 s",
+    ]

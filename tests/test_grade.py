@@ -633,3 +633,54 @@ def test_interrupted_run_keeps_finished_results(tmp_path):
     assert [(e["result"]["submission"], e["result"]["passed"]) for e in entries] == [
         ("a_first", True)
     ]
+
+
+# ------------------------------------------------------------ hopeless runs, confinement words
+
+
+def test_an_always_hanging_submission_is_judged_and_its_row_says_confined(tmp_path):
+    """verify gives up after five timeouts in a row, well within --submission-timeout: the
+    row has a report (every case a timeout, the reason why), its confinement report, and
+    the table says "confined" instead of the "not confined" of a row killed from outside."""
+    folder = tmp_path / "class"
+    folder.mkdir()
+    hang = "import time\n\n\ndef ik(T, robot):\n    time.sleep(1000)\n"
+    (folder / "always_hangs.py").write_text(hang)
+    shutil.copy(CORRECT, folder / "correct.py")
+    args = ["grade", "puma560", str(folder), "--samples", "1", "--timeout", "0.3"]
+    result = CliRunner().invoke(main, [*args, "--no-cache", "--json", str(tmp_path / "g.json")])
+    assert result.exit_code == 1, result.output
+    hangs, correct = json.loads((tmp_path / "g.json").read_text())
+    assert "error" not in hangs and hangs["totals"]["timeouts"] == hangs["totals"]["cases"]
+    assert hangs["stopped_early"]["calls_made"] == 5
+    assert hangs["confinement"] == correct["confinement"]
+    from ikcheck.cli.grade import confinement_words
+
+    word = confinement_words(correct["confinement"])[0]
+    rows = [ln for ln in result.output.splitlines() if "always_hangs" in ln or "correct" in ln]
+    assert len(rows) == 2 and all(f" {word} " in ln for ln in rows)
+    assert "not confined" not in result.output
+
+
+def test_confinement_words_read_right():
+    from ikcheck.cli.grade import confinement_lines, confinement_words
+    from ikcheck.sandbox.confine import PROTECTIONS, unconfined_report
+
+    full = dict.fromkeys(PROTECTIONS, True)
+    assert confinement_words(full) == ("confined", "confined (" + ", ".join(PROTECTIONS) + ")")
+    part = {**full, "filesystem": False, "notes": ["no landlock in this kernel"]}
+    assert confinement_words(part) == (
+        "partly",
+        "partly confined: filesystem off (no landlock in this kernel)",
+    )
+    assert confinement_words(unconfined_report("confinement failed: boom")) == (
+        "no",
+        "not confined (confinement failed: boom)",
+    )
+    assert confinement_words(full, requested=False) == ("no", "not confined (--no-confine)")
+    cell, text = confinement_words(None)
+    assert cell == "unknown" and "not confined" not in text and "stopped from outside" in text
+    rows = [{"submission": "a", "confinement": full}, {"submission": "b"}]
+    lines = confinement_lines(rows)
+    assert lines[0].startswith("confinement of a: confined") and "confinement of b: " in lines[1]
+    assert confinement_lines(rows[:1]) == [f"confinement: {confinement_words(full)[1]}"]

@@ -374,3 +374,92 @@ def test_notes_section_lists_every_note_of_the_report(invoke, tmp_path):
     for row, note in zip(rows, report["notes"]):
         assert str(note["case"]) in row[2] and note["what"] in row[2] and note["hint"] in row[2]
     assert page.find("div", data_counter="notes")[0][2].endswith(str(report["totals"]["notes"]))
+
+
+# ------------------------------------------------------------------ compare --html
+
+
+def _chromium() -> str | None:
+    import shutil
+
+    return next(
+        (p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p),
+        None,
+    )
+
+
+@pytest.fixture(scope="module")
+def compare_run(tmp_path_factory):
+    """compare --html and --json of a correct IK, a long-labelled --ik-cmd (a wide table),
+    a buggy one and one that cannot load: (rows of the JSON, page text, folder)."""
+    from click.testing import CliRunner
+
+    from ikcheck.cli import main
+
+    folder = tmp_path_factory.mktemp("compare_html")
+    cmd = f"{sys.executable} {ROOT / 'samples' / 'puma560_ik_cmd.py'}"
+    args = ["compare", "puma560", "--ik", GOOD, "--ik", BUGGY, "--ik", str(folder / "none.py")]
+    args += ["--ik-cmd", cmd, "--samples", "1", "--json", str(folder / "c.json")]
+    result = CliRunner().invoke(main, [*args, "--html", str(folder / "c.html")])
+    assert result.exit_code in (0, 1), result.output
+    rows = json.loads((folder / "c.json").read_text(encoding="utf-8"))["results"]
+    return rows, (folder / "c.html").read_text(encoding="utf-8"), folder
+
+
+def test_compare_page_gives_each_ik_its_verdict_as_the_table_does(compare_run):
+    rows, text, _ = compare_run
+    assert [(r["passed"], bool(r["error"])) for r in rows] == [
+        (True, False),
+        (False, False),
+        (False, True),
+        (True, False),
+    ]  # the --ik-cmd row comes after the --ik ones
+    page = Page(text)
+    badges = page.find("p", class_="verdict")
+    assert [b[2] for b in badges] == [
+        "ERROR" if r["error"] else "PASSED" if r["passed"] else "FAILED" for r in rows
+    ]
+    assert not page.find(id="verdict")  # one badge per row, no page-wide id
+    (box,) = page.find("div", id="results")
+    assert "scroll" in box[1]["class"] and rows[3]["label"] in box[2]
+
+
+@pytest.mark.skipif(_chromium() is None, reason="no Chromium (apt-get install -y chromium)")
+def test_compare_page_in_a_browser_colours_each_verdict_and_scrolls_a_wide_table(compare_run):
+    """Headless Chromium, a window narrower than the table: the screenshot shows the
+    PASSED, FAILED and ERROR badges in their colours (each as many pixels as a badge has),
+    and the table's box scrolls sideways within the page instead of cutting it off."""
+    import subprocess
+
+    Image = pytest.importorskip("PIL.Image")
+    _, text, folder = compare_run
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update",
+             "--hide-scrollbars", f"--user-data-dir={folder / 'profile'}",
+             "--window-size=760,900"]  # fmt: skip
+    shot = folder / "compare.png"
+    page = folder / "c.html"
+    command = [_chromium(), *flags, f"--screenshot={shot}", page.as_uri()]
+    subprocess.run(command, check=True, capture_output=True, timeout=120)
+    with Image.open(shot) as im:
+        colours = im.convert("RGB").getcolors(maxcolors=1 << 20)
+    count = {rgb: n for n, rgb in colours}
+    badge = 60 * 20  # a badge is about 110 x 32 px
+    assert count.get((0x2E, 0x7D, 0x32), 0) > 2 * badge  # two PASSED
+    assert count.get((0xC6, 0x28, 0x28), 0) > badge  # one FAILED
+    assert count.get((0x6D, 0x4C, 0x41), 0) > badge  # one ERROR
+    # the geometry, measured by the browser itself on a copy of the page
+    probe = (
+        "<script>const d=document.getElementById('results');"
+        "document.body.dataset.geometry=[d.scrollWidth,d.clientWidth,"
+        "Math.round(d.getBoundingClientRect().right),innerWidth,"
+        "getComputedStyle(d).overflowX].join(' ');</script></body>"
+    )
+    probed = folder / "probe.html"
+    probed.write_text(text.replace("</body>", probe, 1), encoding="utf-8")
+    dump = [_chromium(), *flags, "--dump-dom", probed.as_uri()]
+    dom = subprocess.run(dump, check=True, capture_output=True, timeout=120, text=True).stdout
+    geometry = re.search(r'data-geometry="([^"]*)"', dom).group(1)
+    scroll, client, right, viewport, overflow = geometry.split()
+    assert int(scroll) > int(client)  # the table is wider than its box ...
+    assert int(right) <= int(viewport) and overflow == "auto"  # ... which scrolls in the page

@@ -6,9 +6,11 @@ import json
 import math
 import shlex
 import sys
+import time
 
 import click
 from rich.console import Console
+from rich.text import Text
 
 from ..errors import IkcheckError
 from ..model.robot import Robot, load_robot
@@ -231,17 +233,61 @@ def write_text(path: str, text: str, option: str) -> None:
         raise UsageError(f"{option} {path}: cannot write: {exc.strerror or exc}") from None
 
 
-def progress_bar(err, transient: bool = True):
-    """A rich progress bar on the stderr console (off when stderr is not a terminal)."""
+#: Seconds between two progress lines on a stderr that is not a terminal (a CI log, a
+#: file): a slow run shows it is alive, a fast one (under this) prints none.
+PROGRESS_LINE_SECONDS = 5.0
+
+
+class LineProgress:
+    """``progress_bar``'s interface (a context manager with ``add_task`` and ``update``)
+    for a stderr that is not a terminal: one plain line, ``verifying: 120 of 755 (16%),
+    12 s``, every ``PROGRESS_LINE_SECONDS`` at most, instead of a live bar."""
+
+    def __init__(self, err: Console, clock=time.monotonic):
+        self.err = err
+        self.clock = clock
+        self.started = self.last = clock()
+        self.tasks: list[dict] = []
+
+    def __enter__(self) -> LineProgress:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        return None
+
+    def add_task(self, description: str, total: int | None = None) -> int:
+        self.tasks.append({"description": description, "total": total, "completed": 0})
+        return len(self.tasks) - 1
+
+    def update(self, task: int, **fields) -> None:
+        """Record ``completed``, ``total``, ``description`` (rich markup); print a line
+        when the last one is ``PROGRESS_LINE_SECONDS`` old."""
+        state = self.tasks[task]
+        state.update({k: v for k, v in fields.items() if v is not None})
+        now = self.clock()
+        if now - self.last < PROGRESS_LINE_SECONDS:
+            return
+        self.last = now
+        done, total = state["completed"], state["total"]
+        count = f"{done} of {total} ({100 * done / total:.0f}%)" if total else f"{done}"
+        what = Text.from_markup(state["description"]).plain
+        self.err.print(Text(f"{what}: {count}, {now - self.started:.0f} s"), soft_wrap=True)
+
+
+def progress_bar(err: Console, transient: bool = True):
+    """A rich progress bar on the stderr console; on a stderr that is not a terminal, a
+    ``LineProgress`` (a line every few seconds)."""
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+    if not err.is_terminal:
+        return LineProgress(err)
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
         MofNCompleteColumn(),
         TimeElapsedColumn(),
     )
-    return Progress(*columns, console=err, transient=transient, disable=not err.is_terminal)
+    return Progress(*columns, console=err, transient=transient)
 
 
 plot_option = click.option(

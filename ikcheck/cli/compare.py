@@ -6,6 +6,7 @@ import csv
 import io
 
 import click
+from rich.markup import escape
 from rich.table import Table
 from rich.text import Text
 
@@ -202,7 +203,7 @@ def compare_command(
             task = bar.add_task("comparing", total=None)
 
             def advance(label: str, done: int, total: int) -> None:
-                bar.update(task, completed=done, total=total, description=label[-40:])
+                bar.update(task, completed=done, total=total, description=escape(label[-40:]))
 
             rows, reports = compare(
                 model, targets, samples=samples, seed=seed, progress=advance, **options

@@ -64,6 +64,7 @@ def _table(robot, results: list[GradeResult], options: GradeOptions) -> Table:
     table.add_column("score", justify="right")
     table.add_column("cases", justify="right")
     table.add_column("reason", overflow="fold", ratio=1)
+    table.add_column("confined", no_wrap=True)
     table.add_column("µs/call", justify="right", no_wrap=True)
     table.add_column("time", justify="right", no_wrap=True)
     for r in results:
@@ -80,6 +81,7 @@ def _table(robot, results: list[GradeResult], options: GradeOptions) -> Table:
             f"{obj['score']:.1f}",
             str(totals["cases"]) if totals else "-",
             Text(obj["reason"]),
+            confinement_words(obj.get("confinement"), options.confine)[0],
             _call_cell(r.call_time_us),
             "cached" if r.cached else f"{r.seconds:.1f} s",
         )
@@ -92,20 +94,41 @@ def _call_cell(call_time: dict | None) -> str:
     return "-" if median is None else f"{median:.0f}"
 
 
-def confinement_lines(objects: list[dict]) -> list[str]:
-    """One line per distinct confinement of the rows: each protection on or OFF."""
+def confinement_words(conf, requested: bool = True) -> tuple[str, str]:
+    """How a row's confinement reads: (short cell, sentence).
+
+    ``conf`` the row's ``confinement`` report (None when the row has none); ``requested``
+    False for ``--no-confine``. "confined": every protection of ``PROTECTIONS`` in force;
+    "partly": some off (named, with the worker's notes); "no": none in force or not asked
+    for; "unknown": confined was asked for but no report came back (the submission was
+    stopped from outside before verify finished), which says nothing of a breach.
+    """
+    if not requested:
+        return "no", "not confined (--no-confine)"
+    if not isinstance(conf, dict):
+        return "unknown", (
+            "not reported (the submission was stopped from outside, e.g. at its time limit,"
+            " before its report came back)"
+        )
+    off = [p for p in PROTECTIONS if not conf.get(p)]
+    why = "; ".join(conf.get("notes") or [])
+    if not off:
+        return "confined", "confined (" + ", ".join(PROTECTIONS) + ")"
+    if len(off) == len(PROTECTIONS):
+        return "no", f"not confined ({why or 'no protection in force'})"
+    return "partly", f"partly confined: {', '.join(off)} off" + (f" ({why})" if why else "")
+
+
+def confinement_lines(objects: list[dict], requested: bool = True) -> list[str]:
+    """One line per distinct confinement of the rows (``confinement_words``), naming the
+    rows when they differ."""
     groups: dict[str, list[str]] = {}
     for obj in objects:
-        conf = obj.get("confinement")
-        if isinstance(conf, dict):
-            parts = [f"{p} {'yes' if conf.get(p) else 'OFF'}" for p in PROTECTIONS]
-            text = ", ".join(parts)
-        else:
-            text = "not confined (or no report: the submission never started)"
+        text = confinement_words(obj.get("confinement"), requested)[1]
         groups.setdefault(text, []).append(obj["submission"])
     lines = []
     for text, names in groups.items():
-        which = "" if len(groups) == 1 else f" ({len(names)} of {len(objects)} rows)"
+        which = "" if len(groups) == 1 else f" of {', '.join(names)}"
         lines.append(f"confinement{which}: {text}")
     return lines
 
@@ -288,7 +311,7 @@ def grade_command(
     except IkcheckError as exc:
         raise UsageError(str(exc)) from None
     out.print(_table(model, results, options))
-    for line in confinement_lines([r.obj for r in results]):
+    for line in confinement_lines([r.obj for r in results], options.confine):
         err.print(Text(line))
     notes = sorted({n for r in results for n in r.notes})
     for note in notes:

@@ -54,6 +54,9 @@ def _summary(report: dict, robot) -> Text:
     counters = [f"{k} {v}" for k, v in t.items() if k not in skip and v]
     if counters:
         line.append("\n" + ", ".join(counters), style="red")
+    stopped = report.get("stopped_early")
+    if stopped:
+        line.append("\n" + stopped_text(stopped), style="red")
     success = report.get("success")
     if success is not None:
         line.append("\n" + success_text(report), style="green" if success["passed"] else "red")
@@ -74,6 +77,14 @@ def _summary(report: dict, robot) -> Text:
             style="yellow",
         )
     return line
+
+
+def stopped_text(stopped: dict) -> str:
+    """The report's ``stopped_early`` in words: why, and how many calls were not made."""
+    return (
+        f"stopped early: {stopped['reason']}; the {stopped['not_run']} calls not made"
+        f" (of {stopped['calls_made'] + stopped['not_run']}) count as timeouts"
+    )
 
 
 def _pct(rate) -> str:

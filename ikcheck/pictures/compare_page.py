@@ -12,6 +12,8 @@ EXTRA_CSS = (
     ".maps{display:flex;flex-wrap:wrap;gap:18px}.maps figure{margin:0}"
     ".maps figcaption{font-weight:bold;margin-bottom:4px}"
     "table.compare td,table.compare th{padding:3px 8px;border-bottom:1px solid #eee}"
+    ".scroll{overflow-x:auto;max-width:100%}"
+    "td.label{white-space:normal;overflow-wrap:anywhere;min-width:10em;max-width:22em}"
 )
 
 
@@ -19,31 +21,40 @@ def _num(x, fmt: str) -> str:
     return "-" if x is None else format(x, fmt)
 
 
+def _verdict(r: dict) -> str:
+    """The row's verdict badge, as in the terminal table (one per row: no page-wide id)."""
+    return verdict_html(r).replace('id="verdict" ', "")
+
+
 def _row(r: dict) -> str:
     if r.get("error"):
         return (
-            f"<tr><td>{esc(r['label'])}</td><td>{verdict_html({'passed': False, 'error': 1})}"
-            f'</td><td colspan="6">{esc(r["error"])}</td></tr>'
+            f'<tr><td class="l label">{esc(r["label"])}</td><td>{_verdict(r)}</td>'
+            f'<td class="l wrap" colspan="5">{esc(r["error"])}</td></tr>'
         )
     counters = ", ".join(f"{COUNTER_WORDS.get(k, k)} {v}" for k, v in r["counters"].items())
     call = r["call_time_us"]
     cells = [
-        esc(r["label"]),
-        verdict_html(r).replace('id="verdict" ', ""),
-        esc(counters or "-"),
-        str(r["notes"]),
-        _num(r["success_rate"], ".1f"),
-        f"{_num(r['max_translation_error'], '.1e')} / {_num(r['max_rotation_error'], '.1e')}",
-        f"{_num(call['median'], '.0f')} / {_num(call['p95'], '.0f')}",
+        ("l label", esc(r["label"])),  # long labels (--ik-cmd lines) wrap
+        ("", _verdict(r)),
+        ("l", esc(counters or "-")),
+        ("", str(r["notes"])),
+        ("", _num(r["success_rate"], ".1f")),
+        ("", f"{_num(r['max_translation_error'], '.1e')} / {_num(r['max_rotation_error'], '.1e')}"),
+        ("", f"{_num(call['median'], '.0f')} / {_num(call['p95'], '.0f')}"),
     ]
-    return "<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
+    return (
+        "<tr>"
+        + "".join(f'<td class="{c}">{v}</td>' if c else f"<td>{v}</td>" for c, v in cells)
+        + "</tr>"
+    )
 
 
 def compare_page(rows: list[dict], reports: list, robot, *, command: str, title: str) -> str:
     """The page: ``rows`` (``verification.compare.summary_row``), ``reports`` (verify
     reports or None), the robot (its joint count), the command line that made it."""
     head = "".join(
-        f"<th>{h}</th>"
+        f'<th class="l">{h}</th>' if h in ("IK", "failure counters") else f"<th>{h}</th>"
         for h in (
             "IK",
             "verdict",
@@ -54,10 +65,11 @@ def compare_page(rows: list[dict], reports: list, robot, *, command: str, title:
             "µs/call median / p95",
         )
     )
+    # a wide table (many counters, long labels) scrolls sideways inside its box instead of
+    # being cut off at the page's width
     table = (
-        f'<table class="compare"><thead><tr>{head}</tr></thead><tbody>'
-        + "".join(_row(r) for r in rows)
-        + "</tbody></table>"
+        f'<div class="scroll" id="results"><table class="compare"><thead><tr>{head}</tr>'
+        "</thead><tbody>" + "".join(_row(r) for r in rows) + "</tbody></table></div>"
     )
     maps = []
     for r, rep in zip(rows, reports):

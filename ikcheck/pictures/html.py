@@ -123,8 +123,10 @@ def _finite_q(q) -> np.ndarray | None:
 
 
 def verdict_html(obj: dict) -> str:
-    """The verdict badge: PASSED, FAILED, or ERROR for a grade object without a report."""
-    if "error" in obj:
+    """The verdict badge: PASSED, FAILED, or ERROR for an object with a non-empty
+    ``error`` (a grade row or a compare row without a report; compare's other rows carry
+    ``error: ""``)."""
+    if obj.get("error"):
         word, cls = "ERROR", "error"
     else:
         word, cls = ("PASSED", "passed") if obj["passed"] else ("FAILED", "failed")

@@ -59,6 +59,9 @@ class TargetRun:
     ``seconds_load``, the part spent importing the tested code itself (the last step of
     the load; as measured by the worker, so only an indication), the rest being the
     worker's own start (interpreter, numpy, isolation); 0 for a ``Command``.
+    ``stopped_early``: None, or, when the last poses were counted as timeouts without
+    being run (the total time limit, or a hopeless run: ``run_state.GiveUp``), a dict
+    ``reason`` (a clause), ``calls_made``, ``not_run``.
     """
 
     outcomes: list[CallOutcome]
@@ -70,6 +73,7 @@ class TargetRun:
     seconds_load: float = 0.0
     isolation: dict = field(default_factory=dict)
     seconds_import: float = 0.0
+    stopped_early: dict | None = None
 
     @property
     def counts(self) -> dict[str, int]:

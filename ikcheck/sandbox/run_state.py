@@ -18,6 +18,33 @@ import numpy as np
 from .results import CallOutcome
 
 
+@dataclass(frozen=True)
+class GiveUp:
+    """When a run stops calling a target that only times out (a hopeless run).
+
+    After ``in_row`` timeouts in a row, or ``of_first`` timeouts among the first ``first``
+    calls (most of them), the calls still to make would very likely time out too, each
+    costing the per-call limit and a restart: an IK that hangs on every call would take
+    N x timeout (about 25 min at verify's defaults). The run counts them as timeouts
+    without making them, and says so (``TargetRun.stopped_early``). With the defaults and
+    verify's 2 s limit, an always-hanging IK is judged after 5 calls, ~10 s.
+    """
+
+    in_row: int = 5
+    first: int = 20
+    of_first: int = 11
+
+    def reason(self, outcomes: list, resolved: int) -> str:
+        """Why the run is hopeless after its first ``resolved`` outcomes, or "" if it is not."""
+        last = outcomes[max(0, resolved - self.in_row) : resolved]
+        if len(last) == self.in_row and all(o.status == "timeout" for o in last):
+            return f"the IK timed out on {self.in_row} calls in a row"
+        early = sum(o.status == "timeout" for o in outcomes[: min(resolved, self.first)])
+        if early >= self.of_first:
+            return f"the IK timed out on {early} of its first {min(resolved, self.first)} calls"
+        return ""
+
+
 @dataclass
 class RunState:
     """The progress of one run; times are ``time.monotonic()`` seconds.
@@ -46,6 +73,9 @@ class RunState:
         The summed ``CallOutcome.seconds``.
     batches : deque of (end index, time sent)
         The batches sent and not yet all resolved, oldest first.
+    stopped_early : dict or None
+        Set when the run resolved its last poses without calling the target
+        (``stop_early``): ``reason``, ``calls_made``, ``not_run``.
     """
 
     poses: np.ndarray
@@ -59,6 +89,7 @@ class RunState:
     restarts: int = 0
     seconds_in_target: float = 0.0
     batches: deque = field(default_factory=deque)
+    stopped_early: dict | None = None
 
     def __post_init__(self) -> None:
         self.outcomes = [None] * len(self.poses)
@@ -107,6 +138,17 @@ class RunState:
         """Give every pose not resolved yet the same outcome (not run)."""
         while self.resolved < self.total:
             self.resolve(status, None, message)
+
+    def stop_early(self, reason: str) -> None:
+        """Resolve every pose not resolved yet as a ``timeout`` that was not run, because
+        ``reason`` (a clause: "the total time limit of 5 s was reached"), and record it."""
+        made = self.resolved
+        self.resolve_rest("timeout", f"not run: {reason}")
+        self.stopped_early = {
+            "reason": reason,
+            "calls_made": made,
+            "not_run": self.total - made,
+        }
 
     def record_sent(self, end: int, now: float) -> None:
         """Poses ``sent .. end - 1`` were sent as one batch at ``now``."""

@@ -15,7 +15,7 @@ import numpy as np
 
 from .protocols import TargetLoadError, TargetProtocol
 from .results import TargetRun
-from .run_state import RunState
+from .run_state import GiveUp, RunState
 from .transport import Transport
 
 #: Seconds between two calls of the progress callback.
@@ -67,6 +67,7 @@ class Runner:
         total_timeout: float | None,
         on_outcomes: Callable[[int, list], None] | None = None,
         starts: np.ndarray | None = None,
+        give_up: GiveUp | None = None,
     ) -> TargetRun:
         """One outcome per pose of ``poses`` (N, 4, 4) (start configurations ``starts``
         (N, n) or None); see ``TargetSession.run``."""
@@ -93,11 +94,8 @@ class Runner:
                 if state.run_deadline is not None and now >= state.run_deadline:
                     if protocol.busy(state):  # a call is running: the worker cannot be reused
                         transport.stop(protocol.extra_groups())
-                    state.resolve_rest(
-                        "timeout",
-                        f"not run: the total time limit of "
-                        f"{state.run_deadline - state.started_at:g} s was reached",
-                    )
+                    limit = state.run_deadline - state.started_at
+                    state.stop_early(f"the total time limit of {limit:g} s was reached")
                     break
                 if not transport.has_process:
                     try:
@@ -120,6 +118,11 @@ class Runner:
                     due = protocol.call_deadline(state)
                     if due is not None and now >= due:
                         protocol.on_timeout(state, now)
+                        why = give_up.reason(state.outcomes, state.resolved) if give_up else ""
+                        if why and not state.finished:
+                            if protocol.busy(state):
+                                transport.stop(protocol.extra_groups())
+                            state.stop_early(f"{why}; ikcheck stopped calling it")
                 report_progress(now)
                 if on_outcomes is not None and handed < state.resolved < state.total:
                     if transport.has_process:
@@ -145,6 +148,7 @@ class Runner:
             seconds_load=seconds_load,
             isolation=dict(protocol.isolation),
             seconds_import=min(import_seconds, seconds_load) if seconds_load else 0.0,
+            stopped_early=state.stopped_early,
         )
 
     def close(self) -> None:

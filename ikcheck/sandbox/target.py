@@ -60,6 +60,7 @@ from .command_protocol import CMD_WINDOW, MAX_LINE_BYTES, CommandProtocol
 from .protocols import Limits, TargetLoadError, TargetProtocol, checked_confinement
 from .python_protocol import AHEAD_CHUNKS, CHUNK, DEATH_REPORT_WAIT, PythonProtocol
 from .results import STATUSES, CallOutcome, OutputSummary, TargetRun
+from .run_state import GiveUp
 from .runner import PROGRESS_INTERVAL, Runner
 from .transport import (
     EXIT_WAIT,
@@ -95,6 +96,7 @@ __all__ = [
     "WORKER_PY",
     "CallOutcome",
     "Command",
+    "GiveUp",
     "OutputSummary",
     "TargetLoadError",
     "TargetRun",
@@ -297,8 +299,13 @@ class TargetSession:
         total_timeout: float | None = None,
         on_outcomes: Callable[[int, list], None] | None = None,
         starts=None,
+        give_up: GiveUp | None = None,
     ) -> TargetRun:
         """Call the implementation on every pose; see ``run_target``.
+
+        ``give_up``: stop calling an implementation that only times out, and count the
+        calls not made as timeouts (``GiveUp``; ``TargetRun.stopped_early`` says so);
+        None calls it on every pose.
 
         ``starts`` (N, n), optional: the start configuration of each pose, the ``q0`` of an
         ``f(T, robot, q0)`` and the ``"q0"`` field of an --ik-cmd request line (None: an
@@ -321,7 +328,7 @@ class TargetSession:
                     f"starts must have shape ({len(P)}, {self._n}), got {starts.shape}"
                 )
         try:
-            return self._runner.run(P, progress, total_timeout, on_outcomes, starts)
+            return self._runner.run(P, progress, total_timeout, on_outcomes, starts, give_up)
         except TargetLoadError as exc:
             exc.confinement = self._runner.isolation.get("confinement")
             raise

@@ -361,6 +361,11 @@ def build_report(
             "singular_family": SINGULAR_FAMILY_TOL,
         },
         totals=totals,
+        **(
+            {"stopped_early": dict(run.stopped_early)}
+            if getattr(run, "stopped_early", None)
+            else {}
+        ),
         max_translation_error=stats["max_translation_error"],
         max_rotation_error=stats["max_rotation_error"],
         median_translation_error=stats["median_translation_error"],

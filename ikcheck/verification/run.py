@@ -52,6 +52,7 @@ def verify(
     start="random",
     min_success: float = 100.0,
     cases=None,
+    give_up: bool = True,
 ) -> VerifyReport:
     """Verify an IK implementation on ``robot`` (docs/verify.md).
 
@@ -104,13 +105,19 @@ def verify(
         run needs to pass, 0-100.
     cases : Cases, optional
         Use these cases instead of sampling (``compare`` runs several IKs on the same).
+    give_up : bool
+        Stop calling an IK that only times out (5 timeouts in a row, or 11 of its first
+        20 calls: ``sandbox.target.GiveUp``) and count the calls not made as timeouts;
+        the report's ``stopped_early`` says so. An IK that hangs on every call is then
+        judged in about 5 x ``timeout``. False: call it on every case.
 
     Returns
     -------
     VerifyReport
         The report dict (keys of docs/json.md plus ``checks``, ``coverage``,
         ``kinds``, ``failures``, ``tested_output``, ``timing``, ...), strict-JSON
-        ready. ``passed`` is True when every failure counter is 0.
+        ready; ``stopped_early`` only when calls were not made (give-up, total
+        timeout). ``passed`` is True when every failure counter is 0.
 
     Raises ``IkcheckError`` for a robot without a reference IK (``geometry``), bad options or
     a target that cannot be loaded.
@@ -133,7 +140,7 @@ def verify(
     start = parse_start(start)
     near_radius = start.radius if solutions == "one" and start.mode == "near" else 0.0
     check_verifiable(robot)
-    from ..sandbox.target import TargetSession
+    from ..sandbox.target import GiveUp, TargetSession
     from ..solver.reference import solve
 
     t0 = time.perf_counter()
@@ -172,6 +179,7 @@ def verify(
             total_timeout=total_timeout,
             on_outcomes=streaming.update,
             starts=starts,
+            give_up=GiveUp() if give_up else None,
         )
     t3 = time.perf_counter()
     checks = streaming.finish(run.outcomes)
