@@ -7,7 +7,7 @@ writes their text there, so a quoted count is always that of the current code:
     python benchmarks/doc_outputs.py --write     # after a change that moves the numbers
     python benchmarks/doc_outputs.py --check     # exit 1 naming each stale block
 
-``tests/test_doc_outputs.py`` runs ``--check``'s comparison. What differs between runs or
+``tests/test_docs.py`` runs ``--check``'s comparison. What differs between runs or
 machines and says nothing about the result is masked before comparing (``normalize``): FK
 errors at rounding level (``1.2e-16``), the per-call and run times, the confinement that
 this kernel gives. Every count (cases, solutions, failures, scores) must match exactly.

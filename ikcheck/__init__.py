@@ -1,4 +1,5 @@
-"""ikcheck: inverse kinematics of 6-DOF spherical-wrist arms, and checks of other people's IK.
+"""ikcheck: inverse kinematics of 6-joint arms (spherical wrist, UR family, general 6R),
+and checks of other people's IK.
 
 Python API (docs/api.md), SI units throughout::
 

@@ -16,7 +16,13 @@ from .verify import verify_command
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="ikcheck")
 def main() -> None:
-    """Inverse kinematics of serial arms with a spherical wrist: solve, verify, grade.
+    """Inverse kinematics of 6-joint arms: every solution, and checks of other IKs.
+
+    The reference IK covers arms with a spherical wrist, the UR family (three
+    parallel axes) and general 6R arms; `ikcheck robots` shows each bundled
+    robot's class. verify tests an IK (a Python function or a program), compare
+    runs several on the same cases, grade verifies a folder of submissions, each
+    confined; fk and dh give the pose and the D-H table of any serial robot.
 
     ROBOT is a robot file (YAML D-H table), a URDF or .xacro (extra ikcheck[urdf];
     robot.urdf:TIP_LINK names the tip), or a bundled robot's name (ikcheck robots).
