@@ -10,6 +10,7 @@ it would have stopped is not required to pass (the report must not claim more).
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
 import socket
@@ -189,6 +190,9 @@ def _graded(tmp: Path, env: dict, names=None, options=OPTIONS):
         seed.write_text('{"key": "seed", "result": {}}')
         victim_before = Path(where["victim"]).read_bytes()
         os.environ.update(env)
+        # the probes import the correct IK as the course helper (a flat NAME.py gets no
+        # sibling file otherwise)
+        options = dataclasses.replace(options, helpers=(str(where["folder"] / "helper.py"),))
         results = grade(PUMA, where["folder"], options=options, jobs=2)
     finally:
         for k, v in saved.items():

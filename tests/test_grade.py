@@ -380,10 +380,13 @@ def _only(obj: dict, *counters: str) -> bool:
     return all((t[c] > 0) == (c in counters) for c in COUNTERS)
 
 
-def _grade(folder: Path, *args: str) -> tuple[int, float, str]:
+def _grade(folder: Path, *args: str, helper: Path = CORRECT) -> tuple[int, float, str]:
+    """``ikcheck grade puma560 FOLDER`` with the correct sample as the course helper (the
+    buggy samples import it)."""
     start = time.monotonic()
+    helper = ["--helper", str(helper)]
     result = CliRunner().invoke(
-        main, ["grade", "puma560", str(folder), *FAST, *args], catch_exceptions=False
+        main, ["grade", "puma560", str(folder), *FAST, *helper, *args], catch_exceptions=False
     )
     return result.exit_code, time.monotonic() - start, result.output
 
@@ -488,18 +491,26 @@ def test_cache_reuse_and_a_changed_file_regraded(graded):
     plain = (tmp / "a.csv").read_text()
     assert [row[:-3] for row in timed] == list(csv.reader(io.StringIO(plain)))
     assert wall2 < wall / 3, (wall2, wall)
-    # a comment added to the correct sample: it, and each buggy one importing it, is re-graded
+    # a comment added to the folder's correct sample: it alone is re-graded (the buggy ones
+    # import the course helper, never a classmate's file)
     with open(folder / "puma560_ik.py", "a") as fh:
         fh.write("# late change\n")
     _grade(folder, "--jobs", "2", "--timings", "--json", str(tmp / "d.json"))
     regraded = sorted(
         o["submission"] for o in json.loads((tmp / "d.json").read_text()) if not o["run"]["cached"]
     )
-    assert regraded == sorted(["puma560_ik", *(n for n in EXPECTED if n.startswith("buggy_"))])
+    assert regraded == ["puma560_ik"]
     d = [
         {k: v for k, v in o.items() if k != "run"} for o in json.loads((tmp / "d.json").read_text())
     ]
     assert d == json.loads((tmp / "a.json").read_text())
+    # a changed course helper: every submission is re-graded
+    helper = tmp / "helper" / CORRECT.name
+    helper.parent.mkdir()
+    helper.write_text(CORRECT.read_text() + "# late change\n")
+    _grade(folder, "--jobs", "2", "--timings", "--json", str(tmp / "e.json"), helper=helper)
+    e = json.loads((tmp / "e.json").read_text())
+    assert not any(o["run"]["cached"] for o in e)
 
 
 def test_a_submission_is_graded_the_same_alone(graded, tmp_path):

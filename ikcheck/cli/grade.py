@@ -166,6 +166,15 @@ def _write_csv(path: str | None, objects: list[dict], call_times=None) -> None:
 @click.option(
     "--function", default="ik", show_default=True, metavar="NAME", help="Function to test."
 )
+@click.option(
+    "--helper",
+    "helpers",
+    multiple=True,
+    metavar="PATH",
+    help="A course helper (NAME.py or a package folder) copied next to every submission's"
+    " entry file, so that each may import it (repeatable). Otherwise a NAME.py submission"
+    " gets no other file of DIR.",
+)
 @check_options
 @solution_options
 @spec_option("submission_timeout")
@@ -225,6 +234,7 @@ def grade_command(
     folder,
     entry,
     function,
+    helpers,
     jobs,
     json_path,
     csv_path,
@@ -246,6 +256,7 @@ def grade_command(
             allow_network=allow_network,
             confine=not no_confine,
             forbid=tuple(m.strip() for m in forbid.split(",") if m.strip()),
+            helpers=tuple(helpers),
             **verify_options,
         )
     except IkcheckError as exc:
@@ -312,6 +323,7 @@ def grade_command(
     if html_dir is not None:
         words = ["ikcheck", "grade", robot, folder]
         words += ["--file", entry] if entry != "ik.py" else []
+        words += [w for h in helpers for w in ("--helper", h)]
         index = _write_html(
             html_dir,
             model,

@@ -12,16 +12,22 @@ Entries are authenticated: each carries an HMAC-SHA256 of its key and result und
 secret kept outside the graded folder (`key_file`, mode 0600, created on first use). A
 confined submission can neither write the cache nor read the secret (docs/sandbox.md);
 an entry someone edited, or copied from another machine or user, fails the check and is
-graded again.
+graded again. A secret that others may read, that another user owns, or that is too
+short is refused (no cache at all): with it anyone could forge a "pass 100".
+
+Entries live in the graded folder, where students' files land: one is read only when it
+is a regular file (no link followed, no FIFO opened) of at most `MAX_ENTRY_BYTES`.
 """
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import hmac
 import json
 import os
 import secrets
+import stat
 import tempfile
 from pathlib import Path
 
@@ -31,11 +37,9 @@ __all__ = [
     "GradeCache",
     "atomic_write",
     "code_fingerprint",
-    "files_digest",
     "grade_key",
     "key_file",
     "load_secret",
-    "submission_files",
 ]
 
 #: Bump when the layout of a cache entry changes: old entries then stop matching.
@@ -44,6 +48,10 @@ CACHE_FORMAT = 2
 KEY_FILE_ENV = "IKCHECK_CACHE_KEY_FILE"
 #: Read files in blocks of this many bytes while hashing (keeps memory flat).
 _BLOCK = 1 << 20
+#: Largest cache entry read (bytes): a report with every failure drawn is far smaller.
+MAX_ENTRY_BYTES = 64 << 20
+#: Bytes of secret at least (as written: 64 hex digits).
+SECRET_BYTES = 32
 _PACKAGE_DIR = Path(__file__).resolve().parents[1]
 
 
@@ -55,35 +63,14 @@ def _file_sha256(path: Path) -> str:
     return h.hexdigest()
 
 
-def _ignored(name: str) -> bool:
-    """Names that are not part of a submission: hidden files, bytecode caches."""
-    return name.startswith(".") or name == "__pycache__" or name.endswith((".pyc", ".pyo"))
-
-
-def files_digest(root: Path, files: list[Path]) -> list[list[str]]:
-    """``[[relative path, sha256], ...]`` of ``files`` (sorted by path), relative to ``root``.
-
-    A folder's ``__pycache__``, ``*.pyc`` and dot-files are left out by the caller
-    (`submission_files`), so running a submission does not change its key.
-    """
-    rows = [[p.relative_to(root).as_posix(), _file_sha256(p)] for p in files]
-    return sorted(rows)
-
-
-def submission_files(folder: Path) -> list[Path]:
-    """Every file under ``folder`` that belongs to the submission, sorted."""
-    found: list[Path] = []
-    for dirpath, dirnames, filenames in os.walk(folder):
-        dirnames[:] = sorted(d for d in dirnames if not _ignored(d))
-        found.extend(Path(dirpath) / f for f in filenames if not _ignored(f))
-    return sorted(found)
-
-
 def code_fingerprint() -> str:
     """sha256 over ikcheck's own ``*.py`` files as they are on disk now (the grading
     workers import them afresh): a changed checker never reuses old results."""
-    files = sorted(_PACKAGE_DIR.rglob("*.py"))
-    return hashlib.sha256(json.dumps(files_digest(_PACKAGE_DIR, files)).encode()).hexdigest()
+    rows = [
+        [p.relative_to(_PACKAGE_DIR).as_posix(), _file_sha256(p)]
+        for p in sorted(_PACKAGE_DIR.rglob("*.py"))
+    ]
+    return hashlib.sha256(json.dumps(rows).encode()).hexdigest()
 
 
 def grade_key(submission: dict, robot: dict, options: dict, code: str | None = None) -> str:
@@ -125,13 +112,12 @@ def key_file() -> Path:
 def load_secret(path: Path | None = None) -> bytes:
     """The cache secret (32 random bytes as hex), created (mode 0600) if missing.
 
-    Raises OSError when it can neither be read nor created.
+    Raises OSError when it can neither be read nor created, or when it is not a secret:
+    readable by others, owned by another user, or shorter than `SECRET_BYTES`.
     """
     path = Path(path) if path is not None else key_file()
     try:
-        secret = path.read_bytes().strip()
-        if len(secret) >= 32:
-            return secret
+        return _read_secret(path)
     except FileNotFoundError:
         pass
     path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
@@ -144,7 +130,24 @@ def load_secret(path: Path | None = None) -> bytes:
         pass
     finally:
         os.unlink(tmp)
-    return path.read_bytes().strip()
+    return _read_secret(path)
+
+
+def _read_secret(path: Path) -> bytes:
+    """The secret in ``path`` if it is one (see `load_secret`); raises OSError."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
+    with os.fdopen(fd, "rb") as fh:
+        info = os.fstat(fd)
+        if not stat.S_ISREG(info.st_mode):
+            raise OSError(errno.EINVAL, "not a regular file", str(path))
+        if hasattr(os, "geteuid") and info.st_uid != os.geteuid():
+            raise OSError(errno.EPERM, "owned by another user", str(path))
+        if info.st_mode & 0o077:
+            raise OSError(errno.EPERM, "readable or writable by others (chmod 600 it)", str(path))
+        secret = fh.read(4096).strip()
+    if len(secret) < SECRET_BYTES:
+        raise OSError(errno.EINVAL, f"shorter than {SECRET_BYTES} bytes", str(path))
+    return secret
 
 
 def _mac(secret: bytes, key: str, result_text: str) -> str:
@@ -166,8 +169,7 @@ class GradeCache:
     def get(self, key: str) -> dict | None:
         """The stored result of ``key``, or None when there is none (or it is unreadable)."""
         try:
-            with open(self._path(key), encoding="utf-8") as fh:
-                entry = json.load(fh)
+            entry = json.loads(_read_entry(self._path(key)))
         except (OSError, ValueError):
             return None
         if not isinstance(entry, dict) or entry.get("key") != key or "result" not in entry:
@@ -186,6 +188,17 @@ class GradeCache:
         mac = _mac(self.secret, key, _canonical(result))
         text = json.dumps({"key": key, "result": result, "mac": mac}, allow_nan=False)
         atomic_write(self._path(key), text)
+
+
+def _read_entry(path: Path) -> bytes:
+    """The bytes of the cache entry ``path``: a regular file (no link followed, a FIFO
+    never waited on) of at most `MAX_ENTRY_BYTES`. Raises OSError."""
+    flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+    with os.fdopen(os.open(path, flags | getattr(os, "O_CLOEXEC", 0)), "rb") as fh:
+        info = os.fstat(fh.fileno())
+        if not stat.S_ISREG(info.st_mode) or info.st_size > MAX_ENTRY_BYTES:
+            raise OSError(errno.EINVAL, "not a cache entry", str(path))
+        return fh.read(MAX_ENTRY_BYTES + 1)
 
 
 def _canonical(result) -> str | None:

@@ -36,16 +36,25 @@ only its temporary folder, cannot import ikcheck nor ``forbid``-den modules, sig
 trace anything outside, open sockets or use the network. Each row's ``confinement``
 says which of these were in force on this machine; the grading worker (ikcheck's own
 code, the reference) stays unconfined and undumpable.
+
+Submissions are data (``files.py``): the grader hashes and copies them without following
+a link or opening anything but a regular file; a submission holding a link, a FIFO, a
+socket or a device is an error row naming each such entry, never run, and the others are
+graded as usual. A flat ``NAME.py`` is copied alone: no other file of the folder reaches
+it, whatever it imports, and it reaches no one else's copy (a ``copy.py`` can shadow
+``copy`` in its own process only, as it would when run alone). Helper files that every
+submission may import are given explicitly (``GradeOptions.helpers``, ``--helper``).
 """
 
 from __future__ import annotations
 
-import ast
+import errno
 import json
 import os
 import pickle
 import resource
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -63,15 +72,8 @@ from ..sandbox.target import worker_env
 from ..sandbox.worker import become_subreaper, cap_limit, die_with_parent, isolate_network
 from ..verification.options import DEFAULTS, OPTIONS, check_options
 from ..verification.run import check_verifiable
-from .cache import (
-    GradeCache,
-    atomic_write,
-    code_fingerprint,
-    files_digest,
-    grade_key,
-    key_file,
-    submission_files,
-)
+from .cache import GradeCache, atomic_write, code_fingerprint, grade_key, key_file
+from .files import Refused, copy_into, entry_kind, files_digest, refusal_message, scan
 from .results import error_object, report_object, scrub_text
 
 __all__ = ["GradeOptions", "GradeResult", "Submission", "discover", "grade"]
@@ -89,24 +91,36 @@ WORKER_MEMORY_HEADROOM_MB = 1024
 POLL_SECONDS = 0.02
 #: The tail of a dead worker's stderr quoted in its row (characters).
 STDERR_TAIL = 300
-#: A flat submission larger than this is not scanned for sibling imports (real ones are
-#: a few kB; parsing a huge file would cost more than grading it).
-MAX_SCANNED_BYTES = 1 << 20
 #: Folder of the cache inside the submissions folder (skipped by discovery: starts with '.').
 CACHE_DIR_NAME = ".ikcheck-cache"
 
 
 @dataclass(frozen=True)
 class Submission:
-    """One submission: ``name``, the ``entry`` file to import, and every file it consists of."""
+    """One submission: ``name``, the ``entry`` file to import, and every file it consists
+    of (regular files only); ``refused`` the entries that are not (links, FIFOs, sockets,
+    devices; ``"."`` when the submission itself is one) and ``problem`` what else keeps it
+    from being read (too large): either makes it an error row, never run."""
 
     name: str
     entry: Path
     root: Path  # the submission folder, or the submissions folder for NAME.py
     files: tuple[Path, ...]
+    refused: tuple[Refused, ...] = ()
+    problem: str = ""
+
+    @property
+    def refusal(self) -> str:
+        """Why it is not graded ("" when it is)."""
+        if not (self.refused or self.problem):
+            return ""
+        if self.refused and self.refused[0].path == ".":
+            return f"not graded: {self.entry.name} is a {self.refused[0].kind}, not a submission"
+        return refusal_message(list(self.refused), self.problem)
 
     def describe(self) -> dict:
-        """JSON-ready identity of the submission's content (for the cache key)."""
+        """JSON-ready identity of the submission's content (for the cache key); reads
+        every file (no link followed). Raises OSError."""
         return {
             "name": self.name,
             "entry": self.entry.relative_to(self.root).as_posix(),
@@ -140,6 +154,9 @@ class GradeOptions:
     allow_network: bool = False
     confine: bool = True
     forbid: tuple[str, ...] = ()
+    #: Course helper files or package folders given to every submission (`helper_files`);
+    #: their contents (not their paths) enter the cache key.
+    helpers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         shared = {k: v for k, v in self.verify_kwargs().items() if k in OPTIONS}
@@ -157,6 +174,8 @@ class GradeOptions:
             isinstance(m, str) and m.isidentifier() for m in self.forbid
         ):
             raise IkcheckError(f"forbid must be top-level module names, got {self.forbid!r}")
+        if isinstance(self.helpers, str) or not all(isinstance(h, str) for h in self.helpers):
+            raise IkcheckError(f"helpers must be paths, got {self.helpers!r}")
 
     def verify_kwargs(self) -> dict:
         return {
@@ -209,51 +228,44 @@ class GradeResult:
 # ------------------------------------------------------------------ discovery
 
 
-def _imported_names(path: Path) -> set[str]:
-    """Top-level names of the absolute imports in a Python file (empty if it does not
-    parse, or is larger than `MAX_SCANNED_BYTES`)."""
-    try:
-        if path.stat().st_size > MAX_SCANNED_BYTES:
-            return set()
-        tree = ast.parse(path.read_bytes(), filename=str(path))
-    except (SyntaxError, ValueError, OSError):
-        return set()
-    names: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names.update(alias.name.split(".")[0] for alias in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            names.add(node.module.split(".")[0])
-    return names
-
-
-def _sibling_closure(entry: Path, siblings: dict[str, Path]) -> tuple[Path, ...]:
-    """``entry`` and the ``*.py`` files next to it that it imports, directly or not.
-
-    A flat submission ``NAME.py`` may import a helper module from the same folder (the
-    course samples import the correct one); those files are part of what it runs, so
-    they enter its cache key.
-    """
-    found, todo = {entry}, [entry]
-    while todo:
-        for name in sorted(_imported_names(todo.pop())):
-            path = siblings.get(name)
-            if path is not None and path not in found:
-                found.add(path)
-                todo.append(path)
-    return (entry, *sorted(found - {entry}))
-
-
 def _check_entry_name(entry: str) -> None:
     if not entry.endswith(".py") or "/" in entry or os.sep in entry or entry.startswith("."):
         raise IkcheckError(f"--file {entry}: expected a file name like ik.py (no folder)")
+
+
+def _top_level(root: Path, path: Path, entry: str) -> Submission | str | None:
+    """The submission at ``path`` (an entry of the submissions folder ``root``), the
+    name of a folder skipped (no ``entry`` in it), or None (not a submission).
+
+    Read with ``lstat``: a link at the top (``carol -> /home/teacher``, ``eve.py ->
+    ~/.ssh/id_rsa``), a FIFO or a device is a refused submission, never followed.
+    """
+    name = path.name
+    try:
+        mode = path.lstat().st_mode
+    except OSError as exc:
+        return Submission(name, path, root, (), (Refused(".", exc.strerror or "unreadable"),))
+    kind = entry_kind(mode)
+    stem = path.stem if name.endswith(".py") else name
+    if kind is not None:
+        return Submission(stem, path, root, (), (Refused(".", kind),))
+    if stat.S_ISREG(mode):
+        # flat layout: the file alone, never a classmate's file (whatever it imports)
+        return Submission(stem, path, root, (path,)) if name.endswith(".py") else None
+    files, refused, problem = scan(path)
+    at_entry = [r for r in refused if r.path == entry]
+    if not at_entry and path / entry not in files and not problem:
+        return name
+    return Submission(name, path / entry, path, tuple(files), tuple(refused), problem)
 
 
 def discover(folder, *, entry: str = "ik.py") -> tuple[list[Submission], list[str]]:
     """The submissions in ``folder``, sorted by name, and the folders skipped (no entry file).
 
     Every ``NAME.py`` directly in ``folder`` and every folder ``NAME/`` holding ``entry``
-    is a submission; names starting with ``.`` or ``_`` are skipped.
+    is a submission; names starting with ``.`` or ``_`` are skipped. Nothing is followed:
+    a link, FIFO, socket or device at the top or inside a folder submission makes that
+    submission a refused one (`Submission.refusal`), graded as an error row.
 
     Raises
     ------
@@ -268,27 +280,44 @@ def discover(folder, *, entry: str = "ik.py") -> tuple[list[Submission], list[st
     root = root.resolve()
     found: dict[str, Submission] = {}
     skipped = []
-    entries = sorted(root.iterdir())
-    siblings = {p.stem: p for p in entries if p.suffix == ".py" and p.is_file()}
-    for path in entries:
-        name = path.name
-        if name.startswith((".", "_")):
+    for path in sorted(root.iterdir()):
+        if path.name.startswith((".", "_")):
             continue
-        if path.is_file() and name.endswith(".py"):
-            sub = Submission(path.stem, path, root, _sibling_closure(path, siblings))
-        elif path.is_dir():
-            if not (path / entry).is_file():
-                skipped.append(name)
-                continue
-            sub = Submission(name, path / entry, path, tuple(submission_files(path)))
-        else:
+        sub = _top_level(root, path, entry)
+        if sub is None:
+            continue
+        if isinstance(sub, str):
+            skipped.append(sub)
             continue
         if sub.name in found:
             raise IkcheckError(
-                f"{folder}: two submissions named {sub.name}: {sub.name}.py and {sub.name}/"
+                f"{folder}: two submissions named {sub.name}: {found[sub.name].entry.name}"
+                f" and {path.name}"
             )
         found[sub.name] = sub
     return [found[k] for k in sorted(found)], skipped
+
+
+def helper_files(paths) -> tuple[tuple[Path, Path], ...]:
+    """The course helpers given to every submission (``--helper``): ``(root, file)``
+    pairs, a ``*.py`` file or a whole package folder each (its name kept next to the
+    entry file). Each is read like a submission (no link inside, regular files only).
+
+    Raises IkcheckError for a path that is not such a file or folder.
+    """
+    out = []
+    for given in paths:
+        path = Path(given).resolve()
+        if path.is_file() and path.suffix == ".py":
+            out.append((path.parent, path))
+            continue
+        if not path.is_dir():
+            raise IkcheckError(f"--helper {given}: expected a .py file or a package folder")
+        files, refused, problem = scan(path)
+        if refused or problem:
+            raise IkcheckError(f"--helper {given}: {refusal_message(refused, problem)}")
+        out.extend((path.parent, f) for f in files)
+    return tuple(out)
 
 
 # ------------------------------------------------------------------ the grading worker
@@ -382,23 +411,36 @@ def _worker_env(work: Path) -> dict:
     return env
 
 
-def _private_copy(sub: Submission, folder: Path, dest: Path) -> Path:
-    """Copy the submission's files to ``dest`` (same paths relative to ``folder``); the
-    copy's entry file. The tested code runs from the copy: it can neither edit the
-    original nor see the other submissions."""
+def _private_copy(sub: Submission, folder: Path, dest: Path, helpers=()) -> Path:
+    """Copy the submission's files to ``dest`` (same paths relative to ``folder``), then
+    the course ``helpers`` (`helper_files`) next to its entry file where the submission
+    has no file of that name; the copy's entry file. The tested code runs from the copy:
+    it can neither edit the original nor see the other submissions. Every file is read
+    without following a link (`files.copy_into`). Raises OSError."""
     for path in sub.files:
-        target = dest / path.relative_to(folder)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(path, target)
-    return dest / sub.entry.relative_to(folder)
+        copy_into(sub.root, path.relative_to(sub.root), dest / path.relative_to(folder))
+    entry = dest / sub.entry.relative_to(folder)
+    for root, path in helpers:
+        target = entry.parent / path.relative_to(root)
+        if not target.exists():
+            copy_into(root, path.relative_to(root), target)
+    return entry
 
 
-def _start(sub: Submission, key: str, robot: Robot, options: GradeOptions, folder: Path) -> _Job:
+def _start(
+    sub: Submission, key: str, robot: Robot, options: GradeOptions, folder: Path, helpers=()
+) -> _Job:
+    """Start the grading worker of ``sub``. Raises OSError when its files cannot be
+    copied (nothing is left behind then)."""
     tmp = Path(tempfile.mkdtemp(prefix="ikcheck-grade-"))
     control, work = tmp / "control", tmp / "work"
     control.mkdir()
     work.mkdir()
-    entry = _private_copy(sub, folder, tmp / "src")
+    try:
+        entry = _private_copy(sub, folder, tmp / "src", helpers)
+    except OSError:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
     request = {
         "robot": robot,
         "target": f"{entry}:{options.function}",
@@ -515,6 +557,39 @@ def _cleanup(job: _Job) -> None:
     shutil.rmtree(job.tmp, ignore_errors=True)
 
 
+def _open_cache(folder: Path, root: Path, notes: list[str]) -> GradeCache | None:
+    """The cache in ``folder``, or None (with a note why): no secret, or a secret inside
+    the graded folder ``root`` (where a submission's files could hold it)."""
+    path = key_file()
+    try:
+        if path.resolve().is_relative_to(root):
+            raise OSError(errno.EPERM, "inside the graded folder")
+        return GradeCache(folder)
+    except OSError as exc:  # no secret to authenticate entries with: no cache at all
+        notes.append(f"not cached: no cache key ({path}: {exc.strerror or exc})")
+        return None
+
+
+def _keys(subs: list[Submission], robot: Robot, options: GradeOptions, helpers):
+    """``(submission, cache key, refusal)`` of each submission: the refusal ("" when it
+    is graded) of one with refused entries or files that cannot be read (no key)."""
+    robot_dict = robot.to_dict()
+    code = code_fingerprint()
+    opt_key = options.key()
+    if helpers:  # their contents, by the names the submissions see
+        opt_key["helpers"] = sorted(row for r, p in helpers for row in files_digest(r, [p]))
+    for sub in subs:
+        if sub.refusal:
+            yield sub, "", sub.refusal
+            continue
+        try:
+            described = sub.describe()
+        except OSError as exc:
+            yield sub, "", f"not graded: cannot read its files: {exc.strerror or exc}"
+            continue
+        yield sub, grade_key(described, robot_dict, opt_key, code), ""
+
+
 def grade(
     robot: Robot,
     folder,
@@ -566,26 +641,25 @@ def grade(
         )
     jobs = max(1, int(jobs or os.cpu_count() or 1))
     root = Path(folder).resolve()
+    helpers = helper_files(options.helpers)
     run_notes: list[str] = []
-    try:
-        cache = GradeCache(Path(cache_dir) if cache_dir else root / CACHE_DIR_NAME)
-    except OSError as exc:  # no secret to authenticate entries with: no cache at all
-        use_cache = False
-        run_notes.append(f"not cached: no cache key ({key_file()}: {exc.strerror or exc})")
-    robot_dict = robot.to_dict()
-    code = code_fingerprint()
+    cache = _open_cache(Path(cache_dir) if cache_dir else root / CACHE_DIR_NAME, root, run_notes)
+    use_cache = use_cache and cache is not None
     results: dict[str, GradeResult] = {}
     total = len(subs)
     todo = []
-    for sub in subs:
-        key = grade_key(sub.describe(), robot_dict, options.key(), code)
-        hit = cache.get(key) if use_cache and not fresh else None
-        if hit is not None:
+    for sub, key, refusal in _keys(subs, robot, options, helpers):
+        hit = cache.get(key) if use_cache and key and not fresh else None
+        if refusal:  # never run, never cached: it costs nothing to say it again
+            obj = error_object(sub.name, robot, options, refusal)
+            results[sub.name] = GradeResult(sub.name, obj, cacheable=False)
+        elif hit is not None:
             results[sub.name] = GradeResult(sub.name, hit, cached=True)
-            if progress:
-                progress(results[sub.name], len(results), total)
         else:
             todo.append((sub, key))
+            continue
+        if progress:
+            progress(results[sub.name], len(results), total)
 
     def done(result: GradeResult, key: str) -> None:
         results[result.name] = result
@@ -603,7 +677,13 @@ def grade(
         while todo or running:
             while todo and len(running) < jobs:
                 sub, key = todo.pop(0)
-                running.append(_start(sub, key, robot, options, root))
+                try:
+                    running.append(_start(sub, key, robot, options, root, helpers))
+                except OSError as exc:  # its files changed since they were hashed
+                    message = f"not graded: cannot copy its files: {exc.strerror or exc}"
+                    obj = error_object(sub.name, robot, options, message)
+                    done(GradeResult(sub.name, obj, cacheable=False), key)
+                    continue
                 if on_start:
                     on_start(sub.name)
             time.sleep(POLL_SECONDS)

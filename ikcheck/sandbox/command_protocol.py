@@ -20,6 +20,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import worker as _w
+from .proctree import CallProcess
 from .protocols import Limits, TargetLoadError, TargetProtocol
 from .run_state import RunState
 from .transport import SpawnError, Transport, describe_exit, start_launcher
@@ -231,5 +232,5 @@ class CommandProtocol(TargetProtocol):
     def busy(self, state: RunState) -> bool:
         return state.calls_out
 
-    def extra_groups(self) -> Sequence[int]:
+    def call_processes(self) -> Sequence[CallProcess]:
         return ()

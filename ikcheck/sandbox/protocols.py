@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from ..errors import IkcheckError
 from . import confine as _confine
 from . import worker as _w
+from .proctree import CallProcess
 from .run_state import RunState
 from .transport import Transport
 
@@ -132,8 +133,9 @@ class TargetProtocol(ABC):
         """Some call is still running, so the process cannot serve another run."""
 
     @abstractmethod
-    def extra_groups(self) -> Sequence[int]:
-        """Process groups to kill with the process (those of its call processes)."""
+    def call_processes(self) -> Sequence[CallProcess]:
+        """Call processes to kill, with their process groups, with the process (each
+        checked to be the worker's; never a bare pid from the untrusted side)."""
 
     def record_confinement(self, body: bytes) -> None:
         """Take the worker's confinement report (sent before the tested code ran)."""

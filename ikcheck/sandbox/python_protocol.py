@@ -7,6 +7,11 @@ load, the robot, the limits) and then ``M_CHUNK``s of poses; the worker answers
 of a numbered generation (``R_FORKED``: its pid; ``R_DIED``: its end): after a crash or a
 timeout the next generation is forked from the loaded state, and only answers of the
 current generation count.
+
+Every frame comes from the tested code's side (it can write the result pipe): the pid of
+an ``R_FORKED`` is used only once `proctree.CallProcess.check` has found it to be a live
+descendant of the worker in the worker's session, and is then signalled only through that
+check's pidfd; a frame naming any other process is garbage on the channel.
 """
 
 from __future__ import annotations
@@ -20,13 +25,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import worker as _w
+from .proctree import CallProcess
 from .protocols import Limits, TargetLoadError, TargetProtocol
 from .run_state import RunState
 from .transport import (
     EXIT_WAIT,
     Transport,
     describe_exit,
-    kill_process,
     start_python_worker,
 )
 
@@ -72,7 +77,7 @@ class PythonProtocol(TargetProtocol):
     (``kind`` file, module or fork; see ``target._spec_from_string``).
 
     Attributes: ``generation`` (the number of the current call process, from 1 at each
-    load); ``call_pids`` (generation -> pid of its call process, as reported);
+    load); ``call_pids`` (generation -> its call process, as reported and checked);
     ``has_zygote`` (the worker forks call processes, so restarts are fast);
     ``killed_generation`` (a call process killed after a timeout whose end the zygote has
     not reported yet, else None) and ``death_report_due`` (when it must have).
@@ -84,7 +89,8 @@ class PythonProtocol(TargetProtocol):
         super().__init__(robot_dict, n, limits, transport)
         self.load = load
         self.generation = 1
-        self.call_pids: dict[int, int] = {}
+        self.call_pids: dict[int, CallProcess] = {}
+        self._scanned_generation = 0
         self.has_zygote = False
         self.killed_generation: int | None = None
         self.death_report_due = 0.0
@@ -172,7 +178,7 @@ class PythonProtocol(TargetProtocol):
             transport.write_pending()  # the rest of INIT, if the pipe took only part of it
             transport.pump(until - now)
         self.generation = 1
-        self.call_pids = {}
+        self._forget_calls()
         self.killed_generation = None
         state.resend_from_next(time.monotonic())
 
@@ -226,14 +232,40 @@ class PythonProtocol(TargetProtocol):
                 state.resolve(status, None, text, _seconds(seconds))
         elif kind == _w.R_FORKED:
             gen, pid = _w.FORKED_BODY.unpack(body)
-            if gen == self.generation and pid > 1:
-                self.call_pids[gen] = pid
+            if gen == self.generation:
+                self._forked(gen, pid)
         elif kind == _w.R_DIED:
             gen, status = _w.DIED_BODY.unpack(body)
             if gen == self.generation:
                 self._child_died(gen, status, state)
         else:
             raise ValueError(f"unknown frame type {kind}")
+
+    def _forked(self, gen: int, pid: int) -> None:
+        """The zygote reports call process ``gen`` as ``pid``: keep it if it is one.
+
+        A pid that names no live process of the worker is ignored: forged, or a call
+        process that already died (its R_DIED follows). Without a checked call process a
+        timeout restarts the whole worker, which is slower, never wrong. Looking for the
+        pid in pid namespaces costs a pass over /proc: once per generation at most.
+        """
+        process = self.transport.process
+        if process is None:
+            return
+        scan = self._scanned_generation != gen
+        self._scanned_generation = gen
+        checked = CallProcess.check(process.pid, pid, scan=scan)
+        if checked is None:
+            return
+        old = self.call_pids.pop(gen, None)
+        if old is not None:
+            old.close()
+        self.call_pids[gen] = checked
+
+    def _forget_calls(self) -> None:
+        for checked in self.call_pids.values():
+            checked.close()
+        self.call_pids = {}
 
     def _current(self, gen: int, idx: int, state: RunState) -> bool:
         """An answer for the pose awaited, from the live call process."""
@@ -252,7 +284,7 @@ class PythonProtocol(TargetProtocol):
                 "the implementation wrote garbage to ikcheck's result "
                 f"channel ({_w.short(why, 100)})",
             )
-        self.transport.stop(self.extra_groups())
+        self.transport.stop(self.call_processes())
 
     # -- sending, deadlines, deaths ---------------------------------------------------------
     def send_more(self, state: RunState, now: float) -> None:
@@ -278,25 +310,27 @@ class PythonProtocol(TargetProtocol):
 
     def on_timeout(self, state: RunState, now: float) -> None:
         if self.killed_generation is not None:  # the zygote did not report the kill: restart all
-            self.transport.stop(self.extra_groups())
+            self.transport.stop(self.call_processes())
             return
         timeout = self.limits.timeout
         state.resolve(
             "timeout", None, f"no answer within {timeout:g} s (time limit per call)", timeout, now
         )
-        pid = self.call_pids.get(self.generation)
-        if self.has_zygote and pid:
-            kill_process(pid, group=True)
+        call = self.call_pids.get(self.generation)
+        if self.has_zygote and call is not None:
+            call.kill()
+            call.kill_group()
             self.killed_generation = self.generation
             self.death_report_due = now + DEATH_REPORT_WAIT
         else:
-            self.transport.stop(self.extra_groups())
+            self.transport.stop(self.call_processes())
 
     def _child_died(self, gen: int, status: int, state: RunState) -> None:
         """The zygote reports the end of call process ``gen`` (wait status, -1 unknown)."""
-        pid = self.call_pids.pop(gen, 0)
-        if pid:
-            kill_process(pid, group=True, process=False)  # whatever it left in its group
+        call = self.call_pids.pop(gen, None)
+        if call is not None:
+            call.kill_group()  # whatever it left in its group
+            call.close()
         if self.killed_generation != gen and not state.finished:
             code = os.waitstatus_to_exitcode(status) if status >= 0 else None
             state.resolve("crash", None, f"the implementation's process {describe_exit(code)}", 0.0)
@@ -313,10 +347,10 @@ class PythonProtocol(TargetProtocol):
             state.resolve(
                 "crash", None, f"the implementation's process {describe_exit(code)}", 0.0, now
             )
-        self.transport.stop(self.extra_groups())
+        self.transport.stop(self.call_processes())
 
     def busy(self, state: RunState) -> bool:
         return state.calls_out or self.killed_generation is not None
 
-    def extra_groups(self) -> Sequence[int]:
+    def call_processes(self) -> Sequence[CallProcess]:
         return list(self.call_pids.values())

@@ -92,7 +92,7 @@ class Runner:
                 now = time.monotonic()
                 if state.run_deadline is not None and now >= state.run_deadline:
                     if protocol.busy(state):  # a call is running: the worker cannot be reused
-                        transport.stop(protocol.extra_groups())
+                        transport.stop(protocol.call_processes())
                     state.resolve_rest(
                         "timeout",
                         f"not run: the total time limit of "
@@ -130,7 +130,7 @@ class Runner:
         finally:
             # calls still out (the total time limit, an exception): never reuse the worker
             if protocol.busy(state):
-                transport.stop(protocol.extra_groups())
+                transport.stop(protocol.call_processes())
         if transport.has_process:
             transport.drain_output()  # printed up to its last answer
         stdout, stderr = transport.take_output()
@@ -149,4 +149,7 @@ class Runner:
 
     def close(self) -> None:
         """Kill the worker and everything it started; remove its directory."""
-        self.transport.close(self.protocol.extra_groups())
+        calls = self.protocol.call_processes()
+        self.transport.close(calls)
+        for call in calls:
+            call.close()

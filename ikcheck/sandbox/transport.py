@@ -32,7 +32,7 @@ except ImportError:  # not POSIX
     fcntl = None  # type: ignore[assignment]
 
 from . import worker as _w
-from .proctree import freeze_tree
+from .proctree import CallProcess, freeze_tree
 from .results import OutputSummary
 
 #: Bytes of the tested code's stdout and stderr kept as the summary's head.
@@ -178,12 +178,15 @@ class WorkerProcess:
                     break
                 sink.feed(data)
 
-    def kill(self, extra_groups: Sequence[int] = (), sinks: dict | None = None) -> None:
-        """SIGKILL its process group and ``extra_groups``, reap it, hand what is left in
-        its output pipes to ``sinks`` (role -> _Sink), close every fd."""
+    def kill(self, calls: Sequence[CallProcess] = (), sinks: dict | None = None) -> None:
+        """SIGKILL its process group, its tree and the call processes ``calls`` with their
+        groups, reap it, hand what is left in its output pipes to ``sinks`` (role ->
+        _Sink), close every fd. Only pids ikcheck started or checked are signalled."""
         tree = freeze_tree(self.pid) if self.poll() is None else set()
-        for pg in (self.pid, *extra_groups):
-            kill_process(pg, group=True, process=False)
+        kill_process(self.pid, group=True, process=False)
+        for call in calls:
+            call.kill()
+            call.kill_group()
         for pid in {self.pid, *tree}:  # self.pid: in case it had not made its group yet
             kill_process(pid)
         self.wait(REAP_WAIT)
@@ -387,14 +390,14 @@ class Transport:
         """The attached worker has loaded the implementation."""
         self.ready = True
 
-    def stop(self, extra_groups: Sequence[int] = ()) -> None:
-        """Kill the worker (its process tree, and the process groups ``extra_groups``) and
-        forget it, keeping what it printed; a fresh one is attached when needed."""
+    def stop(self, calls: Sequence[CallProcess] = ()) -> None:
+        """Kill the worker (its process tree, and the call processes ``calls`` with their
+        groups) and forget it, keeping what it printed; a fresh one is attached when needed."""
         if self.process is None:
             return
         for key in list(self._selector.get_map().values()):
             self._selector.unregister(key.fileobj)
-        self.process.kill(extra_groups, {"out": self._stdout, "err": self._stderr})
+        self.process.kill(calls, {"out": self._stdout, "err": self._stderr})
         self.process = None
         self.ready = False
 
@@ -494,8 +497,8 @@ class Transport:
         self._stdout, self._stderr = _Sink(), _Sink()
         return stdout, stderr
 
-    def close(self, extra_groups: Sequence[int] = ()) -> None:
+    def close(self, calls: Sequence[CallProcess] = ()) -> None:
         """Stop the worker (see ``stop``), remove the working directory."""
-        self.stop(extra_groups)
+        self.stop(calls)
         self._selector.close()
         shutil.rmtree(self.workdir, ignore_errors=True)
