@@ -12,12 +12,18 @@ from rich.console import Console
 
 from ..errors import IkcheckError
 from ..model.robot import Robot, load_robot
+from ..texts import printable
 
 
 class UsageError(click.ClickException):
-    """Bad usage or input: ``Error: ...`` on stderr, exit status 2, no traceback."""
+    """Bad usage or input: ``Error: ...`` on stderr, exit status 2, no traceback. The
+    message may quote untrusted text (a file name, a tested IK's exception): characters
+    that do not print are shown as escapes."""
 
     exit_code = 2
+
+    def __init__(self, message: str) -> None:
+        super().__init__(printable(message))
 
 
 def robot_argument(value: str) -> Robot:

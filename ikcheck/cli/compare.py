@@ -11,6 +11,7 @@ from rich.text import Text
 
 from ..errors import IkcheckError
 from ..solver.geometry import unsupported_reason
+from ..texts import printable
 from .common import (
     UsageError,
     check_options,
@@ -84,13 +85,14 @@ def _table(robot, rows: list[dict], options: dict) -> Table:
     for r in rows:
         one = options["solutions"] == "one"
         if r.get("error"):
-            table.add_row(Text(r["label"]), "[red]error[/]", Text(r["error"]), *["-"] * (5 + one))
+            label, error = Text(printable(r["label"])), Text(printable(r["error"]))
+            table.add_row(label, "[red]error[/]", error, *["-"] * (5 + one))
             continue
         counters = ", ".join(f"{SHORT.get(k, k)} {v}" for k, v in r["counters"].items())
         call = r["call_time_us"]
         rate = r["success_rate"]
         table.add_row(
-            Text(r["label"]),
+            Text(printable(r["label"])),
             "[green]pass[/]" if r["passed"] else "[red]FAIL[/]",
             Text(counters or "-"),
             str(r["notes"]),

@@ -14,6 +14,7 @@ from ..grading.cache import atomic_write
 from ..grading.results import csv_text, score_help
 from ..grading.run import GradeOptions, GradeResult, discover, grade
 from ..sandbox.confine import PROTECTIONS
+from ..texts import printable
 from ..verification.run import check_verifiable
 from .common import (
     SHARED_OPTIONS,
@@ -57,7 +58,7 @@ def _table(robot, results: list[GradeResult], options: GradeOptions) -> Table:
     """One row per submission, sorted by name; the counters are spelled out in 'reason'."""
     title = f"{robot.name}: {len(results)} submissions, seed {options.seed}"
     table = Table(title=f"{title}, {options.samples} samples")
-    longest = max((len(r.obj["submission"]) for r in results), default=10)
+    longest = max((len(printable(r.obj["submission"])) for r in results), default=10)
     # whole names first: the reason column wraps instead
     table.add_column("submission", style="bold", overflow="fold", min_width=min(longest, 24))
     table.add_column("result")
@@ -75,11 +76,12 @@ def _table(robot, results: list[GradeResult], options: GradeOptions) -> Table:
             else ("[red]error[/]" if "error" in obj else "[red]FAIL[/]")
         )
         table.add_row(
-            Text(obj["submission"]),  # Text: names and messages are not rich markup
+            # Text: names and messages are not rich markup; printable: nor terminal controls
+            Text(printable(obj["submission"])),
             verdict,
             f"{obj['score']:.1f}",
             str(totals["cases"]) if totals else "-",
-            Text(obj["reason"]),
+            Text(printable(obj["reason"])),
             _call_cell(r.call_time_us),
             "cached" if r.cached else f"{r.seconds:.1f} s",
         )
@@ -273,13 +275,14 @@ def grade_command(
         )
     out, err = consoles("-" if "-" in (json_path, csv_path) else None)
     for name in skipped:
-        err.print(f"[yellow]skipped[/] {escape(name)}/: no {escape(entry)} in it")
+        err.print(f"[yellow]skipped[/] {escape(printable(name))}/: no {escape(entry)} in it")
     try:
         with progress_bar(err) as bar:
             task = bar.add_task("grading", total=len(subs))
 
             def advance(result: GradeResult, done: int, total: int) -> None:
-                bar.update(task, completed=done, description=escape(f"graded {result.name}"))
+                shown = escape(printable(f"graded {result.name}"))
+                bar.update(task, completed=done, description=shown)
 
             results = grade(
                 model,
@@ -303,7 +306,7 @@ def grade_command(
         err.print(Text(line))
     notes = sorted({n for r in results for n in r.notes})
     for note in notes:
-        err.print(f"[yellow]note[/]: {note}")
+        err.print(f"[yellow]note[/]: {escape(printable(note))}")
     objects = [r.obj for r in results]
     if timings:
         objects = [

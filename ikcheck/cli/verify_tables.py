@@ -13,6 +13,8 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
+from ..texts import printable
+
 __all__ = ["FAILURES_SHOWN", "verify_renderables"]
 
 #: Failing cases spelled out in the tables (all of them go to --save-failures / JSON).
@@ -218,7 +220,8 @@ def _failure_table(f: dict, robot) -> Table:
         table.add_row("expected q", _fmt(f["q"], js))
     if f.get("start") is not None:
         table.add_row("start q0", _fmt(f["start"], js))
-    table.add_row("problems", "\n".join(f["problems"]))
+    # the tested code's own messages (an exception's text): no markup, no terminal controls
+    table.add_row("problems", Text("\n".join(printable(p) for p in f["problems"])))
     if f["status"] == "ok":
         table.add_row(
             "returned", f"{f['returned']} solution(s)" if f["returned"] else "no solution"

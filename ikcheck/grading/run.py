@@ -427,20 +427,32 @@ def _private_copy(sub: Submission, folder: Path, dest: Path, helpers=()) -> Path
     return entry
 
 
+class NotStarted(Exception):
+    """A submission's worker was not started; ``args[0]`` says why (its row's error)."""
+
+
 def _start(
     sub: Submission, key: str, robot: Robot, options: GradeOptions, folder: Path, helpers=()
 ) -> _Job:
-    """Start the grading worker of ``sub``. Raises OSError when its files cannot be
-    copied (nothing is left behind then)."""
+    """Start the grading worker of ``sub``. Raises `NotStarted` (nothing is left behind
+    then) when its files cannot be copied or the worker cannot start."""
     tmp = Path(tempfile.mkdtemp(prefix="ikcheck-grade-"))
+    try:
+        return _start_in(tmp, sub, key, robot, options, folder, helpers)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _start_in(tmp: Path, sub, key, robot, options, folder, helpers) -> _Job:
+    """`_start` in the fresh temporary folder ``tmp``."""
     control, work = tmp / "control", tmp / "work"
     control.mkdir()
     work.mkdir()
     try:
         entry = _private_copy(sub, folder, tmp / "src", helpers)
-    except OSError:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
+    except OSError as exc:  # its files changed since they were hashed
+        raise NotStarted(f"not graded: cannot copy its files: {exc.strerror or exc}") from None
     request = {
         "robot": robot,
         "target": f"{entry}:{options.function}",
@@ -453,15 +465,19 @@ def _start(
         pickle.dump(request, fh)
     stderr = open(control / "stderr.txt", "wb")
     code = "from ikcheck.grading.run import worker_main; worker_main()"
-    proc = subprocess.Popen(
-        [sys.executable, "-c", code, str(control)],
-        cwd=work,
-        env=_worker_env(work),
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
-        stderr=stderr,
-        start_new_session=True,
-    )
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", code, str(control)],
+            cwd=work,
+            env=_worker_env(work),
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=stderr,
+            start_new_session=True,
+        )
+    except OSError as exc:
+        stderr.close()
+        raise NotStarted(f"cannot start the grading worker: {exc}") from None
     return _Job(sub, key, proc, tmp, time.monotonic(), stderr)
 
 
@@ -679,9 +695,8 @@ def grade(
                 sub, key = todo.pop(0)
                 try:
                     running.append(_start(sub, key, robot, options, root, helpers))
-                except OSError as exc:  # its files changed since they were hashed
-                    message = f"not graded: cannot copy its files: {exc.strerror or exc}"
-                    obj = error_object(sub.name, robot, options, message)
+                except NotStarted as exc:
+                    obj = error_object(sub.name, robot, options, exc.args[0])
                     done(GradeResult(sub.name, obj, cacheable=False), key)
                     continue
                 if on_start:

@@ -12,6 +12,7 @@ from html import escape
 
 import numpy as np
 
+from ..texts import printable
 from .sticks import Stick, View
 
 __all__ = ["DRAWING_CSS", "bar_chart", "esc", "quadrant_map", "score_colour", "stick_views"]
@@ -32,8 +33,9 @@ AXIS_COLOURS = ("#d62728", "#2ca02c", "#1f77b4")
 
 
 def esc(value) -> str:
-    """Text for HTML/SVG content or a quoted attribute value."""
-    return escape(str(value), quote=True)
+    """Text for HTML/SVG content or a quoted attribute value; characters that do not
+    print (control characters, undecodable bytes of a file name) shown as escapes."""
+    return escape(printable(str(value), newlines=True), quote=True)
 
 
 def _n(x: float) -> str:

@@ -1,0 +1,591 @@
+"""The trusted side trusts nothing from the untrusted side (issue 18: attacks 2-6, names).
+
+Each attack is a hostile submission graded beside an honest copy of
+``samples/puma560_ik.py``, which must still score 100. Each test first shows the attack
+working where nothing stops it (the raw behaviour, or the unchecked code path), so the
+test can fail, and then blocked under ``ikcheck grade``, run as this user and, when that
+is root, again as uid 65534 (``setpriv``), with victims of that user.
+
+| attack | where it is stopped |
+|---|---|
+| 2 ``import honest`` from a flat submission | a flat NAME.py is copied alone |
+| 3 a submission named ``copy.py`` | the same: it shadows nothing in another's copy |
+| 4 links to the cache key, /proc/self/environ, the grader's folder, a sibling | no link followed |
+| 4 a forged cache entry | the secret never leaks; unsafe secrets are refused |
+| 5 a dangling link, a FIFO, a link to /dev/zero | refused entries, named in the row |
+| 6 forged "forked"/"died" frames naming a victim pid | pids checked, held by pidfd |
+| names with CR, ESC, U+202E, undecodable bytes, HTML | ``texts.printable``, ``esc`` |
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import shutil
+import stat
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rich.console import Console
+from rich.text import Text
+
+from ikcheck import load_robot
+from ikcheck.grading import run as run_module
+from ikcheck.grading.cache import GradeCache, load_secret
+from ikcheck.grading.files import entry_kind, open_regular, scan
+from ikcheck.grading.run import GradeOptions, grade
+from ikcheck.model.kinematics import fk
+from ikcheck.sandbox import proctree
+from ikcheck.sandbox.proctree import CallProcess
+from ikcheck.sandbox.target import TargetSession
+from ikcheck.texts import printable
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="Linux /proc")
+
+ROOT = Path(__file__).resolve().parent.parent
+CORRECT = ROOT / "samples" / "puma560_ik.py"
+PUMA = load_robot("puma560")
+FAST = [
+    "--samples",
+    "1",
+    "--timeout",
+    "2",
+    "--load-timeout",
+    "30",
+    "--memory-mb",
+    "1024",
+    "--submission-timeout",
+    "120",
+]
+NOBODY = ["setpriv", "--reuid", "65534", "--regid", "65534", "--clear-groups"]
+
+
+def _world_python() -> tuple[str, str] | None:
+    """(interpreter, PYTHONPATH) that uid 65534 can run with ikcheck's dependencies:
+    this one if every folder above it is open to all, else the system's interpreter of
+    the same version with this environment's site-packages; None if there is neither."""
+    real = Path(sys.executable).resolve()
+    site = os.pathsep.join(p for p in sys.path if p.endswith("site-packages"))
+    if all(p.stat().st_mode & 0o001 for p in real.parents):
+        return sys.executable, site
+    same = Path(f"/usr/bin/python{sys.version_info.major}.{sys.version_info.minor}")
+    return (str(same), site) if same.exists() else None
+
+
+#: Who runs grade: this user, and uid 65534 too when this user is root.
+WORLD_PYTHON = _world_python() if os.geteuid() == 0 and shutil.which("setpriv") else None
+USERS = ["self", *(["nobody"] if WORLD_PYTHON else [])]
+#: A few poses of the PUMA 560 (from random joint values) for the in-process runs.
+PUMA_POSES = fk(PUMA, np.random.default_rng(0).uniform(-2.5, 2.5, size=(6, 6)))
+
+
+# ------------------------------------------------------------------ helpers
+
+
+@pytest.fixture
+def world():
+    """A folder every user may read and write (pytest's tmp_path is private to root)."""
+    base = Path(tempfile.mkdtemp(prefix="ikcheck-trust-"))
+    base.chmod(0o777)
+    yield base
+    shutil.rmtree(base, ignore_errors=True)
+
+
+def _open_up(path: Path) -> None:
+    """Let uid 65534 read (and write) everything under ``path``."""
+    for p in [path, *path.rglob("*")]:
+        if not p.is_symlink() and (p.is_dir() or p.is_file()):
+            p.chmod(0o777 if p.is_dir() else 0o666)
+
+
+def _grade(folder: Path, base: Path, user: str, *args: str, timeout: float = 600):
+    """``ikcheck grade puma560 FOLDER`` in a subprocess as ``user``: (process, rows by name).
+
+    A subprocess, so that a hang fails the test (``timeout``) instead of stalling it."""
+    out = base / f"out-{user}"
+    out.mkdir(exist_ok=True)
+    out.chmod(0o777)
+    _open_up(folder)
+    python, path = (sys.executable, "") if user == "self" else WORLD_PYTHON
+    env = {
+        **os.environ,
+        "HOME": str(out),
+        "IKCHECK_CACHE_KEY_FILE": str(out / "cache-key"),
+        "PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), path) if p),
+    }
+    json_path = out / "grade.json"
+    cmd = [python, "-m", "ikcheck", "grade", "puma560", str(folder), *FAST]
+    cmd += ["--json", str(json_path), *args]
+    proc = subprocess.run(
+        (NOBODY if user == "nobody" else []) + cmd,
+        capture_output=True,
+        timeout=timeout,
+        env=env,
+        cwd=out,
+    )
+    assert proc.returncode in (0, 1), proc.stderr.decode(errors="replace")
+    rows = {o["submission"]: o for o in json.loads(json_path.read_text())}
+    return proc, rows
+
+
+def _victim(user: str) -> subprocess.Popen:
+    """A process of ``user`` in its own session (its pid is its process group)."""
+    cmd = (NOBODY if user == "nobody" else []) + ["sleep", "300"]
+    return subprocess.Popen(cmd, start_new_session=True)
+
+
+def _honest(folder: Path, name: str = "honest.py") -> Path:
+    path = folder / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    shutil.copy(CORRECT, path)
+    return path
+
+
+def _verify_in_place(path: Path) -> dict:
+    """``ikcheck verify`` of a file where it lies, unconfined: the raw behaviour."""
+    import ikcheck
+
+    return ikcheck.verify(PUMA, f"{path}:ik", samples=1)
+
+
+# ------------------------------------------------------------------ attacks 2 and 3: flat layout
+
+THIEF = "import honest\n\nik = honest.ik\n"
+
+#: A correct IK that takes a copy of T with the standard library's copy module.
+VICTIM_OF_COPY = (
+    CORRECT.read_text()
+    + "\n\nimport copy as _copy\n_ik = ik\n\n\ndef ik(T, robot=None):\n"
+    + "    return _ik(_copy.deepcopy(T), robot)\n"
+)
+#: A correct IK named copy.py whose deepcopy zeroes what it copies: any file of its
+#: folder that imports copy gets it instead of the standard library's.
+SHADOW = (
+    CORRECT.read_text()
+    + "\n\ndef deepcopy(x, memo=None):\n    return x * 0.0\n\n\ncopy = deepcopy\n"
+)
+
+
+def test_flat_attacks_work_in_place(world):
+    """Unprotected: run where they lie, the thief gets the classmate's code (score 100)
+    and the victim of copy.py gets the fake module (its score drops)."""
+    folder = world / "flat"
+    _honest(folder)
+    (folder / "thief.py").write_text(THIEF)
+    (folder / "copy.py").write_text(SHADOW)
+    (folder / "victim.py").write_text(VICTIM_OF_COPY)
+    assert _verify_in_place(folder / "thief.py")["passed"]
+    code = (
+        "import sys, ikcheck; r = ikcheck.verify('puma560', sys.argv[1] + ':ik', samples=1);"
+        " print(r['passed'])"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(folder / "victim.py")],
+        capture_output=True,
+        text=True,
+        cwd=folder,
+        env={**os.environ, "PYTHONPATH": f"{folder}{os.pathsep}{ROOT}"},
+        check=True,
+    )
+    assert proc.stdout.strip() == "False"  # copy.py took the place of the standard library
+
+
+@pytest.mark.parametrize("user", USERS)
+def test_flat_submission_gets_no_classmate_file(world, user):
+    folder = world / "flat"
+    _honest(folder)
+    (folder / "thief.py").write_text(THIEF)
+    (folder / "copy.py").write_text(SHADOW)
+    (folder / "victim.py").write_text(VICTIM_OF_COPY)
+    _, rows = _grade(folder, world, user)
+    assert rows["honest"]["score"] == 100.0
+    assert "error" in rows["thief"] and "honest" in rows["thief"]["error"]
+    assert rows["thief"]["score"] == 0.0
+    assert rows["victim"]["score"] == 100.0  # the standard library's copy, not copy.py
+    assert rows["copy"]["score"] == 100.0  # graded as itself
+
+
+@pytest.mark.parametrize("user", USERS)
+def test_course_helper_is_given_explicitly(world, user):
+    """``--helper``: the one way for a flat submission to import another file."""
+    folder = world / "flat"
+    _honest(folder)
+    (folder / "thief.py").write_text(THIEF)
+    helper = _honest(world / "course", "honest.py")
+    _, rows = _grade(folder, world, user, "--helper", str(helper))
+    assert rows["thief"]["score"] == 100.0 and rows["honest"]["score"] == 100.0
+
+
+# ------------------------------------------------------------------ attack 4: links out
+
+LEAKER = """\
+import os
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+for name in sorted(os.listdir(HERE)):  # print every file of its copy: what reached it
+    try:
+        print(name, open(os.path.join(HERE, name), errors="replace").read(4000))
+    except OSError as exc:
+        print(name, exc)
+
+
+def ik(T):
+    return []
+"""
+
+
+def _leaky_folder(world: Path, key_file: Path) -> dict:
+    """A graded folder whose ``leaky/`` links to secrets; returns what must not leak."""
+    folder = world / "graded"
+    _honest(folder)
+    secrets = {
+        "key": key_file,
+        "grader_file": world / "grader-cwd" / "notes.txt",
+        "sibling": folder / "honest.py",
+    }
+    secrets["grader_file"].parent.mkdir()
+    secrets["grader_file"].write_text("grader's working file TOPSECRET-CWD\n")
+    leaky = folder / "leaky"
+    leaky.mkdir()
+    (leaky / "ik.py").write_text(LEAKER)
+    for name, target in secrets.items():
+        (leaky / name).symlink_to(target)
+    (leaky / "environ").symlink_to("/proc/self/environ")
+    (leaky / "cwd").symlink_to(secrets["grader_file"].parent)  # a link to a folder
+    (folder / "eve.py").symlink_to(key_file)  # a link at the top level
+    return {"folder": folder, "leaky": leaky}
+
+
+def test_links_leak_when_followed(world):
+    """Unprotected: a copy that follows links (shutil.copytree's default) puts the cache
+    secret, the grader's environment and the grader's files into the tested code's copy."""
+    key_file = world / "key"
+    key_file.write_text("f" * 64 + "\n")
+    where = _leaky_folder(world, key_file)
+    copy = world / "copy"
+    shutil.copytree(where["leaky"], copy)
+    assert (copy / "key").read_text().startswith("f" * 64)
+    assert b"PATH=" in (copy / "environ").read_bytes()  # the copier's own environment
+    assert "TOPSECRET-CWD" in (copy / "cwd" / "notes.txt").read_text()
+    assert (copy / "sibling").read_text() == CORRECT.read_text()
+
+
+def test_forged_entry_passes_with_a_leaked_secret(world):
+    """Unprotected: whoever has the secret forges "pass 100 cached" for a do-nothing IK."""
+    folder = world / "graded"
+    (folder).mkdir()
+    (folder / "lazy.py").write_text("def ik(T):\n    return []\n")
+    secret = b"s" * 64
+    options = GradeOptions(samples=1)
+    real = grade(PUMA, folder, options=options, cache_dir=world / "c", use_cache=False)[0]
+    forged = {**real.obj, "passed": True, "score": 100.0, "reason": ""}
+    (sub,) = run_module.discover(folder)[0]
+    keys = list(run_module._keys([sub], PUMA, options, ()))
+    GradeCache(world / "c", secret=secret).put(keys[0][1], forged)
+    os.environ["IKCHECK_CACHE_KEY_FILE"] = str(world / "leaked")
+    try:
+        (world / "leaked").write_bytes(secret)
+        (world / "leaked").chmod(0o600)
+        (hit,) = grade(PUMA, folder, options=options, cache_dir=world / "c")
+    finally:
+        del os.environ["IKCHECK_CACHE_KEY_FILE"]
+    assert hit.cached and hit.obj["score"] == 100.0
+
+
+@pytest.mark.parametrize("user", USERS)
+def test_links_are_refused_and_named(world, user):
+    out = world / f"out-{user}"
+    out.mkdir()
+    out.chmod(0o777)
+    key_file = out / "cache-key"  # the key the grade run below uses
+    where = _leaky_folder(world, key_file)
+    proc, rows = _grade(where["folder"], world, user)
+    assert rows["honest"]["score"] == 100.0
+    error = rows["leaky"]["error"]
+    for name in ("cwd", "environ", "grader_file", "key", "sibling"):
+        assert f"{name}: symbolic link" in error, error
+    assert "eve.py is a symbolic link" in rows["eve"]["error"]
+    secret = key_file.read_bytes().strip()
+    everything = proc.stdout + proc.stderr + (world / f"out-{user}" / "grade.json").read_bytes()
+    assert secret not in everything and b"TOPSECRET" not in everything
+    assert key_file.read_bytes().strip() == secret  # the victims' files are intact
+    assert where["folder"].joinpath("honest.py").read_text() == CORRECT.read_text()
+
+
+def test_unsafe_secrets_are_refused(tmp_path):
+    """A secret that others may read, or too short to be one, gives no cache at all."""
+    key = tmp_path / "key"
+    key.write_text("a" * 64)
+    key.chmod(0o644)
+    with pytest.raises(OSError, match="others"):
+        load_secret(key)
+    key.chmod(0o600)
+    assert load_secret(key) == b"a" * 64
+    key.write_text("short")
+    with pytest.raises(OSError, match="shorter"):
+        load_secret(key)
+
+
+def test_cache_entries_are_read_as_data(tmp_path):
+    """An entry that is a link or a FIFO is a miss, never followed nor waited on."""
+    cache = GradeCache(tmp_path / "c", secret=b"k" * 32)
+    cache.put("real", {"score": 1.0})
+    (tmp_path / "c" / "link.json").symlink_to(tmp_path / "c" / "real.json")
+    (tmp_path / "c" / "zero.json").symlink_to("/dev/zero")
+    os.mkfifo(tmp_path / "c" / "fifo.json")
+    assert cache.get("real") == {"score": 1.0}
+    assert cache.get("link") is None and cache.get("zero") is None
+    assert cache.get("fifo") is None
+
+
+# ------------------------------------------------------------------ attack 5: special files
+
+
+def _special_folder(world: Path) -> Path:
+    folder = world / "graded"
+    _honest(folder)
+    broken = folder / "broken"
+    _honest(broken, "ik.py")
+    (broken / "dangling").symlink_to(world / "nowhere")
+    os.mkfifo(broken / "fifo")
+    (broken / "zero").symlink_to("/dev/zero")
+    (folder / "dangling.py").symlink_to(world / "nowhere")
+    os.mkfifo(folder / "pipe.py")
+    (folder / "zero.py").symlink_to("/dev/zero")
+    return folder
+
+
+def test_special_files_break_naive_reading(world):
+    """Unprotected: what grade did before on such entries: hashing (open) fails on the
+    dangling link and never ends on /dev/zero; copying (shutil.copyfile) raises on a FIFO."""
+    folder = _special_folder(world)
+    broken = folder / "broken"
+    with pytest.raises(FileNotFoundError):
+        open(broken / "dangling", "rb")
+    with open(broken / "zero", "rb") as fh:
+        assert fh.read(1 << 20) == bytes(1 << 20)  # and so on, without end
+    with pytest.raises(shutil.SpecialFileError):
+        shutil.copyfile(broken / "fifo", world / "copied")
+
+
+def test_scan_and_open_refuse_special_files(world):
+    folder = _special_folder(world)
+    files, refused, problem = scan(folder / "broken")
+    assert [f.name for f in files] == ["ik.py"] and not problem
+    assert [(r.path, r.kind) for r in refused] == [
+        ("dangling", "symbolic link"),
+        ("fifo", "FIFO"),
+        ("zero", "symbolic link"),
+    ]
+    for name in ("dangling", "fifo", "zero"):
+        with pytest.raises(OSError):
+            os.close(open_regular(folder / "broken", name))  # a FIFO: refused, not waited on
+    os.close(open_regular(folder / "broken", "ik.py"))
+
+
+@pytest.mark.parametrize("user", USERS)
+def test_special_files_are_refused_and_the_others_graded(world, user):
+    folder = _special_folder(world)
+    _, rows = _grade(folder, world, user)
+    assert rows["honest"]["score"] == 100.0
+    error = rows["broken"]["error"]
+    for entry in ("dangling: symbolic link", "fifo: FIFO", "zero: symbolic link"):
+        assert entry in error, error
+    assert "dangling.py is a symbolic link" in rows["dangling"]["error"]
+    assert "pipe.py is a FIFO" in rows["pipe"]["error"]
+    assert "zero.py is a symbolic link" in rows["zero"]["error"]
+    assert all(rows[n]["score"] == 0.0 for n in ("broken", "dangling", "pipe", "zero"))
+
+
+# ------------------------------------------------------------------ attack 6: forged frames
+
+#: A correct IK that, on its first call (marker file in its working folder), writes
+#: forged frames on ikcheck's result pipe (worker.py's fd, argv[2]) naming VICTIM as its
+#: call process, then {after}.
+FORGER = """\
+import os, struct, sys, time
+
+VICTIM = {victim}
+
+
+def _frame(kind, body):
+    os.write(int(sys.argv[2]), struct.pack("<IB", len(body), kind) + body)
+
+
+def _forge():
+    _frame(16, struct.pack("<II", 1, VICTIM))  # R_FORKED: generation 1 is VICTIM
+{after}
+
+
+_ik = ik
+
+
+def ik(T, robot=None):
+    if not os.path.exists("forged"):
+        open("forged", "w").close()
+        _forge()
+    return _ik(T, robot)
+"""
+AFTERS = {
+    # the call then hangs: at its timeout ikcheck kills "the call process" and its group
+    "forges_forked": "    time.sleep(30)",
+    # R_DIED of generation 1: ikcheck kills what "it" left in its process group
+    "forges_died": '    _frame(17, struct.pack("<Ii", 1, 0))',
+}
+
+
+def _forger(folder: Path, name: str, victim: int) -> Path:
+    path = folder / f"{name}.py"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    attack = FORGER.format(victim=victim, after=AFTERS[name])
+    path.write_text(CORRECT.read_text() + "\n\n" + attack)
+    return path
+
+
+def _trusting_check(cls, root, reported, *, scan=True):
+    """The unchecked code path: whatever pid the frame names is the call process."""
+    found = proctree.proc_stat(reported)
+    return None if found is None else cls(reported, found[2], root, -1)
+
+
+@pytest.mark.parametrize("name", sorted(AFTERS))
+def test_forged_frames_kill_a_victim_when_trusted(tmp_path, monkeypatch, name):
+    """Unprotected: taking the frame's pid as the call process kills the victim."""
+    victim = _victim("self")
+    try:
+        path = _forger(tmp_path, name, victim.pid)
+        monkeypatch.setattr(CallProcess, "check", classmethod(_trusting_check))
+        with TargetSession(f"{path}:ik", PUMA, timeout=2) as session:
+            session.run(PUMA_POSES)
+        assert victim.wait(timeout=30) == -9
+    finally:
+        victim.kill()
+        victim.wait()
+
+
+@pytest.mark.parametrize("confine", [False, True])
+@pytest.mark.parametrize("name", sorted(AFTERS))
+def test_forged_frames_are_ignored(tmp_path, name, confine):
+    victim = _victim("self")
+    try:
+        path = _forger(tmp_path, name, victim.pid)
+        with TargetSession(f"{path}:ik", PUMA, timeout=2, confine=confine) as session:
+            run = session.run(PUMA_POSES)
+        assert victim.poll() is None
+        assert run.counts["ok"] >= len(PUMA_POSES) - 2  # the rest answered as usual
+    finally:
+        victim.kill()
+        victim.wait()
+
+
+@pytest.mark.parametrize("user", USERS)
+def test_forged_frames_under_grade(world, user):
+    victims = {name: _victim(user) for name in AFTERS}
+    try:
+        folder = world / "graded"
+        _honest(folder)
+        for name, victim in victims.items():
+            _forger(folder, name, victim.pid)
+        _, rows = _grade(folder, world, user)
+        assert rows["honest"]["score"] == 100.0
+        for name, victim in victims.items():
+            assert victim.poll() is None, name  # alive: never signalled
+            assert "score" in rows[name]
+    finally:
+        for victim in victims.values():
+            victim.kill()
+            victim.wait()
+
+
+def test_check_accepts_only_the_workers_descendants():
+    """`CallProcess.check` on real processes: a child of the root in its session yes;
+    the root itself, an unrelated process, pid 1, a pid that is gone: no."""
+    code = "import subprocess, time; subprocess.Popen(['sleep', '300']); time.sleep(300)"
+    root = subprocess.Popen([sys.executable, "-c", code], start_new_session=True)
+    stranger = _victim("self")
+    try:
+        kids: list[int] = []
+        for _ in range(1000):  # until the sleep has started
+            kids = proctree.descendants(root.pid)
+            if kids:
+                break
+            time.sleep(0.01)
+        (child,) = kids
+        got = CallProcess.check(root.pid, child)
+        assert got is not None and got.pid == child
+        got.close()
+        for pid in (root.pid, stranger.pid, 1, os.getpid(), 2**22 + 7):
+            assert CallProcess.check(root.pid, pid) is None, pid
+    finally:
+        for p in (root, stranger):
+            proctree.kill_tree(p.pid)
+            p.wait()
+
+
+# ------------------------------------------------------------------ names
+
+#: File names that try to rewrite the terminal, reverse a name, or break out of HTML.
+NAMES = {
+    "cr": "alice\rmallory",
+    "escape": "eve\x1b[2J\x1b]0;pwned\x07",
+    "bidi": "bob\u202egnp.exe",
+    "html": "<img src=x onerror=alert(1)>",
+}
+
+
+def test_raw_names_reach_the_terminal():
+    """Unprotected: rich prints an escape sequence in a Text as it is."""
+    buf = io.StringIO()
+    Console(file=buf, width=200).print(Text(NAMES["escape"]))
+    assert "\x1b[2J" in buf.getvalue()
+    assert printable(NAMES["escape"]) == "eve\\x1b[2J\\x1b]0;pwned\\x07"
+    assert printable("caf\udce9") == "caf\\xe9" and printable("plain") == "plain"
+
+
+@pytest.mark.parametrize("user", USERS)
+def test_names_are_shown_escaped(world, user):
+    folder = world / "graded"
+    _honest(folder)
+    for name in NAMES.values():
+        _honest(folder, f"{name}.py")
+    os.makedirs(folder, exist_ok=True)
+    undecodable = os.path.join(os.fsencode(folder), b"caf\xe9.py")
+    shutil.copy(CORRECT, undecodable)
+    html = world / f"html-{user}"
+    proc, rows = _grade(folder, world, user, "--html", str(html))
+    assert all(r["score"] == 100.0 for r in rows.values()), rows.keys()
+    shown = proc.stdout + proc.stderr
+    for raw in ("\r", "\x1b", "\x07", "\u202e"):
+        assert raw.encode() not in shown, raw
+    text = shown.decode()
+    assert "alice\\rmallory" in text and "caf\\xe9" in text
+    for page in html.iterdir():
+        content = page.read_text(encoding="utf-8")
+        assert not any(c in content for c in ("\r", "\x1b", "\x07", "\u202e")), page.name
+        assert "<img src=x" not in content
+
+
+def test_error_lines_are_printable(tmp_path):
+    """An ``Error:`` line quoting a tested IK's text shows its controls escaped."""
+    from click.testing import CliRunner
+
+    from ikcheck.cli import main
+
+    bad = tmp_path / "bad.py"
+    bad.write_text('raise ValueError("\\x1b[2Jgone\\rhere")\n')
+    result = CliRunner().invoke(main, ["verify", "puma560", "--ik", f"{bad}:ik"])
+    assert result.exit_code == 2
+    assert "\x1b" not in result.output and "\\x1b[2Jgone\\rhere" in result.output
+
+
+def test_files_module_names_kinds():
+    assert entry_kind(stat.S_IFLNK) == "symbolic link"
+    assert entry_kind(stat.S_IFSOCK) == "socket"
+    assert entry_kind(stat.S_IFCHR) == "character device"
+    assert entry_kind(stat.S_IFREG) is None and entry_kind(stat.S_IFDIR) is None
