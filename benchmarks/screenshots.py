@@ -87,7 +87,10 @@ def main() -> None:
     shoot(report, DOCS / "verify_report.png", height=2200)
 
     site = work / "grade"
-    _ikcheck("grade", "puma560", "samples", "--no-cache", "--html", str(site))
+    _ikcheck(
+        "grade", "puma560", "samples", "--helper", "samples/puma560_ik.py", "--no-cache",
+        "--html", str(site),
+    )
     shoot(site / "index.html", DOCS / "grade_page.png", height=1050)
 
     plot = DOCS / "solve_plot.png"

@@ -37,7 +37,9 @@ A submission is every NAME.py directly in DIR and every folder NAME/ holding the
 entry file (ik.py, see --file); names starting with '.' or '_' are skipped. Every
 submission gets the same seed and samples. Each one runs in its own worker process
 and temporary folder, within --timeout per call, --memory-mb, and --submission-timeout
-in total; one that hangs, crashes or exits only loses its own row.
+in total; one that hangs, crashes or exits only loses its own row. A NAME.py gets no
+other file of DIR (course helpers: --helper); a submission holding a symbolic link,
+a FIFO, a socket or a device is not graded, and its row names those entries.
 
 \b
 {score_help()}
