@@ -107,8 +107,12 @@ class Robot:
             return NotImplemented
         return self is other or self._identity == other._identity
 
-    def __hash__(self) -> int:
+    @cached_property
+    def _hash(self) -> int:  # computed once: each solve looks its robot up in caches
         return hash(self._identity)
+
+    def __hash__(self) -> int:
+        return self._hash
 
     @property
     def n(self) -> int:

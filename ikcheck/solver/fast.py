@@ -34,6 +34,7 @@ marked ``fallback``; ``reference.solve`` redoes them with the general path.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -269,12 +270,50 @@ def solve_fast(fm: FastModel, T: np.ndarray):
     return out
 
 
+#: Names of the pose entries ``formulas`` takes: rows 0-2 of T, row-major.
+POSE_ENTRIES = [f"T{i}{j}" for i in range(3) for j in range(4)]
+
+
 def _solve_chunk(fm: FastModel, T: np.ndarray, out: dict, rows: slice) -> None:
-    Tc = np.ascontiguousarray(T.transpose(1, 2, 0))  # (4, 4, n): entries as 1-D arrays
-    R = [[Tc[i, j] for j in range(3)] for i in range(3)]
+    Tc = np.ascontiguousarray(T[:, :3].transpose(1, 2, 0))  # (3, 4, n): entries as 1-D arrays
+    res = formulas(fm, *(Tc[i, j] for i in range(3) for j in range(4)))
+    for name in ("q", "ok", "t_err", "r_err", "code", "within", "sin_t"):
+        out[name][rows] = slot_major(res[name], out[name].dtype, T.shape[0]).T
+    for name in ("boundary", "axis1", "fallback"):
+        out[name][rows] = res[name]
+
+
+def slot_major(values: list, dtype, C: int) -> np.ndarray:
+    """Nested lists (slots, joints) of (C,) arrays or constants -> one array (joints,
+    slots, C): written row by row into contiguous memory (``.T`` is (C, slots, joints))."""
+    inner = values[0] if isinstance(values[0], list) else None
+    if inner is None:
+        buf = np.empty((len(values), C), dtype)
+        for k, v in enumerate(values):  # the slots of one chunk, not poses
+            buf[k] = v
+        return buf
+    buf = np.empty((len(inner), len(values), C), dtype)
+    for k, slot in enumerate(values):
+        for j, v in enumerate(slot):
+            buf[j, k] = v
+    return buf
+
+
+def _slots(n: int) -> list[Any]:
+    """n slots of results, filled by ``formulas``."""
+    return [None] * n
+
+
+def formulas(fm: FastModel, *entries):
+    """The closed forms for poses given by their entries (``POSE_ENTRIES``, each a 1-D
+    array over poses, or one ``trace.Sym``): a dict of ``q`` (8 x 6 nested lists),
+    ``ok``, ``t_err``, ``r_err``, ``code``, ``within`` (8 each), ``sin_t`` (4),
+    ``boundary``, ``axis1``, ``fallback``. Element-wise only: no branch on a value."""
+    Tc = [entries[4 * i : 4 * i + 4] for i in range(3)]
+    R = [[Tc[i][j] for j in range(3)] for i in range(3)]
     w = fm.w_tcp
     # Steps 1-3: W = T [w_tcp, 1]; p = B^-1 W (eq. (28)-(29)).
-    Wv = [R[i][0] * w[0] + R[i][1] * w[1] + R[i][2] * w[2] + Tc[i, 3] for i in range(3)]
+    Wv = [R[i][0] * w[0] + R[i][1] * w[1] + R[i][2] * w[2] + Tc[i][3] for i in range(3)]
     if fm.RBt is None:
         p = [Wv[i] - fm.tB[i] for i in range(3)]
     else:
@@ -313,16 +352,10 @@ def _solve_chunk(fm: FastModel, T: np.ndarray, out: dict, rows: slice) -> None:
         q1s[i], ins = _limit(fm, 0, q1s[i], True)
         inside1.append(ins)
     t1 = fm.t1
-    # Slot-major buffers (contiguous writes), transposed into ``out`` at the end.
-    C = T.shape[0]
-    qs = np.empty((8, 6, C))
-    oks = np.empty((8, C), bool)
-    t_err = np.empty((8, C))
-    r_err = np.empty((8, C))
-    code = np.empty((8, C), np.int8)
-    sin_all = np.empty((4, C))
-    within = np.empty((8, C), bool)
-    tie_any = np.zeros(T.shape[0], bool)
+    qs = [_slots(6) for _ in range(8)]
+    oks, t_err, r_err, code, within = (_slots(8) for _ in range(5))
+    sin_all = _slots(4)
+    tie_any = False
     for i in range(2):
         c1, s1 = c1s[i], s1s[i]
         ok_i = ok1 & ~(merge1 & (i == 1))  # a merged q1 root is listed once
@@ -443,20 +476,29 @@ def _solve_chunk(fm: FastModel, T: np.ndarray, out: dict, rows: slice) -> None:
                 inside = inside_a
                 for jj, val in ((3, _angle(s4, c4)), (4, _angle(s5, c5)), (5, _angle(s6, c6))):
                     val, inside = _limit(fm, jj, val, inside)
-                    qs[slot, jj] = val
-                qs[slot, 0] = q1s[i]
-                qs[slot, 1] = q2
-                qs[slot, 2] = q3
+                    qs[slot][jj] = val
+                qs[slot][:3] = q1s[i], q2, q3
                 within[slot] = inside
                 oks[slot] = ok_s
                 flip = (fm.flip0 if k == 0 else not fm.flip0) & ~family & (sin_t > 0)
                 code[slot] = 4 * ~front + 2 * down + flip
-    out["q"][rows] = qs.transpose(2, 0, 1)
-    for name, buf in (("ok", oks), ("t_err", t_err), ("r_err", r_err), ("code", code)):
-        out[name][rows] = buf.T
-    out["sin_t"][rows] = sin_all.T
-    out["within"][rows] = within.T
-    bad = (oks & ((t_err > POLISH_TRIGGER) | (r_err > POLISH_TRIGGER))).any(0)
-    out["boundary"][rows] = boundary
-    out["axis1"][rows] = axis1
-    out["fallback"][rows] = bad | tie_any
+    return {
+        "q": qs,
+        "ok": oks,
+        "t_err": t_err,
+        "r_err": r_err,
+        "code": code,
+        "within": within,
+        "sin_t": sin_all,
+        "boundary": boundary,
+        "axis1": axis1,
+        "fallback": off_by_more(oks, t_err, r_err) | tie_any,
+    }
+
+
+def off_by_more(oks: list, t_err: list, r_err: list):
+    """Whether some computed slot's FK error exceeds ``POLISH_TRIGGER`` (element-wise)."""
+    bad = False
+    for ok, t, r in zip(oks, t_err, r_err):
+        bad = bad | (ok & ((t > POLISH_TRIGGER) | (r > POLISH_TRIGGER)))
+    return bad

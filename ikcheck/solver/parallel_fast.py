@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fast import POLISH_TRIGGER, _angle, _cmul, snap
+from .fast import _angle, _cmul, _slots, off_by_more, slot_major, snap
 from .geometry import ParallelAxes
 from .limits import limit_kinds, representative
 from .parallel import CLAMP_TOL
@@ -170,7 +170,7 @@ def _roots_cs(a, b, c, r):
     """Both roots of ``a cos x + b sin x = c`` (``r = hypot(a, b)``) as (cos, sin) pairs:
     ``([(c0, s0), (c1, s1)], ok, sin_delta, slack)``, ``slack = r - |c|``. ``r = 0``
     (no root, or q1 free) gives finite placeholders with ``ok`` False."""
-    if np.ndim(r):
+    if not isinstance(r, (float, np.floating)):  # an array (or traced) r
         zero = r == 0
         inv = 1.0 / np.where(zero, 1.0, r)
     else:  # a constant r > 0 (the planar 2R)
@@ -194,10 +194,21 @@ def _limit(fm, j: int, val, inside):
 
 
 def _solve_chunk(fm: ParallelFastModel, T: np.ndarray, out: dict, rows: slice) -> None:
-    C = T.shape[0]
-    Tc = np.ascontiguousarray(T.transpose(1, 2, 0))  # (4, 4, C): entries as 1-D arrays
-    cols = [[Tc[i, j] for i in range(3)] for j in range(3)]  # cols[j][i] = R_ij
-    tt = [Tc[i, 3] - fm.tB[i] for i in range(3)]
+    Tc = np.ascontiguousarray(T[:, :3].transpose(1, 2, 0))  # (3, 4, C): entries as 1-D arrays
+    res = formulas(fm, *(Tc[i, j] for i in range(3) for j in range(4)))
+    for name in ("q", "ok", "t_err", "r_err", "code", "within"):
+        out[name][rows] = slot_major(res[name], out[name].dtype, T.shape[0]).T
+    out["fallback"][rows] = res["fallback"]
+
+
+def formulas(fm: ParallelFastModel, *entries):
+    """The closed forms for poses given by their entries (``fast.POSE_ENTRIES``, each a
+    1-D array over poses, or one ``trace.Sym``): a dict of ``q`` (8 x 6 nested lists),
+    ``ok``, ``t_err``, ``r_err``, ``code``, ``within`` (8 each) and ``fallback``.
+    Element-wise only: no branch on a value."""
+    Tc = [entries[4 * i : 4 * i + 4] for i in range(3)]
+    cols = [[Tc[i][j] for i in range(3)] for j in range(3)]  # cols[j][i] = R_ij
+    tt = [Tc[i][3] - fm.tB[i] for i in range(3)]
     if fm.RBt is not None:  # R0 = rot(B)^T rot(T), Tt = B^-1 translation
         cols = [_cmul(fm.RBt, col) for col in cols]
         tt = _cmul(fm.RBt, tt)
@@ -221,12 +232,8 @@ def _solve_chunk(fm: ParallelFastModel, T: np.ndarray, out: dict, rows: slice) -
     t6 = fm.t6
     Mt = [tt[i] - sum(MR[i][k] * t6[k] for k in range(3) if t6[k] != 0) for i in range(3)]
     w = fm.w
-    qs = np.empty((8, 6, C))
-    oks = np.empty((8, C), bool)
-    t_err = np.empty((8, C))
-    r_err = np.empty((8, C))
-    code = np.empty((8, C), np.int8)
-    within = np.empty((8, C), bool)
+    qs = [_slots(6) for _ in range(8)]
+    oks, t_err, r_err, code, within = (_slots(8) for _ in range(5))
     for i1 in range(2):  # the two q1 roots
         c1, s1 = q1cs[i1]
         q1, in1 = _limit(fm, 0, _angle(s1, c1), True)
@@ -350,21 +357,22 @@ def _solve_chunk(fm: ParallelFastModel, T: np.ndarray, out: dict, rows: slice) -
                 q2, ins = _limit(fm, 1, _angle(s2, c2), in6)
                 q3, ins = _limit(fm, 2, _angle(s3, c3), ins)
                 q4, ins = _limit(fm, 3, _angle(s4, c4), ins)
-                qs[slot, 0] = q1
-                qs[slot, 1] = q2
-                qs[slot, 2] = q3
-                qs[slot, 3] = q4
-                qs[slot, 4] = q5
-                qs[slot, 5] = q6
+                qs[slot] = [q1, q2, q3, q4, q5, q6]
                 within[slot] = ins
                 oks[slot] = ok
                 code[slot] = code_w + 2 * (hgt <= 0)
-    bad = (oks & ((t_err > POLISH_TRIGGER) | (r_err > POLISH_TRIGGER))).any(0)
-    out["q"][rows] = qs.transpose(2, 0, 1)
-    for name, buf in (("ok", oks), ("t_err", t_err), ("r_err", r_err), ("code", code)):
-        out[name][rows] = buf.T
-    out["within"][rows] = within.T
-    out["fallback"][rows] = fallback | bad | ~np.isfinite(qs).all((0, 1))
+    bad = off_by_more(oks, t_err, r_err)
+    for x in qs:  # a sum of joint values (each within a few turns) is finite iff all are
+        bad = bad | ~np.isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5])
+    return {
+        "q": qs,
+        "ok": oks,
+        "t_err": t_err,
+        "r_err": r_err,
+        "code": code,
+        "within": within,
+        "fallback": fallback | bad,
+    }
 
 
 def _rz(c, s, v):

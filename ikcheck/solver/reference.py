@@ -228,6 +228,15 @@ def solve(robot, T, *, all_turns: bool = False) -> Solutions:
     Solutions
     """
     geo = robot_geometry(robot)
+    if not all_turns and _has_fast_path(robot, geo):
+        from .small import SMALL_BATCH, solve_small  # it builds on this module
+
+        shape = np.shape(T)
+        if len(shape) == 2 or (len(shape) == 3 and 0 < shape[0] <= SMALL_BATCH):
+            sol = solve_small(robot, geo.kind is IkClass.PARALLEL, T)
+            if sol is not None:
+                sol.method = geo.kind.value
+                return sol
     if geo.kind is IkClass.SPHERICAL_WRIST:
         model = _model(robot)
         T = _as_poses(T)
@@ -252,6 +261,13 @@ def solve(robot, T, *, all_turns: bool = False) -> Solutions:
     sol = _compact(sol)
     sol.method = geo.kind.value
     return sol
+
+
+def _has_fast_path(robot, geo) -> bool:
+    """Whether ``robot`` has closed forms in ``fast`` or ``parallel_fast`` (per robot)."""
+    if geo.kind is IkClass.SPHERICAL_WRIST:
+        return _model(robot).fast is not None
+    return geo.kind is IkClass.PARALLEL and _parallel_fast_model(robot) is not None
 
 
 #: Poses per call of the general path: its (N, 8, ...) temporaries then stay mostly in
