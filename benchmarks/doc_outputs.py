@@ -35,8 +35,8 @@ BLOCK = re.compile(r"(<!-- doc_outputs: ([\w-]+) -->\n)(.*?)(<!-- /doc_outputs -
 
 # The commands (run from ROOT; the grade caches go to a temporary folder).
 VERIFY = ("verify", "puma560", "--ik", "samples/puma560_ik.py")
-GRADE_PUMA = ("grade", "puma560", "samples")
-GRADE_UR5 = ("grade", "ur5", "samples/ur5")
+GRADE_PUMA = ("grade", "puma560", "samples", "--helper", "samples/puma560_ik.py")
+GRADE_UR5 = ("grade", "ur5", "samples/ur5", "--helper", "samples/ur5/ur5_ik.py")
 #: The report shown as docs/json.md's example of verify's JSON.
 JSON_EXAMPLE = "buggy_elbow_sign"
 
