@@ -117,17 +117,17 @@ def test_dropping_a_configuration_is_missing(puma, synthetic):
     failures, checks = _totals(puma, synthetic, [a[1:] for a in answers])
     # Judged by wrist family (q5 within 1e-7 of 0), the flip is a member of the original's family.
     family = cases.wrist_offset <= 1e-7
-    # A vector at a joint limit (to 1e-9) is in or out by rounding: it need not be returned;
-    # one on the workspace boundary (a double root) too: that is a note.
+    # A vector at a joint limit (to 1e-9) is in or out by rounding: it need not be returned.
+    # One on the workspace boundary (a double root) is not a note here: its arm solution
+    # was returned (the flip), so it exists whatever the rounding.
     clear = _clear_of_limits(puma, cases.q)
     on_boundary = _boundary_offset(puma, cases.q) <= 1e-7
-    judged = cases.reachable & ~family & clear & ~on_boundary
+    judged = cases.reachable & ~family & clear
     expected = int(judged.sum())
     assert family.sum() > 0 and expected > 0 and not clear[cases.reachable].all()
+    assert (judged & on_boundary).sum() > 0
     assert failures == {"missing_configurations": expected, "original_missing": expected}
-    assert (checks.failed == judged).all()
-    noted = cases.reachable & ~family & clear & on_boundary
-    assert noted.sum() > 0 and (checks.notes[noted] != 0).all()
+    assert (checks.failed == judged).all() and not checks.notes.any()
 
 
 def test_an_out_of_limit_configuration_need_not_be_returned(puma, synthetic):

@@ -554,6 +554,46 @@ def _case_checks(
     return orig, where, found, dups
 
 
+def _rounding_decides(
+    robot, has_q, on_boundary, starts, count, S, reaches, q0, ref_q, tol, jtol
+) -> tuple[np.ndarray, np.ndarray]:
+    """Which configurations on the boundary (``on_boundary`` (N, K)) have an existence that
+    rounding alone decides, and per case (N,) whether the original's does.
+
+    At a fold the pose is a few ulps from the boundary, so whether its merging branches
+    exist is rounding's call; but only theirs. A configuration whose arm solution (q1..q3
+    within the double-root tolerance ``sqrt(jtol)``) the IK returned exists (a wrist flip
+    of a returned arm solution, or the other wrist of a wrong row), and so does every
+    configuration on the boundary of a pose the IK showed reachable there (a row reaching
+    the pose that matches one of them: the fold's root exists, e.g. the merged q1 at the
+    shoulder cylinder, so the elbow branches on it do too). Neither is rounding's call:
+    its absence is a failure. True where rounding decides (and for the cases that are
+    not checked here: no row, or no configuration on the boundary).
+    """
+    decided = on_boundary.copy()
+    original = np.ones(len(has_q), dtype=bool)
+    sel = np.flatnonzero(has_q & on_boundary.any(axis=1) & (count > 0))
+    if not len(sel):
+        return decided, original
+    (P, R), _ = _padded(sel, starts, count, S, reaches)
+    G, local = len(sel), np.arange(len(sel))
+    loose = np.maximum(tol[sel], np.sqrt(jtol))  # a double root is fixed only to sqrt(jtol)
+    arm = loose.copy()
+    arm[:, 3:] = np.inf
+    anyrow, reaching = np.zeros(G, dtype=bool), np.ones(G, dtype=bool)
+    case, slot = np.nonzero(on_boundary[sel])
+    expected = ref_q[sel][case, slot]
+    arm_hit, _ = _matches(expected, case, P, arm, R, anyrow, robot.revolute)
+    reached, _ = _matches(expected, case, P, loose, R, reaching, robot.revolute)
+    shown = np.bincount(case, weights=reached, minlength=G) > 0
+    part = decided[sel]
+    part[case, slot] = ~arm_hit & ~shown[case]
+    decided[sel] = part
+    original_arm, _ = _matches(q0[sel], local, P, arm, R, anyrow, robot.revolute)
+    original[sel] = ~original_arm & ~shown
+    return decided, original
+
+
 def _allowed_copies(wrist, shoulder, double_root) -> np.ndarray:
     """How many times (N,) int a tested vector may be listed: once, doubled for each of a
     wrist family, a shoulder family and a double root at the boundary the case has (both
@@ -682,12 +722,18 @@ def run_checks(
     original_error[hit] = np.stack([e_t[where[hit]], e_r[where[hit]]], axis=1)
     missing = required & ~found & has_q[:, None]
 
-    # What rounding decides: notes, not failures (unless strict).
+    # What rounding decides: notes, not failures (unless strict). Only a configuration
+    # whose existence rounding decides: not one whose arm solution the IK returned, nor
+    # one of a pose the IK showed reachable on the boundary (see _rounding_decides).
+    decided, original_decided = _rounding_decides(
+        robot, has_q, on_boundary, starts, count, S, reaches, cases.q, ref_q, tol, jtol
+    )
     notes = np.zeros(N, dtype=int)
-    noted_missing = missing & on_boundary
+    noted_missing = missing & decided
     empty = has_q & (count == 0) & boundary
     notes[empty] |= NOTE_NO_SOLUTION
-    notes[original_missing & boundary & ~empty] |= NOTE_ORIGINAL
+    original_noted = original_missing & boundary & original_decided
+    notes[original_noted & ~empty] |= NOTE_ORIGINAL
     notes[noted_missing.any(axis=1) & ~empty] |= NOTE_DOUBLE_ROOT
     reach_all = (
         np.bincount(owner, weights=~reaches, minlength=N) == 0 if len(owner) else np.ones(N, bool)
@@ -695,7 +741,7 @@ def run_checks(
     barely = unreachable_with & reach_all
     notes[barely] |= NOTE_BARELY_UNREACHABLE
     if not strict:
-        original_missing &= ~boundary
+        original_missing &= ~original_noted
         missing &= ~noted_missing
         unreachable_with = unreachable_with & ~barely
 
