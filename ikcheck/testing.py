@@ -84,7 +84,7 @@ def failure_message(report: dict, shown: int = FAILURES_IN_MESSAGE) -> str:
         f"ikcheck verify {verdict} on {report['robot']}: {t['cases']} cases, seed "
         f"{report['seed']}, solutions {report.get('solutions', 'all')}"
     ]
-    counters = [f"{k} {v}" for k, v in t.items() if k not in ("cases", "solutions", "notes") and v]
+    counters = [f"{k} {v}" for k, v in t.items() if k not in ("cases", "solutions", "notes", "nan_rows") and v]
     if counters:
         lines.append("failures: " + ", ".join(counters))
     success = report.get("success")

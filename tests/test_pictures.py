@@ -362,13 +362,13 @@ def test_solve_plot_one_panel_per_configuration_same_bytes(invoke, tmp_path):
 
 
 def test_notes_section_lists_every_note_of_the_report(invoke, tmp_path):
-    flip = str(ROOT / "samples" / "buggy_missing_flip.py")
+    unclamped = str(ROOT / "tests" / "independent_iks" / "puma_unclamped.py")
     html, js = tmp_path / "n.html", tmp_path / "n.json"
-    result = invoke("verify", "puma560", "--ik", flip, "--html", str(html), "--json", str(js))
-    assert result.exit_code == 1, result.output
+    result = invoke("verify", "puma560", "--ik", unclamped, "--html", str(html), "--json", str(js))
+    assert result.exit_code == 0, result.output
     report = json.loads(js.read_text(encoding="utf-8"))
     page = Page(html.read_text(encoding="utf-8"))
-    assert report["notes"], "the missing-flip sample has cases decided by rounding"
+    assert report["notes"], "the unclamped IK has cases decided by rounding"
     rows = page.find("tr", class_="note-row")
     assert len(rows) == len(report["notes"])
     for row, note in zip(rows, report["notes"]):

@@ -614,7 +614,7 @@ def test_command_given_as_a_string_with_a_relative_script(robot, monkeypatch):
 @pytest.mark.parametrize("mode, status, words", [
     ("malformed", "invalid", "not a JSON answer line"),
     ("wrong_id", "invalid", "answer with id 101, expected 1"),
-    ("nan", "invalid", "NaN is not a number"),
+    ("nan", "invalid", "holds NaN"),
     ("exits", "crash", "the program exited with status 5"),
     ("hangs", "timeout", "no answer within 0.5 s"),
 ])

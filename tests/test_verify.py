@@ -358,7 +358,7 @@ def test_the_report_has_every_interfaces_key_and_is_strict_json(reports):
         } <= set(back)
         assert back["robot"] == "PUMA 560" and back["seed"] == 0
         assert back["tolerances"]["translation"] == 1e-6 and back["tolerances"]["rotation"] == 1e-6
-        assert set(back["totals"]) == {"cases", "solutions", "notes", *COUNTERS}
+        assert set(back["totals"]) == {"cases", "solutions", "notes", "nan_rows", *COUNTERS}
         assert all(isinstance(v, int) for v in back["totals"].values())
         assert all(set(q) == {"signs", "cases", "failures"} for q in back["quadrants"])
         assert back["passed"] == all(back["totals"][k] == 0 for k in COUNTERS)

@@ -50,7 +50,7 @@ def _summary(report: dict, robot) -> Text:
         f" {report['coverage']['samples_per_quadrant']} samples per quadrant;"
         f" tolerances {tol['translation']:g} m, {tol['rotation']:g} rad",
     )
-    skip = ("cases", "solutions", "notes")
+    skip = ("cases", "solutions", "notes", "nan_rows")
     counters = [f"{k} {v}" for k, v in t.items() if k not in skip and v]
     if counters:
         line.append("\n" + ", ".join(counters), style="red")
@@ -64,6 +64,9 @@ def _summary(report: dict, robot) -> Text:
         if chosen:
             shown = ", ".join(f"{name} {count}" for name, count in chosen.items())
             line.append(f"\nconfigurations chosen: {shown}", style="dim")
+    if t.get("nan_rows"):
+        how = "invalid outputs (--strict)" if report.get("strict") else "dropped, not failures"
+        line.append(f"\n{t['nan_rows']} row(s) entirely NaN (empty slots): {how}", style="dim")
     call = call_time_text(report)
     if call:
         line.append("\n" + call, style="dim")

@@ -41,6 +41,7 @@ COUNTER_WORDS = {
     "timeouts": "timeouts",
     "invalid_outputs": "invalid outputs",
     "notes": "notes",
+    "nan_rows": "NaN rows (empty slots)",
 }
 
 CSS = """

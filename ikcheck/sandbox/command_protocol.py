@@ -12,6 +12,7 @@ in order. There is no "ready" line, so ikcheck times each call itself, from the 
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import time
@@ -37,34 +38,53 @@ def _request_line(i: int, T: np.ndarray, q0: np.ndarray | None = None) -> bytes:
     return f'{{"id": {i}, "T": {json.dumps(T.tolist())}{start}}}\n'.encode()
 
 
-def _reject_constant(name: str):
-    raise ValueError(f"{name} is not a number (NaN and Infinity are not allowed)")
+def _constant(name: str):
+    """JSON's non-standard constants: NaN (what Python's json writes for nan) is read, for
+    the empty slots of a fixed-slot IK; Infinity is refused."""
+    if name == "NaN":
+        return math.nan
+    raise ValueError(f"{name} is not a number (Infinity is not allowed)")
 
 
 def _parse_answer(line: bytes, expected_id: int, n: int):
-    """(status, solutions (k, n) or None, message) for one answer line of --ik-cmd."""
+    """(status, solutions (k, n) or None, message, empty slots) for one answer line of
+    --ik-cmd. A row of NaN or null only is an empty slot: dropped, and counted."""
     shown = _w.short(line.decode("utf-8", "replace"), 120)
     try:
-        msg = json.loads(line, parse_constant=_reject_constant)
+        msg = json.loads(line, parse_constant=_constant)
     except (ValueError, UnicodeDecodeError, RecursionError) as exc:
-        return "invalid", None, f"not a JSON answer line ({_w.short(str(exc), 100)}): {shown}"
+        return _invalid(f"not a JSON answer line ({_w.short(str(exc), 100)}): {shown}")
     if not isinstance(msg, dict) or "id" not in msg or "solutions" not in msg:
-        return "invalid", None, f'not an answer {{"id": ..., "solutions": [...]}}: {shown}'
+        return _invalid(f'not an answer {{"id": ..., "solutions": [...]}}: {shown}')
     got = msg["id"]
     if type(got) is not int or got != expected_id:
-        return "invalid", None, f"answer with id {got!r}, expected {expected_id}"
+        return _invalid(f"answer with id {got!r}, expected {expected_id}")
     sols = msg["solutions"]
     if not isinstance(sols, list) or not all(
-        isinstance(row, list) and len(row) == n and all(type(x) in (int, float) for x in row)
+        isinstance(row, list) and len(row) == n and all(type(x) in _CELL_TYPES for x in row)
         for row in sols
     ):
-        return "invalid", None, f"solutions must be a list of lists of {n} numbers: {shown}"
+        return _invalid(f"solutions must be a list of lists of {n} numbers: {shown}")
     if len(sols) > _w.MAX_SOLUTIONS:
-        return "invalid", None, f"{len(sols)} solutions, more than the {_w.MAX_SOLUTIONS} accepted"
-    a = np.array(sols, dtype=np.float64).reshape(len(sols), n)
-    if not np.isfinite(a).all():
-        return "invalid", None, "a solution is out of the float range"
-    return "ok", a, ""
+        return _invalid(f"{len(sols)} solutions, more than the {_w.MAX_SOLUTIONS} accepted")
+    a = np.array(sols, dtype=np.float64).reshape(len(sols), n)  # null -> NaN
+    if np.isfinite(a).all():
+        return "ok", a, "", 0
+    kept = _w.drop_empty_slots(np, a)
+    if kept is None:
+        return _invalid(
+            "a solution holds NaN or null in a row that is not entirely so (an empty slot),"
+            " or a number out of the float range"
+        )
+    return "ok", kept[0], "", kept[1]
+
+
+#: What a cell of an answer row may be: a number, or null (NaN) in an empty slot.
+_CELL_TYPES = (int, float, type(None))
+
+
+def _invalid(message: str):
+    return "invalid", None, message, 0
 
 
 def absolute_args(argv: list[str]) -> list[str]:
@@ -195,10 +215,10 @@ class CommandProtocol(TargetProtocol):
                 continue
             if not state.calls_out:
                 continue  # an answer nobody asked for
-            status, sol, message = _parse_answer(line, state.resolved, self.n)
-            self._resolve_line(state, status, sol, message)
+            status, sol, message, nan_rows = _parse_answer(line, state.resolved, self.n)
+            self._resolve_line(state, status, sol, message, nan_rows)
 
-    def _resolve_line(self, state: RunState, status, sol, message) -> None:
+    def _resolve_line(self, state: RunState, status, sol, message, nan_rows: int = 0) -> None:
         """Resolve the next pose by an answer line read now (or a line too long)."""
         now = time.monotonic()
         if not self.has_answered:
@@ -207,7 +227,7 @@ class CommandProtocol(TargetProtocol):
                 self.limits.load_timeout, 2 * (now - self.program_started_at)
             )
         asked = max(state.next_sent_at(default=self.program_started_at), state.last_resolved_at)
-        state.resolve(status, sol, message, now - asked, now)
+        state.resolve(status, sol, message, now - asked, now, nan_rows)
 
     def on_timeout(self, state: RunState, now: float) -> None:
         state.resolve(

@@ -214,10 +214,12 @@ class PythonProtocol(TargetProtocol):
             if not self._current(gen, idx, state):
                 return
             sol = np.frombuffer(body, np.float64, offset=_w.OK_HEAD.size).reshape(k, n).copy()
-            if not np.isfinite(sol).all():  # (the worker leaves this check to ikcheck)
-                state.resolve("invalid", None, _w.nonfinite_message(np, sol), _seconds(seconds))
-            else:
+            if np.isfinite(sol).all():  # (the worker leaves this check to ikcheck)
                 state.resolve("ok", sol, "", _seconds(seconds))
+            elif (kept := _w.drop_empty_slots(np, sol)) is not None:
+                state.resolve("ok", kept[0], "", _seconds(seconds), nan_rows=kept[1])
+            else:
+                state.resolve("invalid", None, _w.nonfinite_message(np, sol), _seconds(seconds))
         elif kind in (_w.R_CRASH, _w.R_INVALID):
             gen, idx, seconds = _w.MSG_HEAD.unpack_from(body)
             if self._current(gen, idx, state):

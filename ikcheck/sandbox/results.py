@@ -26,12 +26,16 @@ class CallOutcome:
     seconds : float
         Time of the call as measured in the worker (for --ik-cmd: by ikcheck, from the
         request to the answer line); the time limit for a timeout.
+    nan_rows : int
+        Rows of the answer that were entirely NaN (a fixed-slot IK's empty slots), dropped
+        from ``solutions``; verify reports them (``--strict``: an invalid output).
     """
 
     status: str
     solutions: np.ndarray | None = None
     message: str = ""
     seconds: float = 0.0
+    nan_rows: int = 0
 
 
 @dataclass(frozen=True)

@@ -96,9 +96,11 @@ class RunState:
         message: str = "",
         seconds: float = 0.0,
         now: float | None = None,
+        nan_rows: int = 0,
     ) -> None:
-        """Record the outcome of the next pose; ``now`` defaults to the current time."""
-        self.outcomes[self.resolved] = CallOutcome(status, solutions, message, seconds)
+        """Record the outcome of the next pose; ``now`` defaults to the current time;
+        ``nan_rows`` the empty (all-NaN) slots dropped from ``solutions``."""
+        self.outcomes[self.resolved] = CallOutcome(status, solutions, message, seconds, nan_rows)
         self.seconds_in_target += seconds
         self.resolved += 1
         self.last_resolved_at = time.monotonic() if now is None else now

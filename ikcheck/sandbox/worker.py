@@ -521,6 +521,18 @@ def nonfinite_message(np, a) -> str:
     return f"NaN or inf in solution {int(np.argmin(finite))} of {a.shape[0]}"
 
 
+def drop_empty_slots(np, a):
+    """Solutions ``a`` (k, n) holding a NaN or an inf, without their empty slots: a fixed-slot
+    IK (8 rows for a PUMA or a UR arm, as opw_kinematics) fills the slot of a configuration
+    that does not exist with NaN. Returns (the other rows (k', n), how many rows were
+    entirely NaN), or None when a NaN or an inf is anywhere else (an invalid output)."""
+    empty = np.isnan(a).all(axis=1)
+    rest = a[~empty]
+    if not np.isfinite(rest).all():
+        return None
+    return rest, int(empty.sum())
+
+
 # ---- serving calls --------------------------------------------------------------------
 def fresh_copier(template):
     """A function returning a fresh deep copy of ``template`` (JSON-like: dicts with str

@@ -427,6 +427,8 @@ class Checks:
     With ``solutions="one"`` only: ``absent`` (N, K) the in-limit reference slots not
     returned and ``original_absent`` (N,) (information; ``missing`` and
     ``original_missing`` are then all False but where the original is required).
+    ``nan_rows`` (N,) int: rows of the answer entirely NaN (empty slots of a fixed-slot
+    IK), dropped before the checks; information (an invalid output when strict).
     """
 
     status: np.ndarray
@@ -452,10 +454,11 @@ class Checks:
     chosen: np.ndarray
     absent: np.ndarray
     original_absent: np.ndarray
+    nan_rows: np.ndarray
 
     def totals(self, cases: Cases, solutions: str = "all") -> dict:
         """The ``totals`` object of docs/json.md (ints); ``solutions="one"`` adds
-        ``unsolved`` (before ``notes``)."""
+        ``unsolved`` (before ``notes``); ``nan_rows`` (information) comes last."""
         reach = cases.reachable[self.owner] if len(self.owner) else np.zeros(0, bool)
         t = {
             "cases": int(len(self.status)),
@@ -471,6 +474,7 @@ class Checks:
         if solutions == "one":
             t["unsolved"] = int(np.count_nonzero(self.unsolved))
         t["notes"] = int(np.count_nonzero(self.notes))
+        t["nan_rows"] = int(self.nan_rows.sum())
         return t
 
     def information(self) -> dict:
@@ -601,6 +605,16 @@ def _allowed_copies(wrist, shoulder, double_root) -> np.ndarray:
     return (1 + wrist.astype(int)) * (1 + shoulder.astype(int)) * (1 + double_root.astype(int))
 
 
+def _statuses(outcomes, N: int, strict: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Per case (N,): the call's status (str) and its empty slots (int: rows entirely NaN,
+    dropped by the sandbox). With ``strict`` an answer with empty slots is an invalid output."""
+    status = np.array([o.status for o in outcomes], dtype="<U8").reshape(N)
+    nan_rows = np.array([getattr(o, "nan_rows", 0) for o in outcomes], dtype=int).reshape(N)
+    if strict:
+        status[(status == "ok") & (nan_rows > 0)] = "invalid"
+    return status, nan_rows
+
+
 def run_checks(
     robot,
     cases: Cases,
@@ -638,7 +652,7 @@ def run_checks(
         it must be among the rows. 0: the original is information.
     """
     N, n = len(cases), robot.n
-    status = np.array([o.status for o in outcomes], dtype=str).reshape(N)
+    status, nan_rows = _statuses(outcomes, N, strict)
     ok = status == "ok"
     ok_idx = np.flatnonzero(ok)
     blocks = [np.asarray(outcomes[i].solutions, dtype=float).reshape(-1, n) for i in ok_idx]
@@ -803,6 +817,7 @@ def run_checks(
         chosen=chosen,
         absent=absent,
         original_absent=original_absent,
+        nan_rows=nan_rows,
     )
 
 

@@ -156,6 +156,8 @@ def _check_rows(cases: Cases, c: Checks, one: bool = False) -> list[dict]:
 def _problems(i: int, cases: Cases, c: Checks, ref, message: str) -> list[str]:
     """What went wrong on case i, in words."""
     if c.status[i] != "ok":
+        if not message and c.nan_rows[i]:
+            message = f"{c.nan_rows[i]} row(s) entirely NaN (empty slots; invalid with --strict)"
         return [f"{c.status[i]}: {message}" if message else c.status[i]]
     out = []
     if c.unreachable_with_solutions[i]:

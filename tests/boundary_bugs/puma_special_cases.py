@@ -47,12 +47,15 @@ def _r03(q1: float, q2: float, q3: float) -> np.ndarray:
     )
 
 
-def _wrists(R36: np.ndarray) -> list[tuple[float, float, float, str]]:
-    """(q4, q5, q6, name) of R36 = Rz(q4) Ry(-q5) Rz(q6): both wrists, or one if singular."""
+def _wrists(R36: np.ndarray, both_singular: bool = False) -> list:
+    """(q4, q5, q6, name) of R36 = Rz(q4) Ry(-q5) Rz(q6): both wrists; at q5 = 0 one (q4 = 0),
+    or with ``both_singular`` also q4 = pi (a fixed-slot IK fills both slots)."""
     s5 = math.hypot(R36[0, 2], R36[1, 2])
     c5 = R36[2, 2]
     if s5 < 1e-12:  # q5 = 0: only q4 + q6 counts
-        return [(0.0, 0.0, math.atan2(R36[1, 0], R36[0, 0]), "noflip")]
+        q6 = math.atan2(R36[1, 0], R36[0, 0])
+        one = [(0.0, 0.0, q6, "noflip")]
+        return one + [(math.pi, 0.0, q6 - math.pi, "flip")] if both_singular else one
     out = []
     for sign, name in ((1.0, "noflip"), (-1.0, "flip")):
         q5 = math.atan2(sign * s5, c5)
