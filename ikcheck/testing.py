@@ -84,7 +84,8 @@ def failure_message(report: dict, shown: int = FAILURES_IN_MESSAGE) -> str:
         f"ikcheck verify {verdict} on {report['robot']}: {t['cases']} cases, seed "
         f"{report['seed']}, solutions {report.get('solutions', 'all')}"
     ]
-    counters = [f"{k} {v}" for k, v in t.items() if k not in ("cases", "solutions", "notes", "nan_rows") and v]
+    information = ("cases", "solutions", "notes", "nan_rows")
+    counters = [f"{k} {v}" for k, v in t.items() if k not in information and v]
     if counters:
         lines.append("failures: " + ", ".join(counters))
     success = report.get("success")
