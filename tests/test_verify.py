@@ -469,6 +469,14 @@ def _golden_report() -> dict:
                 "missing": [{"config": "front up noflip", "q": q}],
             }
         ],
+        "diagnosis": {
+            "headline": "1 wrong solutions: in 100 % of them q1 differs by pi (against the"
+            " nearest reference configuration).",
+            "summary": "q1 differs by pi in 100 % of wrong rows",
+            "configurations": [
+                {"config": "front up noflip", "required": 2, "missing": 1, "wrong": 1}
+            ],
+        },
         "tested_output": {
             "stdout": {"bytes": 12, "head": "hello world\n"},
             "stderr": {"bytes": 0, "head": ""},

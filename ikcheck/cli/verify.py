@@ -21,7 +21,7 @@ from .common import (
     write_text,
     xacro_option,
 )
-from .verify_tables import verify_renderables
+from .verify_tables import case_renderables, verify_renderables
 
 #: The options a reproduce line of the HTML page repeats, in its order.
 REPRODUCED = (
@@ -144,6 +144,15 @@ def _save_failures(path: str, robot, report) -> int:
     " same bytes).",
 )
 @click.option(
+    "--case",
+    "case",
+    type=click.IntRange(min=0),
+    default=None,
+    metavar="N",
+    help="Rerun case N only (the failing cases are listed by their N) and show its pose, the"
+    " original, the reference configurations and what the IK returned, side by side.",
+)
+@click.option(
     "--html-timing",
     is_flag=True,
     help="Show the wall times in the HTML page; such a page differs between runs.",
@@ -159,6 +168,7 @@ def verify_command(
     timings,
     html_path,
     html_timing,
+    case,
     **options,
 ) -> None:
     """``options``: the shared options and --total-timeout, as ``verify()`` names them."""
@@ -187,11 +197,12 @@ def verify_command(
                 confine=confine,
                 forbid=[m.strip() for m in forbid.split(",") if m.strip()],
                 confine_context="run",
+                case=case,
                 **options,
             )
     except IkcheckError as exc:
         raise UsageError(str(exc)) from None
-    out.print(verify_renderables(report, model))
+    out.print(case_renderables(report, model) if case is not None else verify_renderables(report, model))
     if confine:
         from .grade import confinement_lines
 

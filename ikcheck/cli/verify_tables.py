@@ -13,7 +13,7 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
-__all__ = ["FAILURES_SHOWN", "verify_renderables"]
+__all__ = ["FAILURES_SHOWN", "case_renderables", "verify_renderables"]
 
 #: Failing cases spelled out in the tables (all of them go to --save-failures / JSON).
 FAILURES_SHOWN = 3
@@ -21,6 +21,8 @@ FAILURES_SHOWN = 3
 NOTES_SHOWN = 5
 #: Failing quadrants listed (the rest are counted in a last line).
 QUADRANTS_SHOWN = 16
+#: Configurations listed in the diagnosis's table (all of them are in the JSON).
+CONFIGS_SHOWN = 8
 
 
 def _err(x) -> str:
@@ -129,6 +131,26 @@ def _notes_table(report: dict, shown: int) -> Table | None:
     return table
 
 
+def _diagnosis(report: dict, shown: int = CONFIGS_SHOWN) -> Group | None:
+    """The diagnosis: its headline paragraph and the failures by configuration name."""
+    d = report.get("diagnosis") or {}
+    if not d.get("headline"):
+        return None
+    parts: list = [Text("Diagnosis: ", style="bold").append(d["headline"], style="")]
+    configs = d.get("configurations") or []
+    if configs:
+        table = Table(title="Failures by configuration", box=box.SIMPLE_HEAD)
+        table.add_column("configuration")
+        for col in ("required", "missing", "nearest to a wrong row"):
+            table.add_column(col, justify="right")
+        for c in configs[:shown]:
+            table.add_row(c["config"] or "-", str(c["required"]), str(c["missing"]), str(c["wrong"]))
+        if len(configs) > shown:
+            table.add_row(f"... {len(configs) - shown} more", "", "", "")
+        parts.append(table)
+    return Group(*parts)
+
+
 def _checks_table(report: dict) -> Table:
     table = Table(
         title="Checks (pose errors: translation m, rotation rad)",
@@ -209,7 +231,10 @@ def _failure_table(f: dict, robot) -> Table:
     units = f"joints in {robot.angle_unit}" + (
         f"/{robot.length_unit}" if not robot.revolute.all() else ""
     )
-    title = f"Failing case {f['case']}: {where} ({units}, pose in {robot.length_unit})"
+    title = (
+        f"Failing case {f['case']}: {where} ({units}, pose in {robot.length_unit};"
+        f" --case {f['case']} reruns it)"
+    )
     table = Table(title=title, show_header=False, title_justify="left")
     table.add_column("what", style="bold", no_wrap=True)
     table.add_column("value", overflow="fold")
@@ -282,8 +307,11 @@ def verify_renderables(report: dict, robot, failures_shown: int = FAILURES_SHOWN
     failures_shown : int
         Failing cases spelled out.
     """
-    parts: list = [
-        _summary(report, robot),
+    parts: list = [_summary(report, robot)]
+    diagnosis = _diagnosis(report)
+    if diagnosis is not None:
+        parts.append(diagnosis)
+    parts += [
         _checks_table(report),
         _kinds_table(report),
         _coverage(report),
@@ -297,10 +325,65 @@ def verify_renderables(report: dict, robot, failures_shown: int = FAILURES_SHOWN
         parts.append(
             Text(
                 f"... {report['failing_cases'] - failures_shown} more failing cases"
-                " (--json for the first ones, --save-failures for all their poses)"
+                " (--json for the first ones, --save-failures for all their poses,"
+                " --case N reruns case N)"
             )
         )
     for extra in (_notes_table(report, NOTES_SHOWN), _output_lines(report), _timing_line(report)):
         if extra is not None:
             parts.append(extra)
+    return Group(*parts)
+
+
+def _row_error(row: dict) -> str:
+    return f"error {_err(row['translation_error'])} m, {_err(row['rotation_error'])} rad"
+
+
+def case_renderables(report: dict, robot) -> Group:
+    """What ``ikcheck verify ... --case N`` prints: the verdict of that case, its pose and
+    original, then the reference configurations and the returned rows side by side (each
+    row by its nearest configuration and how its joints differ from it)."""
+    v = report["case"]
+    js = _joint_scale(robot)
+    verdict = Text("FAILED", style="bold red") if v["failed"] else Text("PASSED", style="bold green")
+    where = ", ".join(x for x in (v["kind"], v["signs"] and f"quadrant {v['signs']}") if x)
+    head = Text.assemble(f"case {v['case']} ({where}): ", verdict, f"  status {v['status']}")
+    pose = np.array([[np.nan if x is None else x for x in r] for r in v["pose"]], dtype=float)
+    pose[:3, 3] /= robot.length_scale
+    info = Table(show_header=False, box=box.SIMPLE, title_justify="left")
+    info.add_column("what", style="bold")
+    info.add_column("value")
+    for i, row in enumerate(pose):
+        info.add_row(f"pose [{robot.length_unit}]" if i == 0 else "", _fmt(row, 1.0))
+    if v["q"] is not None:
+        info.add_row(f"original [{robot.angle_unit}]", _fmt(v["q"], js))
+    side = Table(
+        title=f"Reference configurations (ref) and the IK's rows (IK), {robot.angle_unit}",
+        box=box.SIMPLE_HEAD,
+        show_header=False,
+    )
+    side.add_column("configuration", max_width=20)
+    side.add_column("joints", no_wrap=True)
+    used = set()
+    for r in v["reference"]:
+        k = r["returned"]
+        name = r["config"] + ("" if r["within_limits"] else " (out of limits)")
+        side.add_row(name, "ref " + _fmt(r["q"], js, 3))
+        if k >= 0:
+            used.add(k)
+            side.add_row("", "IK  " + _fmt(v["returned"][k]["q"], js, 3))
+            side.add_row("", "    " + _row_error(v["returned"][k]), end_section=True)
+        else:
+            side.add_row("", "IK  " + ("[red]missing[/]" if r["missing"] else "-"), end_section=True)
+    for k, row in enumerate(v["returned"]):
+        if k in used:
+            continue
+        differs = ", ".join(f"q{j + 1} {w}" for j, w in enumerate(row["pattern"]) if w != "same")
+        mark = "[red]wrong[/]: " if row["wrong"] else ""
+        label = f"{mark}near {row['nearest']}" if row["nearest"] else mark + "no reference"
+        side.add_row(label, "IK  " + _fmt(row["q"], js, 3))
+        side.add_row(differs, "    " + _row_error(row), end_section=True)
+    parts: list = [head, info, side]
+    for f in report["failures"]:
+        parts.append(Text("problems: " + "; ".join(f["problems"]), style="red"))
     return Group(*parts)

@@ -157,6 +157,9 @@ def reason(obj: dict) -> str:
     success = obj.get("success")
     if success and not success["passed"]:
         parts.append(f"success rate {success['success_rate']:.1f}% < {success['min_success']:g}%")
+    likely = (obj.get("diagnosis") or {}).get("summary")
+    if likely and parts:
+        parts[-1] += f" (likely: {likely})"
     notes = t.get("notes", 0)
     if notes:
         strict = " (counted: --strict)" if obj.get("strict") else ""

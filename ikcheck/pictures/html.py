@@ -27,6 +27,8 @@ MAX_DRAWN_CASES = 20
 MAX_DRAWN_SOLUTIONS = 8
 #: Characters shown of a message or of the tested code's output head.
 MAX_TEXT_CHARS = 2000
+#: Configurations listed in the diagnosis table (the JSON has all of them).
+CONFIGS_SHOWN = 16
 
 #: Labels of the totals, in the report's order.
 COUNTER_WORDS = {
@@ -435,6 +437,36 @@ def _notes_section(report: dict) -> str:
     )
 
 
+def _diagnosis_section(report: dict) -> str:
+    """The diagnosis (``report["diagnosis"]``): the headline paragraph and the failures by
+    configuration name; "" for a run without a failure."""
+    d = report.get("diagnosis") or {}
+    if not d.get("headline"):
+        return ""
+    rows = "".join(
+        f'<tr><td class="l">{esc(c["config"])}</td><td>{c["required"]}</td>'
+        f'{_count_cell(c["missing"])}{_count_cell(c["wrong"])}</tr>'
+        for c in d.get("configurations", [])[:CONFIGS_SHOWN]
+    )
+    table = (
+        '<table id="diagnosis-configs"><thead><tr><th class="l">configuration</th>'
+        "<th>required</th><th>missing</th><th>nearest to a wrong row</th></tr></thead>"
+        f"<tbody>{rows}</tbody></table>"
+        if rows
+        else ""
+    )
+    joints = "".join(
+        f'<li>{esc(j["joint"])}: differs in {j["percent"]:g} % of the wrong rows, most often'
+        f' by {esc(j["by"])} ({j["by_percent"]:g} %)</li>'
+        for j in d.get("wrong_rows", {}).get("joints", [])
+    )
+    return (
+        f'<h2 id="diagnosis">Diagnosis</h2><p id="diagnosis-headline">{esc(d["headline"])}</p>'
+        + (f'<ul class="note">{joints}</ul>' if joints else "")
+        + table
+    )
+
+
 def _output_section(report: dict) -> str:
     out = report.get("tested_output")
     if not out:
@@ -471,6 +503,8 @@ def verify_body(report: dict, robot, *, command: str, timing: bool = False) -> s
     nav = "".join(
         f'<a href="#{a}">{t}</a>'
         for a, t in (
+            *((("diagnosis", "diagnosis"),) if (report.get("diagnosis") or {}).get("headline")
+              else ()),
             ("checks", "checks"),
             ("quadrants", "quadrant map"),
             ("errors", "errors"),
@@ -482,6 +516,7 @@ def verify_body(report: dict, robot, *, command: str, timing: bool = False) -> s
     parts = [
         f"<nav>{nav}</nav>",
         counters_html(report["totals"]),
+        _diagnosis_section(report),
         '<div class="charts">' + _checks_table(report) + _kinds_table(report) + "</div>",
         _quadrant_section(report, robot),
         _errors_section(report),

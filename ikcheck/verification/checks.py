@@ -429,6 +429,8 @@ class Checks:
     ``original_missing`` are then all False but where the original is required).
     ``nan_rows`` (N,) int: rows of the answer entirely NaN (empty slots of a fixed-slot
     IK), dropped before the checks; information (an invalid output when strict).
+    ``required_slots`` (N, K) bool: the reference slots required at the answered cases
+    with a joint vector (found or ``missing``; for the diagnosis).
     """
 
     status: np.ndarray
@@ -455,6 +457,7 @@ class Checks:
     absent: np.ndarray
     original_absent: np.ndarray
     nan_rows: np.ndarray
+    required_slots: np.ndarray
 
     def totals(self, cases: Cases, solutions: str = "all") -> dict:
         """The ``totals`` object of docs/json.md (ints); ``solutions="one"`` adds
@@ -818,6 +821,7 @@ def run_checks(
         absent=absent,
         original_absent=original_absent,
         nan_rows=nan_rows,
+        required_slots=required & has_q[:, None],
     )
 
 

@@ -9,7 +9,7 @@ the same range (command line, exit status 2).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -20,7 +20,9 @@ __all__ = [
     "DEFAULT_SUBMISSION_TIMEOUT",
     "DEFAULTS",
     "OPTIONS",
+    "SOLUTIONS",
     "Option",
+    "VerifyOptions",
     "check_option",
     "check_options",
 ]
@@ -161,3 +163,63 @@ def check_options(**values) -> None:
     """Check each ``name=value`` (see ``check_option``)."""
     for name, value in values.items():
         check_option(name, value)
+
+
+#: The ``solutions`` modes: every in-limit configuration, or one reaching row per pose.
+SOLUTIONS = ("all", "one")
+
+
+@dataclass(frozen=True)
+class VerifyOptions:
+    """Every option of one ``verify`` run, as one object (``verify(robot, target, options)``;
+    the same names as keywords still work: ``verify(robot, target, seed=3)``).
+
+    ``samples`` .. ``strict``: the ``OPTIONS`` of the same name. ``solutions`` "all" | "one";
+    ``start`` "random", "near:RAD" or a ``starts.Start``; ``min_success`` percent (0-100,
+    "one" only); ``confine``, ``forbid`` (module names), ``confine_context`` (the word of
+    the refusal), ``no_network``: how the tested code runs (docs/sandbox.md); ``case``: run
+    only case N of the sampled cases (with the start it has in the full run), or None.
+    """
+
+    samples: int = DEFAULTS["samples"]
+    seed: int = DEFAULTS["seed"]
+    timeout: float = DEFAULTS["timeout"]
+    load_timeout: float = DEFAULTS["load_timeout"]
+    memory_mb: int = DEFAULTS["memory_mb"]
+    tol_translation: float = DEFAULTS["tol_translation"]
+    tol_rotation: float = DEFAULTS["tol_rotation"]
+    total_timeout: float | None = DEFAULTS["total_timeout"]
+    strict: bool = DEFAULTS["strict"]
+    solutions: str = "all"
+    start: object = "random"
+    min_success: float = 100.0
+    confine: bool = False
+    forbid: tuple = ()
+    confine_context: str = "run"
+    no_network: bool = True
+    case: int | None = None
+
+    @classmethod
+    def of(cls, options: VerifyOptions | None = None, **names) -> VerifyOptions:
+        """``options`` (default: the defaults) with the keyword ``names`` replacing fields;
+        an unknown name is a ``TypeError``, as for any Python call."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(names) - known)
+        if unknown:
+            raise TypeError(f"verify() got an unexpected keyword argument {unknown[0]!r}")
+        return replace(options or cls(), **names)
+
+    def check(self) -> None:
+        """``IkcheckError`` naming the first option out of its range."""
+        # strict is taken by truth value, as it always was
+        check_options(
+            **{n: getattr(self, n) for n in OPTIONS if hasattr(self, n) and n != "strict"}
+        )
+        if self.solutions not in SOLUTIONS:
+            raise IkcheckError(f"solutions must be 'all' or 'one', got {self.solutions!r}")
+        m = self.min_success
+        if isinstance(m, bool) or not isinstance(m, (int, float)) or not 0 <= m <= 100:
+            raise IkcheckError(f"min_success must be a percentage in [0, 100], got {m!r}")
+        c = self.case
+        if c is not None and (isinstance(c, bool) or not isinstance(c, (int, np.integer)) or c < 0):
+            raise IkcheckError(f"case must be a whole number >= 0, got {c!r}")

@@ -16,6 +16,7 @@ from .checks import (
     Checks,
     joint_tolerance,
 )
+from .diagnosis import diagnose, joint_pattern, nearest_configurations
 from .sampling import KINDS, Cases, wrist_singular_q5
 
 __all__ = [
@@ -228,6 +229,60 @@ def _notes(cases: Cases, c: Checks, ref) -> list[dict]:
     return out
 
 
+def case_view(number: int, cases: Cases, c: Checks, ref, robot) -> dict:
+    """The one case of a ``case`` run (``verify(..., case=N)``), side by side: its pose and
+    original, every reference configuration (``returned``: the index of the row that
+    matches it, -1 none) and every returned row with its nearest reference configuration
+    and how each joint differs from it (``diagnosis.joint_pattern``)."""
+    n_ref = np.flatnonzero(np.asarray(ref.valid[0], bool))
+    rows = c.solutions[c.owner == 0] if len(c.owner) else np.zeros((0, robot.n))
+    errors = np.flatnonzero(c.owner == 0) if len(c.owner) else np.zeros(0, int)
+    ref_q = np.asarray(ref.q[0], float)
+    nearest = nearest_configurations(
+        rows, np.broadcast_to(ref_q, (len(rows), *ref_q.shape)),
+        np.broadcast_to(np.asarray(ref.valid[0], bool), (len(rows), ref_q.shape[0])),
+        robot.revolute,
+    )
+    returned = []
+    match = {}
+    for r, (q, k) in enumerate(zip(rows, nearest)):
+        pattern = joint_pattern(q, ref_q[k], robot.revolute) if k >= 0 else []
+        if k >= 0 and set(pattern) == {"same"}:
+            match.setdefault(int(k), r)
+        m = errors[r]
+        returned.append(
+            {
+                "q": _vec(q),
+                "translation_error": _num(c.translation_error[m]),
+                "rotation_error": _num(c.rotation_error[m]),
+                "wrong": bool(c.wrong[m]),
+                "nearest": str(ref.config[0][k]) if k >= 0 else "",
+                "pattern": pattern,
+            }
+        )
+    reference = [
+        {
+            "config": str(ref.config[0][k]),
+            "q": _vec(ref_q[k]),
+            "within_limits": bool(ref.within_limits[0][k]),
+            "missing": bool(c.missing[0][k]),
+            "returned": match.get(int(k), -1),
+        }
+        for k in n_ref
+    ]
+    return {
+        "case": int(number),
+        "kind": str(cases.kind[0]),
+        "signs": str(cases.signs[0]),
+        "pose": _vec(cases.T[0]),
+        "q": _vec(cases.q[0]) if cases.reachable[0] else None,
+        "status": str(c.status[0]),
+        "failed": bool(c.failed[0]),
+        "reference": reference,
+        "returned": returned,
+    }
+
+
 def call_time_us(outcomes) -> dict:
     """Per-call time of the tested code over the answered calls (status ok), in µs:
     ``calls``, ``median``, ``p95``, ``max`` (None when no call answered). Run-dependent:
@@ -292,13 +347,15 @@ def build_report(
     starts: np.ndarray | None = None,
     min_success: float = 100.0,
     call_time: dict | None = None,
+    case: int | None = None,
 ) -> VerifyReport:
     """The report dict of docs/json.md with ikcheck's extensions (strict-JSON values only).
 
     ``solutions`` "all" | "one" (``checks.run_checks``); ``start`` the ``starts.Start``
     and ``starts`` (N, n) the start configurations given to the IK; ``min_success``
     (percent) the success rate a "one" run needs to pass; ``call_time`` the
-    ``call_time_us`` dict (run-dependent).
+    ``call_time_us`` dict (run-dependent); ``case`` the number N of a run of case N alone
+    (the report's ``case`` object, ``case_view``; failures keep their number N).
     """
     from .. import __version__
 
@@ -381,6 +438,7 @@ def build_report(
         wrist_singular_q5=_vec(wrist_singular_q5(robot)),
         failing_cases=int(failing.size),
         failures=failures,
+        diagnosis=diagnose(robot, cases, ref, c, outcomes),
         notes=_notes(cases, c, ref),
         tested_output={
             "stdout": _output_summary(run.stdout),
@@ -391,9 +449,16 @@ def build_report(
         timing=timing,
         call_time_us=call_time if call_time is not None else call_time_us(outcomes),
     )
+    if case is not None:
+        report["case"] = case_view(case, cases, c, ref, robot)
+        for f in report["failures"]:
+            f["case"] = int(case)
+        for n in report["notes"]:
+            n["case"] = int(case)
     report.failing_poses = cases.T[failing]
     report.failing_notes = [
-        f"case {i} ({cases.kind[i]}{', ' + cases.signs[i] if cases.signs[i] else ''}): "
+        f"case {i if case is None else case}"
+        f" ({cases.kind[i]}{', ' + cases.signs[i] if cases.signs[i] else ''}): "
         + "; ".join(
             _problems(int(i), cases, c, ref, str(getattr(outcomes[i], "message", "") or ""))
         )

@@ -6,13 +6,13 @@ import time
 
 from ..errors import IkcheckError
 from ..solver.geometry import unsupported_reason
-from .checks import _StreamingChecks
-from .options import DEFAULTS, check_options
+from .checks import _cases_slice, _StreamingChecks
+from .options import SOLUTIONS, VerifyOptions
 from .report import VerifyReport, build_report, call_time_us
 from .sampling import build_cases
 from .starts import parse_start, start_configurations
 
-__all__ = ["SOLUTIONS", "check_verifiable", "verify"]
+__all__ = ["SOLUTIONS", "VerifyOptions", "check_verifiable", "verify"]
 
 
 def check_verifiable(robot, verb: str = "verify") -> None:
@@ -23,35 +23,17 @@ def check_verifiable(robot, verb: str = "verify") -> None:
         raise IkcheckError(f"{robot.name}: cannot {verb} IK for this robot: {why}")
 
 
-#: The ``solutions`` modes: every in-limit configuration, or one reaching row per pose.
-SOLUTIONS = ("all", "one")
-
-
 # ---------------------------------------------------------------- the entry point
 
 
 def verify(
     robot,
     target,
+    options: VerifyOptions | None = None,
     *,
-    samples: int = DEFAULTS["samples"],
-    seed: int = DEFAULTS["seed"],
-    timeout: float = DEFAULTS["timeout"],
-    load_timeout: float = DEFAULTS["load_timeout"],
-    memory_mb: int = DEFAULTS["memory_mb"],
-    tol_translation: float = DEFAULTS["tol_translation"],
-    tol_rotation: float = DEFAULTS["tol_rotation"],
     progress=None,
-    total_timeout: float | None = DEFAULTS["total_timeout"],
-    confine: bool = False,
-    forbid=(),
-    confine_context: str = "run",
-    no_network: bool = True,
-    strict: bool = DEFAULTS["strict"],
-    solutions: str = "all",
-    start="random",
-    min_success: float = 100.0,
     cases=None,
+    **names,
 ) -> VerifyReport:
     """Verify an IK implementation on ``robot`` (docs/verify.md).
 
@@ -62,97 +44,92 @@ def verify(
         2-4 parallel) or a general 6R (``geometry.robot_geometry``).
     target : str, callable or target.Command
         ``"file.py:func"``, ``"pkg.mod:func"``, a function, or ``Command("prog")``.
-    samples : int
-        Joint vectors per allowed sign quadrant (and per hard-case group).
-    seed : int
-        Seed of the sampling; the same seed gives the same report (but ``timing``).
-    timeout, load_timeout : float
-        Seconds per call, and for loading the implementation.
-    memory_mb : int
-        Memory limit of the worker running the tested code.
-    tol_translation, tol_rotation : float
-        Pass/fail tolerances of the pose error, m and rad.
+    options : VerifyOptions, optional
+        Every option of the run (``options.VerifyOptions``: samples, seed, timeouts,
+        memory, tolerances, strict, solutions, start, min_success, confinement, case).
     progress : callable, optional
         ``progress(done, total)``, passed to ``target.run_target``.
-    total_timeout : float, optional
-        Seconds for all the calls together; the calls not made by then count as
-        timeouts. Without it a run where every call hangs takes about
-        cases x (timeout + restart).
-    confine : bool
-        Run the tested code confined (docs/sandbox.md): the report then has a
-        ``confinement`` object saying which protections were in force.
-    forbid : sequence of str
-        With ``confine``: top-level modules the tested code may not import (ikcheck never).
-    confine_context : str
-        The word in the refusal: "imports ikcheck, which this <context> forbids".
-    no_network : bool
-        Cut the tested code off the network where Linux allows it.
-    strict : bool
-        Count the cases that rounding decides (the report's ``notes``: e.g. no
-        solution at a pose exactly on the workspace boundary) as failures.
-    solutions : "all" or "one"
-        "all": every in-limit configuration must be returned (docs/verify.md). "one": every
-        reachable in-limit pose must get at least one row that reaches it; missing
-        configurations are information (``success``, ``information``,
-        ``chosen_configurations`` in the report).
-    start : "random", "near:RAD" or ``starts.Start``
-        The start configuration ``q0`` given to an ``f(T, robot, q0)`` (and in the
-        ``"q0"`` field of --ik-cmd requests): uniform in the limits from the seed, or the
-        original moved by up to RAD per joint (then "one" requires the original back).
-    min_success : float
-        With "one": the success rate (percent of the poses that require a solution) a
-        run needs to pass, 0-100.
     cases : Cases, optional
         Use these cases instead of sampling (``compare`` runs several IKs on the same).
+    **names
+        Any field of ``VerifyOptions`` by name, replacing the one of ``options``:
+        ``verify(robot, "ik.py", seed=3, strict=True)``.
 
     Returns
     -------
     VerifyReport
         The report dict (keys of docs/json.md plus ``checks``, ``coverage``,
-        ``kinds``, ``failures``, ``tested_output``, ``timing``, ...), strict-JSON
-        ready. ``passed`` is True when every failure counter is 0.
+        ``kinds``, ``failures``, ``diagnosis``, ``tested_output``, ``timing``, ...),
+        strict-JSON ready. ``passed`` is True when every failure counter is 0.
 
     Raises ``IkcheckError`` for a robot without a reference IK (``geometry``), bad options or
     a target that cannot be loaded.
     """
-    check_options(
-        samples=samples,
-        seed=seed,
-        timeout=timeout,
-        load_timeout=load_timeout,
-        memory_mb=memory_mb,
-        tol_translation=tol_translation,
-        tol_rotation=tol_rotation,
-        total_timeout=total_timeout,
-    )
-    if solutions not in SOLUTIONS:
-        raise IkcheckError(f"solutions must be 'all' or 'one', got {solutions!r}")
-    number = not isinstance(min_success, bool) and isinstance(min_success, (int, float))
-    if not number or not 0 <= min_success <= 100:
-        raise IkcheckError(f"min_success must be a percentage in [0, 100], got {min_success!r}")
-    start = parse_start(start)
-    near_radius = start.radius if solutions == "one" and start.mode == "near" else 0.0
+    opts = VerifyOptions.of(options, **names)
+    opts.check()
+    start = parse_start(opts.start)
     check_verifiable(robot)
+    t0 = time.perf_counter()
+    run, cases, ref, starts, checks, timing, checked_at = _run(
+        robot, target, opts, start, progress, cases
+    )
+    report = build_report(
+        robot,
+        cases,
+        ref,
+        run,
+        checks,
+        samples=opts.samples,
+        seed=opts.seed,
+        tol_translation=opts.tol_translation,
+        tol_rotation=opts.tol_rotation,
+        timing=timing,
+        strict=bool(opts.strict),
+        solutions=opts.solutions,
+        start=start,
+        starts=starts,
+        min_success=float(opts.min_success),
+        call_time=call_time_us(run.outcomes),
+        case=opts.case,
+    )
+    from ..sandbox.target import Command
+
+    report["call_time_us"]["measured_by"] = (
+        "ikcheck (request to answer line)" if isinstance(target, Command) else "worker"
+    )
+    if opts.confine:
+        report["confinement"] = run.isolation.get("confinement")
+    _finish_timing(timing, t0, checked_at)
+    return report
+
+
+def _run(robot, target, opts: VerifyOptions, start, progress, cases):
+    """Sample (unless ``cases``), solve, call the tested IK and check, overlapping the three:
+    the worker loads the tested code in the background while ikcheck samples and solves,
+    and ikcheck checks the answers in hand while the worker computes the next ones.
+    Returns (run, cases, reference, starts, checks, timing, the perf_counter time when
+    the checks ended)."""
     from ..sandbox.target import TargetSession
     from ..solver.reference import solve
 
+    near_radius = start.radius if opts.solutions == "one" and start.mode == "near" else 0.0
     t0 = time.perf_counter()
-    # The worker loads the tested code in the background while ikcheck samples and solves,
-    # and ikcheck checks the answers in hand while the worker computes the next ones.
     with TargetSession(
         target,
         robot,
-        timeout=timeout,
-        load_timeout=load_timeout,
-        memory_mb=memory_mb,
-        no_network=no_network,
-        confine=confine,
-        forbid=forbid,
-        confine_context=confine_context,
+        timeout=opts.timeout,
+        load_timeout=opts.load_timeout,
+        memory_mb=opts.memory_mb,
+        no_network=opts.no_network,
+        confine=opts.confine,
+        forbid=opts.forbid,
+        confine_context=opts.confine_context,
     ) as session:
         if cases is None:
-            cases = build_cases(robot, int(samples), int(seed), solve=solve)
-        starts = start_configurations(robot, cases.q, start, int(seed))
+            cases = build_cases(robot, int(opts.samples), int(opts.seed), solve=solve)
+        starts = start_configurations(robot, cases.q, start, int(opts.seed))
+        if opts.case is not None:
+            cases, starts = _one_case(cases, starts, int(opts.case))
         t1 = time.perf_counter()
         ref = solve(robot, cases.T)
         t2 = time.perf_counter()
@@ -160,16 +137,16 @@ def verify(
             robot,
             cases,
             ref,
-            tol_translation,
-            tol_rotation,
-            strict=bool(strict),
-            solutions=solutions,
+            opts.tol_translation,
+            opts.tol_rotation,
+            strict=bool(opts.strict),
+            solutions=opts.solutions,
             near_radius=near_radius,
         )
         run = session.run(
             cases.T,
             progress=progress,
-            total_timeout=total_timeout,
+            total_timeout=opts.total_timeout,
             on_outcomes=streaming.update,
             starts=starts,
         )
@@ -186,34 +163,22 @@ def verify(
         "checks_seconds": streaming.seconds + t4 - t3,
         "checks_during_calls_seconds": streaming.seconds,
     }
-    report = build_report(
-        robot,
-        cases,
-        ref,
-        run,
-        checks,
-        samples=samples,
-        seed=seed,
-        tol_translation=tol_translation,
-        tol_rotation=tol_rotation,
-        timing=timing,
-        strict=bool(strict),
-        solutions=solutions,
-        start=start,
-        starts=starts,
-        min_success=float(min_success),
-        call_time=call_time_us(run.outcomes),
-    )
-    from ..sandbox.target import Command
+    return run, cases, ref, starts, checks, timing, t4
 
-    report["call_time_us"]["measured_by"] = (
-        "ikcheck (request to answer line)" if isinstance(target, Command) else "worker"
-    )
-    if confine:
-        report["confinement"] = run.isolation.get("confinement")
+
+def _one_case(cases, starts, i: int):
+    """Case ``i`` alone (``Cases`` of one case, its start (1, n) or None), for ``case``."""
+    if i >= len(cases):
+        raise IkcheckError(f"case must be below the number of cases ({len(cases)}), got {i}")
+    one = _cases_slice(cases, slice(i, i + 1), len(cases))
+    return one, (None if starts is None else starts[i : i + 1])
+
+
+def _finish_timing(timing: dict, t0: float, checked_at: float) -> None:
+    """Add the totals to ``timing``: seconds since ``t0``, building the report since
+    ``checked_at``, and the split between ikcheck and the tested code."""
     total = time.perf_counter() - t0
-    timing["report_seconds"] = total - (t4 - t0)
+    timing["report_seconds"] = total - (checked_at - t0)
     timing["total_seconds"] = total
     timing["ikcheck_seconds"] = total - timing["tested_code_seconds"]
     timing["ikcheck_fraction"] = timing["ikcheck_seconds"] / total if total > 0 else 0.0
-    return report

@@ -1,0 +1,463 @@
+"""From the checks of one run, the most likely defect of the tested IK, with its evidence.
+
+The counters say what went wrong (``wrong_solutions 672``); the diagnosis says where to
+look. From ``Checks`` and the reference solutions it derives:
+
+- **configurations**: per reference configuration name (``front up flip``, or the UR's
+  ``right elbow-up wrist-down``), how often it was required, missing, and the nearest
+  configuration of a wrong row;
+- **wrong rows**: each wrong row's nearest reference configuration (the most joints equal
+  within ``SAME_TOL``, then the smallest distance), and how each joint differs from it:
+  ``same``, ``pi`` (off by pi), ``sign`` (the negated value) or ``other``; summarised per
+  joint over the run ("in 98 % of wrong rows q1 differs by pi");
+- **missing words**: the words of the missing configurations' names they share ("flip");
+- **signs**: a joint whose sign the failures share while the rest of the run does not
+  ("all wrong rows have q5 < 0", "all cases missing the original have q3 < 0");
+- **kinds**: a case kind the failures concentrate on ("wrist singular");
+- **calls**: for crashes, timeouts and invalid outputs, the most common message (the
+  exception with its innermost file:line) and its count;
+
+and a one-paragraph ``headline`` naming the most likely defect with that evidence, plus
+``summary``, its gist in a few words (grade's reason carries it). Everything is plain
+JSON and depends on the seed only, like the rest of the report.
+"""
+
+from __future__ import annotations
+
+import re
+from collections import Counter
+
+import numpy as np
+
+from ..model.angles import wrap_angle
+
+__all__ = ["diagnose", "joint_pattern", "nearest_configurations"]
+
+#: Two joint values (rad or m) this close are the same for the diagnosis: a formula error
+#: moves a joint by far more, while joints recomputed from a right value stay within
+#: rounding (1e-12) of the reference's.
+SAME_TOL = 1e-4
+#: A share of the failures (fraction) at or above which they "concentrate" on a sign, a
+#: word of a configuration name or a case kind ...
+CONCENTRATED = 0.95
+#: ... when the same share over the run (the rows returned, the configurations required,
+#: the cases) stays below this: else it is the run's own make-up, not the defect's.
+BACKGROUND = 0.8
+#: Entries kept in the lists of the diagnosis (messages, patterns).
+LISTED = 5
+#: Fewer failures than this share a sign by chance too often to call it a pattern.
+MIN_SIGN_PATTERN = 8
+
+#: What each per-joint difference suggests, in the headline.
+_CAUSE = {
+    ("q1", "pi"): "q1 is off by pi: atan(y / x) where atan2(y, x) belongs, or a shoulder"
+    " branch shifted by pi",
+    "pi": "{joint} is off by pi: a quadrant lost (atan instead of atan2, or arccos where the"
+    " sign matters)",
+    "sign": "{joint} has the wrong sign: a lost minus sign, or arccos/arcsin where a signed"
+    " angle belongs",
+}
+#: How a per-joint difference reads after the joint's name.
+_BY_WORDS = {"pi": "differs by pi", "sign": "has its sign flipped", "other": "differs"}
+#: The sign classes of a joint value (rad or m), 0 within ``SAME_TOL`` (q5 = 0 exactly).
+_SIGNS = (
+    ("< 0", lambda x: x < -SAME_TOL),
+    ("= 0", lambda x: np.abs(x) <= SAME_TOL),
+    ("> 0", lambda x: x > SAME_TOL),
+)
+
+
+def _names(robot) -> list[str]:
+    return [f"q{j + 1}" for j in range(robot.n)]
+
+
+def _pct(part, whole) -> float:
+    """``part`` of ``whole`` in percent, one decimal; 0 when ``whole`` is 0."""
+    return round(100.0 * part / whole, 1) if whole else 0.0
+
+
+def _signed_diff(a, b, revolute: np.ndarray) -> np.ndarray:
+    """``a - b`` per joint, revolute joints wrapped to (-pi, pi]; broadcasts, last axis n."""
+    d = np.asarray(a, float) - np.asarray(b, float)
+    return np.where(revolute, wrap_angle(d), d)
+
+
+def joint_pattern(row, ref, revolute: np.ndarray) -> list[str]:
+    """How each joint of ``row`` (n,) differs from ``ref`` (n,): ``same``, ``pi``, ``sign``
+    or ``other`` (rad or m; revolute compared modulo 2 pi). ``sign``: the negated value
+    (not where the reference's value is ~0 or ~pi, which negating leaves as it is)."""
+    ref = np.asarray(ref, float)
+    d = _signed_diff(row, ref, revolute)
+    negated = np.abs(_signed_diff(row, -ref, revolute))
+    trivial = np.abs(_signed_diff(ref, -ref, revolute)) <= SAME_TOL
+    out = []
+    for j in range(len(d)):
+        if abs(d[j]) <= SAME_TOL:
+            out.append("same")
+        elif revolute[j] and abs(abs(d[j]) - np.pi) <= SAME_TOL:
+            out.append("pi")
+        elif negated[j] <= SAME_TOL and not trivial[j]:
+            out.append("sign")
+        else:
+            out.append("other")
+    return out
+
+
+def nearest_configurations(rows, ref_q, ref_valid, revolute) -> np.ndarray:
+    """For each row (M, n), the reference slot (M,) int it is nearest to, -1 without one.
+
+    ``ref_q`` (M, K, n) the reference configurations of each row's pose (in limits or
+    not: a wrong row may stand for an out-of-limit one), ``ref_valid`` (M, K) bool.
+    Nearest: the most joints equal within ``SAME_TOL``, then the smallest sum of joint
+    differences (rad or m)."""
+    rows = np.asarray(rows, float)
+    if not len(rows) or ref_q.shape[1] == 0:
+        return np.full(len(rows), -1)
+    with np.errstate(invalid="ignore"):
+        d = np.abs(_signed_diff(rows[:, None, :], ref_q, revolute))  # (M, K, n)
+        equal = (d <= SAME_TOL).sum(axis=2)
+        cost = np.where(ref_valid, -1e3 * equal + np.nan_to_num(d, nan=1e3).sum(axis=2), np.inf)
+    best = np.argmin(cost, axis=1)
+    return np.where(np.isfinite(cost[np.arange(len(rows)), best]), best, -1)
+
+
+# ---------------------------------------------------------------- the parts
+
+
+def _wrong_rows(robot, cases, ref, c):
+    """The wrong rows of reachable poses: (summary dict, their indices in ``c.solutions``,
+    the nearest reference slot of each)."""
+    reach = cases.reachable[c.owner] if len(c.owner) else np.zeros(0, bool)
+    idx = np.flatnonzero(c.wrong & reach)
+    out: dict = {"count": int(len(idx)), "joints": [], "patterns": []}
+    if not len(idx):
+        return out, idx, np.zeros(0, int)
+    owner = c.owner[idx]
+    ref_q, ref_valid = np.asarray(ref.q, float)[owner], np.asarray(ref.valid, bool)[owner]
+    slot = nearest_configurations(c.solutions[idx], ref_q, ref_valid, robot.revolute)
+    names = _names(robot)
+    patterns: Counter = Counter()
+    per_joint = [Counter() for _ in names]
+    for r, k in enumerate(slot):
+        if k < 0:
+            continue
+        p = joint_pattern(c.solutions[idx[r]], ref_q[r, k], robot.revolute)
+        for j, what in enumerate(p):
+            per_joint[j][what] += 1
+        patterns[", ".join(f"{names[j]} {w}" for j, w in enumerate(p) if w != "same")] += 1
+    matched = int(np.count_nonzero(slot >= 0))
+    for j, counts in enumerate(per_joint):
+        differs = matched - counts["same"]
+        if not differs:
+            continue
+        by = max(("pi", "sign", "other"), key=lambda w: counts[w])
+        out["joints"].append(
+            {
+                "joint": names[j],
+                "differs": int(differs),
+                "percent": _pct(differs, matched),
+                "by": by,
+                "by_percent": _pct(counts[by], matched),
+            }
+        )
+    out["patterns"] = [
+        {"pattern": p or "none beyond 1e-4", "rows": int(n), "percent": _pct(n, matched)}
+        for p, n in patterns.most_common(LISTED)
+    ]
+    return out, idx, slot
+
+
+def _configurations(c, config, wrong_idx, wrong_slot) -> list[dict]:
+    """Per configuration name with a failure: required, missing, and how many wrong rows it
+    is the nearest configuration of; most failures first."""
+    required, missing, wrong = Counter(), Counter(), Counter()
+    for i, k in zip(*np.nonzero(c.required_slots)):
+        required[str(config[i][k])] += 1
+    for i, k in zip(*np.nonzero(c.missing)):
+        missing[str(config[i][k])] += 1
+    for r, k in zip(wrong_idx, wrong_slot):
+        if k >= 0:
+            wrong[str(config[c.owner[r]][k])] += 1
+    names = sorted(set(missing) | set(wrong), key=lambda n: (-(missing[n] + wrong[n]), n))
+    return [
+        {
+            "config": n,
+            "required": int(required[n]),
+            "missing": int(missing[n]),
+            "wrong": int(wrong[n]),
+        }
+        for n in names
+    ]
+
+
+def _shared_words(names: list[str], background: list[str]) -> list[dict]:
+    """Words at one position of the names (split on spaces) that nearly all ``names``
+    share while ``background`` (every required configuration's name) does not."""
+    if not names:
+        return []
+    split = [n.split() for n in names]
+    back = [b.split() for b in background]
+    out = []
+    for pos in range(min(len(s) for s in split)):
+        word, count = Counter(s[pos] for s in split).most_common(1)[0]
+        base = [b for b in back if len(b) > pos]
+        base_share = sum(b[pos] == word for b in base) / len(base) if base else 1.0
+        if count / len(split) >= CONCENTRATED and base_share < BACKGROUND:
+            out.append({"word": word, "percent": _pct(count, len(split))})
+    return out
+
+
+def _sign_patterns(robot, values, background, what: str) -> list[dict]:
+    """Joints whose sign nearly all of ``values`` (M, n) share while ``background`` (B, n)
+    does not: ``{"joint", "sign": "< 0" | "= 0" | "> 0", "percent", "of", "what"}``.
+    Revolute values are wrapped to (-pi, pi] first; below ``MIN_SIGN_PATTERN`` values
+    there is no pattern."""
+    if len(values) < MIN_SIGN_PATTERN:
+        return []
+    v = np.where(robot.revolute, wrap_angle(values), values)
+    b = np.where(robot.revolute, wrap_angle(background), background)
+    out = []
+    for j, name in enumerate(_names(robot)):
+        for sign, test in _SIGNS:
+            share = float(np.mean(test(v[:, j])))
+            base = float(np.mean(test(b[:, j]))) if len(b) else 1.0
+            if share >= CONCENTRATED and base < BACKGROUND:
+                out.append(
+                    {
+                        "joint": name,
+                        "sign": sign,
+                        "percent": _pct(share, 1.0),
+                        "of": int(len(v)),
+                        "what": what,
+                    }
+                )
+    return out
+
+
+def _kind_concentration(cases, sel: np.ndarray, what: str) -> list[dict]:
+    """The case kind nearly all of the cases ``sel`` (N,) bool share while the run's cases
+    do not: ``[{"kind", "percent", "of", "what"}]`` or []."""
+    n = int(sel.sum())
+    if n < 2:
+        return []
+    kind, count = Counter(cases.kind[sel].tolist()).most_common(1)[0]
+    if count / n >= CONCENTRATED and float(np.mean(cases.kind == kind)) < BACKGROUND:
+        return [{"kind": str(kind), "percent": _pct(count, n), "of": n, "what": what}]
+    return []
+
+
+#: A frame line of a crash message: ``  at file.py:12 in function``.
+_FRAME = re.compile(r"^\s*at (\S+:\d+)(?: in (\S+))?\s*$")
+
+
+def _call_messages(c, outcomes) -> dict:
+    """Per failed status (crash, timeout, invalid): the most common messages, as
+    ``{"message", "where", "count"}``: the first line with its numbers made generic, and
+    for a crash the innermost ``file:line in function`` of the tested code's traceback."""
+    out = {}
+    for status in ("crash", "timeout", "invalid"):
+        sel = np.flatnonzero(c.status == status)
+        if not len(sel):
+            continue
+        counts: Counter = Counter()
+        for i in sel:
+            text = str(getattr(outcomes[i], "message", "") or status)
+            lines = text.strip().splitlines() or [status]
+            frames = [m for m in map(_FRAME.match, lines[1:]) if m]
+            where = ""
+            if frames:
+                last = frames[-1]
+                where = last.group(1) + (f" in {last.group(2)}" if last.group(2) else "")
+            counts[(re.sub(r"\d+(\.\d+)?", "N", lines[0].strip())[:200], where)] += 1
+        out[status] = [
+            {"message": m, "where": w, "count": int(n)} for (m, w), n in counts.most_common(LISTED)
+        ]
+    return out
+
+
+# ---------------------------------------------------------------- the headline
+
+
+def _call_findings(c, calls, signs, kinds) -> list:
+    N = len(c.status)
+    found = []
+    for status, label in (
+        ("crash", "crashed"),
+        ("timeout", "timed out"),
+        ("invalid", "returned an invalid output"),
+    ):
+        top = calls.get(status)
+        if not top:
+            continue
+        n = int(np.count_nonzero(c.status == status))
+        m = top[0]
+        where = f" at {m['where']}" if m["where"] else ""
+        text = f"{n} of {N} calls {label}; most often `{m['message']}`{where} ({m['count']} times)."
+        evidence = _evidence(signs, kinds, ("failing cases",)) if n < N else ""
+        found.append((n, 0, text + evidence, f"{n} calls {label}: {m['message']}{where}"))
+    return found
+
+
+def _missing_finding(c, missing_words, signs, kinds, configs, has_wrong):
+    only = (c.missing.any(axis=1) | c.original_missing) & ~has_wrong & (c.status == "ok")
+    if not only.any():
+        return []
+    n_missing = int(c.missing.sum())
+    if missing_words:
+        words = " ".join(w["word"] for w in missing_words)
+        share = min(w["percent"] for w in missing_words)
+        text = (
+            f"{n_missing} configurations missing, {share:g} % of them '{words}': that branch"
+            " is never (or rarely) returned."
+        )
+        summary = f"the '{words}' configurations are missing ({share:g} %)"
+    elif n_missing:
+        top = ", ".join(f"{k['config']} {k['missing']}" for k in configs[:3] if k["missing"])
+        text = f"{n_missing} configurations missing (most: {top})."
+        summary = f"{n_missing} configurations missing"
+    else:
+        summary = f"{int(c.original_missing.sum())} originals not among the solutions"
+        text = summary + "."
+    evidence = _evidence(signs, kinds, ("cases missing the original", "failing cases"))
+    return [(int(only.sum()), 2, text + evidence, summary)]
+
+
+def _findings(cases, c, calls, wrong, missing_words, signs, kinds, configs) -> list:
+    """Candidate findings ``(failing cases explained, priority, text, summary)``, the most
+    failing cases explained first."""
+    found = _call_findings(c, calls, signs, kinds)
+    has_wrong = c.wrong_count > 0
+    if wrong["count"]:
+        text, summary = _wrong_text(wrong, signs)
+        evidence = _evidence(signs, kinds, ("wrong rows", "failing cases"))
+        found.append((int(has_wrong.sum()), 1, text + evidence, summary))
+    found += _missing_finding(c, missing_words, signs, kinds, configs, has_wrong)
+    if c.unreachable_with_solutions.any():
+        n = int(c.unreachable_with_solutions.sum())
+        kinds_u = Counter(cases.kind[c.unreachable_with_solutions].tolist())
+        where = ", ".join(f"{k} {v}" for k, v in kinds_u.most_common())
+        text = (
+            f"{n} poses that no joint vector reaches got solutions ({where}): the reach test"
+            " is missing, e.g. a cosine clamped to [-1, 1] instead of tested."
+        )
+        found.append((n, 3, text, f"{n} unreachable poses answered"))
+    dup = c.duplicates > 0
+    if dup.any():
+        n = int(c.duplicates.sum())
+        share = _pct(int(dup.sum()), int(np.count_nonzero(c.status == "ok")))
+        text = (
+            f"{n} duplicate rows in {int(dup.sum())} cases ({share:g} % of the answered"
+            " ones): the same joint vector is returned twice, e.g. a branch added twice."
+        )
+        found.append((int(dup.sum()), 4, text, f"{n} duplicate rows"))
+    return sorted(found, key=lambda f: (-f[0], f[1]))
+
+
+def _wrong_text(wrong: dict, signs: list[dict]) -> tuple[str, str]:
+    """The headline and summary of the wrong rows: the joint whose difference from the
+    nearest reference configuration is the most consistent (off by pi, sign flipped),
+    else the joint whose negative (or zero) values the failing cases share."""
+    n = wrong["count"]
+    joints = wrong["joints"]
+    structured = [j for j in joints if j["by"] in ("pi", "sign") and j["by_percent"] >= 50]
+    if structured:  # q1 before later joints on ties: their values follow from it
+        j = max(structured, key=lambda j: (j["by_percent"], -int(j["joint"][1:])))
+        cause = _CAUSE.get((j["joint"], j["by"])) or _CAUSE[j["by"]].format(joint=j["joint"])
+        words = _BY_WORDS[j["by"]]
+        text = (
+            f"{n} wrong solutions: in {j['by_percent']:g} % of them {j['joint']} {words}"
+            f" (against the nearest reference configuration). Likely: {cause}."
+        )
+        return text, f"{j['joint']} {words} in {j['by_percent']:g} % of wrong rows"
+    case_signs = [s for s in signs if s["what"] == "failing cases" and s["sign"] != "> 0"]
+    if case_signs:
+        s = case_signs[0]
+        seen = [j for j in joints if j["joint"] == s["joint"] and j["by"] in ("pi", "sign")]
+        also = (
+            f" ({s['joint']} {_BY_WORDS[seen[0]['by']]} in {seen[0]['by_percent']:g} % of them)"
+            if seen
+            else ""
+        )
+        text = (
+            f"{n} wrong solutions, only where {s['joint']} {s['sign']}{also}. Likely: the"
+            f" formula of {s['joint']} loses its sign there (arccos or atan where a signed"
+            " atan2 belongs), and the joints computed from it follow."
+        )
+        return text, f"wrong rows only where {s['joint']} {s['sign']}"
+    if joints:
+        j = max(joints, key=lambda j: (j["percent"], -int(j["joint"][1:])))
+        text = (
+            f"{n} wrong solutions: {j['joint']} differs in {j['percent']:g} % of them"
+            " (against the nearest reference configuration)."
+        )
+        return text, f"{j['joint']} differs in {j['percent']:g} % of wrong rows"
+    return f"{n} wrong solutions (FK off the pose).", f"{n} wrong solutions"
+
+
+def _evidence(signs, kinds, whats) -> str:
+    """" Evidence: ..." from the sign and kind concentrations of the groups ``whats``."""
+    parts = []
+    for s in signs:
+        if s["what"] in whats:
+            share = f"all {s['of']}" if s["percent"] >= 100 else f"{s['percent']:g} % of the {s['of']}"
+            parts.append(f"{share} {s['what']} have {s['joint']} {s['sign']}")
+    for k in kinds:
+        if k["what"] in whats:
+            parts.append(f"{k['percent']:g} % of the {k['of']} {k['what']} are '{k['kind']}'")
+    return (" Evidence: " + "; ".join(parts) + ".") if parts else ""
+
+
+# ---------------------------------------------------------------- the entry point
+
+
+def diagnose(robot, cases, ref, c, outcomes) -> dict:
+    """The ``diagnosis`` object of the report (docs/json.md).
+
+    ``cases`` (N), ``ref`` the reference ``Solutions`` of ``cases.T`` (``q``, ``valid``,
+    ``config``), ``c`` the run's ``Checks``, ``outcomes`` (N) the calls' outcomes (for
+    their messages). A run without a failure gets ``headline`` and ``summary`` "" and
+    empty lists.
+    """
+    K = np.asarray(ref.valid).shape[1]
+    config = getattr(ref, "config", None)
+    if config is None:
+        config = np.full((len(cases), K), "")
+    wrong, wrong_idx, wrong_slot = _wrong_rows(robot, cases, ref, c)
+    configs = _configurations(c, config, wrong_idx, wrong_slot)
+    missing_words = []
+    if c.missing.any():
+        names = [str(config[i][k]) for i, k in zip(*np.nonzero(c.missing))]
+        background = [str(config[i][k]) for i, k in zip(*np.nonzero(c.required_slots))]
+        missing_words = _shared_words(names, background)
+    reachable = cases.reachable
+    answered = (c.status == "ok") & reachable
+    rows = c.solutions[reachable[c.owner]] if len(c.owner) else c.solutions
+    signs = [
+        *_sign_patterns(robot, c.solutions[wrong_idx], rows, "wrong rows"),
+        *_sign_patterns(
+            robot, cases.q[c.original_missing], cases.q[answered], "cases missing the original"
+        ),
+        *_sign_patterns(robot, cases.q[c.failed & reachable], cases.q[reachable], "failing cases"),
+    ]
+    kinds = [
+        *_kind_concentration(cases, c.failed, "failing cases"),
+        *_kind_concentration(cases, c.wrong_count > 0, "wrong rows"),
+        *_kind_concentration(cases, c.original_missing, "cases missing the original"),
+    ]
+    calls = _call_messages(c, outcomes)
+    found = _findings(cases, c, calls, wrong, missing_words, signs, kinds, configs)
+    headline = summary = ""
+    if found:
+        headline, summary = found[0][2], found[0][3]
+        if len(found) > 1:
+            headline += " Also: " + "; ".join(f[3] for f in found[1:3]) + "."
+    return {
+        "headline": headline,
+        "summary": summary,
+        "configurations": configs,
+        "wrong_rows": wrong,
+        "missing_words": missing_words,
+        "signs": signs,
+        "kinds": kinds,
+        "calls": calls,
+    }
