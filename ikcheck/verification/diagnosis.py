@@ -45,8 +45,10 @@ CONCENTRATED = 0.95
 BACKGROUND = 0.8
 #: Entries kept in the lists of the diagnosis (messages, patterns).
 LISTED = 5
-#: Fewer failures than this share a sign by chance too often to call it a pattern.
-MIN_SIGN_PATTERN = 8
+#: A sign pattern must be unlikely by chance: the background share to the power of the
+#: number of failures sharing the sign at most this (8 of 8 at a background of 1/2; 3 at
+#: q5 = 0 exactly, which few cases have).
+CHANCE = 0.01
 
 #: What each per-joint difference suggests, in the headline.
 _CAUSE = {
@@ -210,9 +212,9 @@ def _shared_words(names: list[str], background: list[str]) -> list[dict]:
 def _sign_patterns(robot, values, background, what: str) -> list[dict]:
     """Joints whose sign nearly all of ``values`` (M, n) share while ``background`` (B, n)
     does not: ``{"joint", "sign": "< 0" | "= 0" | "> 0", "percent", "of", "what"}``.
-    Revolute values are wrapped to (-pi, pi] first; below ``MIN_SIGN_PATTERN`` values
-    there is no pattern."""
-    if len(values) < MIN_SIGN_PATTERN:
+    Revolute values are wrapped to (-pi, pi] first; a pattern that chance gives too often
+    (``CHANCE``) is none."""
+    if len(values) < 3:
         return []
     v = np.where(robot.revolute, wrap_angle(values), values)
     b = np.where(robot.revolute, wrap_angle(background), background)
@@ -221,7 +223,8 @@ def _sign_patterns(robot, values, background, what: str) -> list[dict]:
         for sign, test in _SIGNS:
             share = float(np.mean(test(v[:, j])))
             base = float(np.mean(test(b[:, j]))) if len(b) else 1.0
-            if share >= CONCENTRATED and base < BACKGROUND:
+            likely = base ** (share * len(v)) > CHANCE
+            if share >= CONCENTRATED and base < BACKGROUND and not likely:
                 out.append(
                     {
                         "joint": name,
@@ -360,8 +363,11 @@ def _wrong_text(wrong: dict, signs: list[dict]) -> tuple[str, str]:
     n = wrong["count"]
     joints = wrong["joints"]
     structured = [j for j in joints if j["by"] in ("pi", "sign") and j["by_percent"] >= 50]
-    if structured:  # q1 before later joints on ties: their values follow from it
-        j = max(structured, key=lambda j: (j["by_percent"], -int(j["joint"][1:])))
+    case_signs = [s for s in signs if s["what"] == "failing cases" and s["sign"] != "> 0"]
+    # q1 before later joints on ties: their values follow from it
+    best = max(structured, key=lambda j: (j["by_percent"], -int(j["joint"][1:])), default=None)
+    if best is not None and (best["by_percent"] >= 90 or not case_signs):
+        j = best
         cause = _CAUSE.get((j["joint"], j["by"])) or _CAUSE[j["by"]].format(joint=j["joint"])
         words = _BY_WORDS[j["by"]]
         text = (
@@ -369,7 +375,6 @@ def _wrong_text(wrong: dict, signs: list[dict]) -> tuple[str, str]:
             f" (against the nearest reference configuration). Likely: {cause}."
         )
         return text, f"{j['joint']} {words} in {j['by_percent']:g} % of wrong rows"
-    case_signs = [s for s in signs if s["what"] == "failing cases" and s["sign"] != "> 0"]
     if case_signs:
         s = case_signs[0]
         seen = [j for j in joints if j["joint"] == s["joint"] and j["by"] in ("pi", "sign")]

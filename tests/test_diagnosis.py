@@ -1,0 +1,144 @@
+"""The diagnosis (verification/diagnosis.py): it names the defect of every buggy sample,
+and shows in the tables, the JSON, the HTML page, grade's reason and ``--case N``."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ikcheck
+from ikcheck.verification.diagnosis import joint_pattern
+
+ROOT = Path(__file__).resolve().parents[1]
+SAMPLES = ROOT / "samples"
+
+#: Each buggy sample and what its diagnosis must say: (robot, summary words, headline words).
+DEFECTS = {
+    "buggy_atan": ("puma560", ["q1 differs by pi"], ["atan2"]),
+    "buggy_duplicates": ("puma560", ["duplicate rows"], ["returned twice"]),
+    "buggy_elbow_sign": ("puma560", ["q3 < 0"], ["q3 loses its sign", "sign flipped"]),
+    "buggy_missing_flip": ("puma560", ["'flip' configurations are missing"], ["q5 < 0"]),
+    "buggy_singularity": ("puma560", ["invalid output", "NaN"], ["q5 = 0"]),
+    "buggy_unreachable": ("puma560", ["unreachable poses answered"], ["reach test"]),
+    "ur5/buggy_ur5_q6_sign": ("ur5", ["q6 has its sign flipped"], ["wrong sign"]),
+    "ur5/buggy_ur5_shoulder": ("ur5", ["'left' configurations are missing"], ["never"]),
+    "ur5/buggy_ur5_wrist_sign": ("ur5", ["'wrist-down' configurations are missing"], ["q5 < 0"]),
+}
+
+
+def test_every_buggy_sample_has_a_diagnosis_test():
+    found = {str(p.relative_to(SAMPLES))[:-3] for p in SAMPLES.rglob("buggy_*.py")}
+    assert found == set(DEFECTS)
+
+
+@pytest.fixture(scope="module")
+def reports():
+    return {}
+
+
+def _report(reports, name):
+    if name not in reports:
+        robot = DEFECTS[name][0]
+        reports[name] = ikcheck.verify(robot, str(SAMPLES / f"{name}.py"), samples=3)
+    return reports[name]
+
+
+@pytest.mark.parametrize("name", sorted(DEFECTS))
+def test_the_diagnosis_names_the_defect_of_each_buggy_sample(reports, name):
+    d = _report(reports, name)["diagnosis"]
+    _, summary_words, headline_words = DEFECTS[name]
+    for word in summary_words:
+        assert word in d["summary"], (name, d["summary"])
+    for word in headline_words:
+        assert word in d["headline"], (name, d["headline"])
+
+
+def test_the_fields_behind_the_atan_headline(reports):
+    d = _report(reports, "buggy_atan")["diagnosis"]
+    q1 = next(j for j in d["wrong_rows"]["joints"] if j["joint"] == "q1")
+    assert q1["by"] == "pi" and q1["by_percent"] >= 98
+    assert d["configurations"] and all(c["wrong"] > 0 for c in d["configurations"])
+
+
+def test_sign_patterns_of_the_missing_flip_and_the_elbow_sign(reports):
+    flip = _report(reports, "buggy_missing_flip")["diagnosis"]
+    assert {"joint": "q5", "sign": "< 0", "what": "cases missing the original"}.items() <= next(
+        s for s in flip["signs"] if s["joint"] == "q5"
+    ).items()
+    assert [w["word"] for w in flip["missing_words"]] == ["flip"]
+    elbow = _report(reports, "buggy_elbow_sign")["diagnosis"]
+    failing = [s for s in elbow["signs"] if s["what"] == "failing cases"]
+    assert failing and failing[0]["joint"] == "q3" and failing[0]["sign"] == "< 0"
+
+
+def test_a_passing_run_has_an_empty_diagnosis():
+    report = ikcheck.verify("puma560", str(SAMPLES / "puma560_ik.py"), samples=1)
+    d = report["diagnosis"]
+    assert report["passed"] and d["headline"] == "" and d["configurations"] == []
+
+
+def test_crashes_name_the_most_common_exception_with_file_and_line(tmp_path):
+    path = tmp_path / "crashes.py"
+    path.write_text(
+        "def helper(x):\n    return 1 / x\n\n\ndef ik(T):\n"
+        "    if abs(T[0, 3]) > 1e-3:\n        return helper(0)\n    raise KeyError('k')\n"
+    )
+    report = ikcheck.verify("puma560", str(path), samples=1)
+    d = report["diagnosis"]
+    top = d["calls"]["crash"][0]
+    assert top["where"] == "crashes.py:2 in helper" and top["message"].startswith(
+        "ZeroDivisionError"
+    )
+    assert top["count"] == max(m["count"] for m in d["calls"]["crash"])
+    assert "crashed" in d["headline"] and "crashes.py:2" in d["headline"]
+
+
+def test_joint_pattern_tells_pi_sign_and_other_apart():
+    rev = np.ones(6, bool)
+    ref = np.array([0.5, 1.0, -0.7, 2.0, 0.0, np.pi])
+    row = ref.copy()
+    row[0] += np.pi
+    row[3] = -ref[3]
+    row[1] += 0.3
+    row[4] = -ref[4]  # 0 negated is 0: the same
+    assert joint_pattern(row, ref, rev) == ["pi", "other", "same", "sign", "same", "same"]
+
+
+def test_the_diagnosis_shows_in_the_tables_the_html_and_grade(invoke, tmp_path):
+    html, js = tmp_path / "d.html", tmp_path / "d.json"
+    atan = str(SAMPLES / "buggy_atan.py")
+    result = invoke(
+        "verify", "puma560", "--ik", atan, "--samples", "2", "--html", str(html), "--json", str(js)
+    )
+    assert result.exit_code == 1
+    report = json.loads(js.read_text())
+    assert "Diagnosis:" in result.stdout and "Failures by configuration" in result.stdout
+    assert "--case" in result.stdout
+    page = html.read_text()
+    assert 'id="diagnosis-headline"' in page and "q1 differs by pi" in page
+    from ikcheck.grading.results import reason
+
+    assert "likely: q1 differs by pi" in reason(report)
+
+
+def test_case_n_reruns_one_case_side_by_side(invoke, tmp_path):
+    atan = str(SAMPLES / "buggy_atan.py")
+    js = tmp_path / "all.json"
+    invoke("verify", "puma560", "--ik", atan, "--samples", "1", "--json", str(js))
+    first = json.loads(js.read_text())["failures"][0]
+    n = first["case"]
+    one = tmp_path / "one.json"
+    result = invoke(
+        "verify", "puma560", "--ik", atan, "--samples", "1", "--case", str(n), "--json", str(one)
+    )
+    assert result.exit_code == 1, result.output
+    assert f"case {n} (" in result.stdout and "ref [" in result.stdout and "IK  [" in result.stdout
+    view = json.loads(one.read_text())["case"]
+    assert view["case"] == n and view["failed"] and np.allclose(view["pose"], first["pose"])
+    assert {r["config"] for r in view["reference"]} >= {m["config"] for m in first["missing"]}
+    assert any("pi" in r["pattern"] for r in view["returned"] if r["wrong"])
+    bad = invoke("verify", "puma560", "--ik", atan, "--samples", "1", "--case", "100000")
+    assert bad.exit_code == 2 and "Error: case must be below" in bad.output
