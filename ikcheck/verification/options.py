@@ -178,7 +178,10 @@ class VerifyOptions:
     ``start`` "random", "near:RAD" or a ``starts.Start``; ``min_success`` percent (0-100,
     "one" only); ``confine``, ``forbid`` (module names), ``confine_context`` (the word of
     the refusal), ``no_network``: how the tested code runs (docs/sandbox.md); ``case``: run
-    only case N of the sampled cases (with the start it has in the full run), or None.
+    only case N of the sampled cases (with the start it has in the full run), or None;
+    ``give_up``: stop calling an IK that only times out (5 timeouts in a row, or 11 of its
+    first 20 calls: ``sandbox.target.GiveUp``) and count the calls not made as timeouts
+    (the report's ``stopped_early`` says so); False: call it on every case.
     """
 
     samples: int = DEFAULTS["samples"]
@@ -198,6 +201,7 @@ class VerifyOptions:
     confine_context: str = "run"
     no_network: bool = True
     case: int | None = None
+    give_up: bool = True
 
     @classmethod
     def of(cls, options: VerifyOptions | None = None, **names) -> VerifyOptions:

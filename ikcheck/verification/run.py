@@ -60,7 +60,8 @@ def verify(
     VerifyReport
         The report dict (keys of docs/json.md plus ``checks``, ``coverage``,
         ``kinds``, ``failures``, ``diagnosis``, ``tested_output``, ``timing``, ...),
-        strict-JSON ready. ``passed`` is True when every failure counter is 0.
+        strict-JSON ready; ``stopped_early`` only when calls were not made (give-up, total
+        timeout). ``passed`` is True when every failure counter is 0.
 
     Raises ``IkcheckError`` for a robot without a reference IK (``geometry``), bad options or
     a target that cannot be loaded.
@@ -109,7 +110,7 @@ def _run(robot, target, opts: VerifyOptions, start, progress, cases):
     and ikcheck checks the answers in hand while the worker computes the next ones.
     Returns (run, cases, reference, starts, checks, timing, the perf_counter time when
     the checks ended)."""
-    from ..sandbox.target import TargetSession
+    from ..sandbox.target import GiveUp, TargetSession
     from ..solver.reference import solve
 
     near_radius = start.radius if opts.solutions == "one" and start.mode == "near" else 0.0
@@ -149,6 +150,7 @@ def _run(robot, target, opts: VerifyOptions, start, progress, cases):
             total_timeout=opts.total_timeout,
             on_outcomes=streaming.update,
             starts=starts,
+            give_up=GiveUp() if opts.give_up else None,
         )
     t3 = time.perf_counter()
     checks = streaming.finish(run.outcomes)
