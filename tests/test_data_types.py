@@ -109,7 +109,9 @@ def test_enums_are_their_text_in_json_format_and_dicts():
 
 
 def test_library_grade_and_cli_share_defaults_and_ranges(invoke):
-    assert ikcheck.verification.run.verify.__kwdefaults__["memory_mb"] == DEFAULTS["memory_mb"]
+    from ikcheck.verification.options import VerifyOptions
+
+    assert VerifyOptions().memory_mb == DEFAULTS["memory_mb"]
     assert GradeOptions().memory_mb == DEFAULTS["memory_mb"]
     for command in (verify_command, grade_command):
         cli_defaults = {p.name: p.default for p in command.params}
