@@ -13,6 +13,8 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
+from ..texts import printable
+
 __all__ = ["FAILURES_SHOWN", "case_renderables", "verify_renderables"]
 
 #: Failing cases spelled out in the tables (all of them go to --save-failures / JSON).
@@ -147,7 +149,8 @@ def _diagnosis(report: dict, shown: int = CONFIGS_SHOWN) -> Group | None:
     d = report.get("diagnosis") or {}
     if not d.get("headline"):
         return None
-    parts: list = [Text("Diagnosis: ", style="bold").append(d["headline"], style="")]
+    # the headline may quote the tested code's exception: no markup, no terminal controls
+    parts: list = [Text("Diagnosis: ", style="bold").append(printable(d["headline"]))]
     configs = d.get("configurations") or []
     if configs:
         table = Table(title="Failures by configuration", box=box.SIMPLE_HEAD)
@@ -257,7 +260,8 @@ def _failure_table(f: dict, robot) -> Table:
         table.add_row("expected q", _fmt(f["q"], js))
     if f.get("start") is not None:
         table.add_row("start q0", _fmt(f["start"], js))
-    table.add_row("problems", "\n".join(f["problems"]))
+    # the tested code's own messages (an exception's text): no markup, no terminal controls
+    table.add_row("problems", Text("\n".join(printable(p) for p in f["problems"])))
     if f["status"] == "ok":
         table.add_row(
             "returned", f"{f['returned']} solution(s)" if f["returned"] else "no solution"
@@ -396,5 +400,5 @@ def case_renderables(report: dict, robot) -> Group:
         side.add_row(differs, "    " + _row_error(row), end_section=True)
     parts: list = [head, info, side]
     for f in report["failures"]:
-        parts.append(Text("problems: " + "; ".join(f["problems"]), style="red"))
+        parts.append(Text("problems: " + "; ".join(map(printable, f["problems"])), style="red"))
     return Group(*parts)
