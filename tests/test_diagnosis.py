@@ -18,14 +18,14 @@ SAMPLES = ROOT / "samples"
 #: Each buggy sample and what its diagnosis must say: (robot, summary words, headline words).
 DEFECTS = {
     "buggy_atan": ("puma560", ["q1 differs by pi"], ["atan2"]),
-    "buggy_duplicates": ("puma560", ["duplicate rows"], ["returned twice"]),
+    "buggy_duplicates": ("puma560", ["returned twice"], ["duplicate rows"]),
     "buggy_elbow_sign": ("puma560", ["q3 < 0"], ["q3 loses its sign", "sign flipped"]),
-    "buggy_missing_flip": ("puma560", ["'flip' configurations are missing"], ["q5 < 0"]),
-    "buggy_singularity": ("puma560", ["invalid output", "NaN"], ["q5 = 0"]),
-    "buggy_unreachable": ("puma560", ["unreachable poses answered"], ["reach test"]),
+    "buggy_missing_flip": ("puma560", ["'flip' configurations are not returned"], ["q5 < 0"]),
+    "buggy_singularity": ("puma560", ["NaN", "q5 = 0"], ["invalid output", "q5 = 0"]),
+    "buggy_unreachable": ("puma560", ["no reach test"], ["reach test"]),
     "ur5/buggy_ur5_q6_sign": ("ur5", ["q6 has its sign flipped"], ["wrong sign"]),
-    "ur5/buggy_ur5_shoulder": ("ur5", ["'left' configurations are missing"], ["never"]),
-    "ur5/buggy_ur5_wrist_sign": ("ur5", ["'wrist-down' configurations are missing"], ["q5 < 0"]),
+    "ur5/buggy_ur5_shoulder": ("ur5", ["'left' configurations are not returned"], ["never"]),
+    "ur5/buggy_ur5_wrist_sign": ("ur5", ["'wrist-down' configurations are not"], ["q5 < 0"]),
 }
 
 

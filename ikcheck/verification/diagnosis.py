@@ -297,7 +297,9 @@ def _call_findings(c, calls, signs, kinds) -> list:
         where = f" at {m['where']}" if m["where"] else ""
         text = f"{n} of {N} calls {label}; most often `{m['message']}`{where} ({m['count']} times)."
         evidence = _evidence(signs, kinds, ("failing cases",)) if n < N else ""
-        found.append((n, 0, text + evidence, f"{n} calls {label}: {m['message']}{where}"))
+        at = [f"{s['joint']} {s['sign']}" for s in signs if s["what"] == "failing cases"]
+        summary = f"{m['message']}{where}" + (f", failing where {at[0]}" if at and n < N else "")
+        found.append((n, 0, text + evidence, summary))
     return found
 
 
@@ -313,7 +315,7 @@ def _missing_finding(c, missing_words, signs, kinds, configs, has_wrong):
             f"{n_missing} configurations missing, {share:g} % of them '{words}': that branch"
             " is never (or rarely) returned."
         )
-        summary = f"the '{words}' configurations are missing ({share:g} %)"
+        summary = f"the '{words}' configurations are not returned ({share:g} % of the missing)"
     elif n_missing:
         top = ", ".join(f"{k['config']} {k['missing']}" for k in configs[:3] if k["missing"])
         text = f"{n_missing} configurations missing (most: {top})."
@@ -343,7 +345,7 @@ def _findings(cases, c, calls, wrong, missing_words, signs, kinds, configs) -> l
             f"{n} poses that no joint vector reaches got solutions ({where}): the reach test"
             " is missing, e.g. a cosine clamped to [-1, 1] instead of tested."
         )
-        found.append((n, 3, text, f"{n} unreachable poses answered"))
+        found.append((n, 3, text, "no reach test (a clamped cosine?)"))
     dup = c.duplicates > 0
     if dup.any():
         n = int(c.duplicates.sum())
@@ -352,7 +354,7 @@ def _findings(cases, c, calls, wrong, missing_words, signs, kinds, configs) -> l
             f"{n} duplicate rows in {int(dup.sum())} cases ({share:g} % of the answered"
             " ones): the same joint vector is returned twice, e.g. a branch added twice."
         )
-        found.append((int(dup.sum()), 4, text, f"{n} duplicate rows"))
+        found.append((int(dup.sum()), 4, text, "rows returned twice"))
     return sorted(found, key=lambda f: (-f[0], f[1]))
 
 
