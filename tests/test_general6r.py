@@ -149,27 +149,66 @@ def test_half_angle_blind_spots_and_q5_zero(name):
         _assert_counts_match_numeric(robot, T, valid)
 
 
-def test_near_workspace_boundary():
-    """Poses near a singular configuration (two solutions about to merge)."""
-    robot = _load("general6r_16")
-    rng = np.random.default_rng(9)
-    q = rng.uniform(-np.pi, np.pi, 6)
-    for _ in range(60):  # walk to det J = 0 along the gradient of det J (numerically)
-        J = _jacobian(robot, q)
-        d0 = np.linalg.det(J)
+#: Distances s along the Jacobian's null vector k from a fold point q* (rad): the
+#: original q* + s k and its twin q* - s k + O(s^2) are 2 s |k|_max (>= 1.3 s) apart.
+APART = (1e-3, 1e-4, 1e-5)  # twins >= 13 x DUPLICATE_TOL apart: two solutions
+MERGED = (1e-7, 0.0)  # twins within DUPLICATE_TOL (1e-6): a double root
+
+
+def _fold_point(robot, seed=9):
+    """A joint vector with det J = 0 (walk along the gradient of det J) and the unit
+    null vector ``k`` of J there, shape (6,) each."""
+    q = np.random.default_rng(seed).uniform(-np.pi, np.pi, 6)
+    for _ in range(60):
+        d0 = np.linalg.det(_jacobian(robot, q))
         grad = np.array(
             [(np.linalg.det(_jacobian(robot, q + 1e-7 * e)) - d0) / 1e-7 for e in np.eye(6)]
         )
         q = q - d0 * grad / (grad @ grad)
-    assert abs(np.linalg.det(_jacobian(robot, q))) < 1e-9
-    q0 = q + rng.normal(0, 1, (4, 6)) * np.array([[1e-3], [1e-5], [1e-7], [0.0]])
+    _, sv, Vt = np.linalg.svd(_jacobian(robot, q))
+    assert sv[-1] < 1e-12 * sv[0]
+    return q, Vt[-1]
+
+
+def test_near_workspace_boundary():
+    """Poses near a fold (two solutions about to merge), with counts known analytically.
+
+    Near a fold point q* (J singular, null vector k) the pose of q* + s k has the twin
+    solution q* - s k + O(s^2) (the kinematics is even in s to second order along k).
+    The count is: the solutions away from q* (the many-start search finds those; they are
+    not near a fold) plus exactly the two twins, each where the expansion puts it. The
+    search decides no count near q*: 256 starts miss a twin basin even at s = 1e-3 (seed
+    22 of ``_fold_point``) and cannot tell twins below its SAME (1e-5) apart.
+    Within DUPLICATE_TOL of the fold the double root is found, but its count is not
+    asserted: along k the pose error grows as s^2, so copies up to
+    sqrt(ACCEPT_TRANSLATION) ~ 3e-5 from q* reach the pose within the acceptance and the
+    solver returns one to four of them (seeds 1, 4, 5).
+    """
+    robot = _load("general6r_16")
+    q_fold, k = _fold_point(robot)
+    s = np.array([*APART, *MERGED])
+    q0 = q_fold + s[:, None] * k
     T = fk(robot, q0)
     qs, valid = solve_general(robot, T)
     _check_solutions(robot, T, qs, valid)
-    # the original (or, at the exact double root, its merged twin) is among them
-    d = np.abs(wrap_angle(qs - q0[:, None])).max(-1)
-    assert ((d < 1e-3) & valid).any(1).all()
-    _assert_counts_match_numeric(robot, T[:3], valid[:3])
+    apart = slice(0, len(APART))
+    _check_solutions(robot, T[apart], qs[apart], valid[apart], q0[apart])
+    theirs = numeric_solutions(robot, T)
+    for si, q_row, v_row, all_theirs in zip(s, qs, valid, theirs, strict=True):
+        ours = q_row[v_row]
+        near = np.abs(wrap_angle(ours - q_fold)).max(-1) < 1e-3
+        # the solutions away from the fold: the search resolves them, the same set
+        far = all_theirs[np.abs(wrap_angle(all_theirs - q_fold)).max(-1) >= 1e-3]
+        assert len(ours[~near]) == len(far)
+        d = np.abs(wrap_angle(ours[~near][:, None] - far[None])).max(-1)
+        assert (d < 1e-6).sum(1).tolist() == [1] * len(far)
+        if si in APART:  # both twins, each where the expansion puts it (O(s^2) <= s / 1e3)
+            assert near.sum() == 2
+            for twin in (q_fold + si * k, q_fold - si * k):
+                assert np.abs(wrap_angle(ours[near] - twin)).max(-1).min() < si / 100
+        else:  # the double root is found; its count is not asserted (see the docstring)
+            assert near.any()
+            assert np.abs(wrap_angle(ours[near] - q_fold)).max() < 1e-4
 
 
 def _jacobian(robot, q):
