@@ -183,9 +183,9 @@ HOSTILE = TARGETS / "hostile_ik.py"
     ],
 )
 def test_hostile_implementations_are_counted_and_verification_goes_on(invoke, name, counter):
-    import time
-
-    start = time.monotonic()
+    # a short call limit only where calls hang (1000 s each): elsewhere a loaded machine's
+    # slow call must not count as a timeout
+    timeout = "0.5" if name == "sleeps" else "30"
     result = invoke(
         "verify",
         "puma560",
@@ -193,13 +193,12 @@ def test_hostile_implementations_are_counted_and_verification_goes_on(invoke, na
         f"{HOSTILE}:{name}",
         *FAST,
         "--timeout",
-        "0.5",
+        timeout,
         "--memory-mb",
         "400",
         "--json",
         "-",
     )
-    assert time.monotonic() - start < 30
     report = json.loads(result.stdout)  # ikcheck's stdout is its JSON alone, intact
     failing = {k: v for k, v in report["totals"].items() if k not in ("cases", "solutions") and v}
     if counter is None:
@@ -218,9 +217,8 @@ def test_hostile_implementations_are_counted_and_verification_goes_on(invoke, na
 
 
 def test_total_timeout_bounds_a_run_where_every_call_hangs(invoke):
-    import time
-
-    start = time.monotonic()
+    """Every call sleeps 1000 s: the run ends (97 cases x 0.2 s would be 19 s; the total
+    limit cuts it at 1 s), every case a timeout, most of them cut by the total limit."""
     result = invoke(
         "verify",
         "puma560",
@@ -234,10 +232,11 @@ def test_total_timeout_bounds_a_run_where_every_call_hangs(invoke):
         "--json",
         "-",
     )
-    assert time.monotonic() - start < 15
     assert result.exit_code == 1
-    totals = json.loads(result.stdout)["totals"]
+    report = json.loads(result.stdout)
+    totals = report["totals"]
     assert totals["timeouts"] == totals["cases"] and totals["solutions"] == 0
+    assert "total time limit of 1 s" in json.dumps(report["failures"])
 
 
 def test_an_ik_cmd_that_cannot_start_exits_2(invoke):

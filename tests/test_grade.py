@@ -39,9 +39,15 @@ SAMPLES = Path(__file__).parent.parent / "samples"
 CORRECT = SAMPLES / "puma560_ik.py"
 
 
+#: The submissions that never finish on their own: graded apart, with short bounds
+#: (their verdicts are the same whatever the bounds and the load).
+ENDLESS = ("hangs.py", "prints_forever.py")
+
+
 def _submissions_folder(folder: Path) -> Path:
-    """tests/submissions plus the samples: the folder the grade tests run on."""
-    shutil.copytree(SUBMISSIONS, folder)
+    """tests/submissions (but the `ENDLESS` ones) plus the samples: the folder the grade
+    tests run on."""
+    shutil.copytree(SUBMISSIONS, folder, ignore=shutil.ignore_patterns(*ENDLESS))
     puma_buggy = [p for p in sorted(SAMPLES.glob("buggy_*.py")) if "_ur5_" not in p.name]
     for path in [CORRECT, *puma_buggy]:
         shutil.copy(path, folder / path.name)
@@ -50,6 +56,9 @@ def _submissions_folder(folder: Path) -> Path:
 
 
 PUMA = load_robot("puma560")
+#: A wait for something that must happen (a process starting or dying) gives up after
+#: this (s), ten times what a loaded 2-core machine needs; it only catches a hang.
+NO_HANG = 60.0
 
 
 # ------------------------------------------------------------------ discovery
@@ -290,16 +299,25 @@ def test_kill_tree_reaches_other_sessions():
         "time.sleep(300)\n"
     )
     proc = subprocess.Popen([sys.executable, "-c", code], start_new_session=True)
-    deadline = time.monotonic() + 10
+    deadline = time.monotonic() + NO_HANG
     while not descendants(proc.pid) and time.monotonic() < deadline:
         time.sleep(0.02)
     kids = descendants(proc.pid)
     assert kids
     kill_tree(proc.pid)
-    assert proc.wait(timeout=5) == -9
-    time.sleep(0.1)
-    for pid in kids:
-        assert not os.path.exists(f"/proc/{pid}") or _zombie(pid)
+    assert proc.wait(timeout=NO_HANG) == -9
+    assert _all_gone(kids)
+
+
+def _all_gone(pids) -> bool:
+    """Whether every process of ``pids`` has ended (or is a zombie) within `NO_HANG`: a
+    killed process takes a moment to die on a loaded machine."""
+    deadline = time.monotonic() + NO_HANG
+    while time.monotonic() < deadline:
+        if all(not os.path.exists(f"/proc/{p}") or _zombie(p) for p in pids):
+            return True
+        time.sleep(0.02)
+    return False
 
 
 def _zombie(pid: int) -> bool:
@@ -312,18 +330,20 @@ def _zombie(pid: int) -> bool:
 
 # ------------------------------------------------------------------ the test folder, end to end
 
-#: Small and quick, same for every run: 97 cases per submission on the PUMA 560.
+#: Small, same for every run: 97 cases per submission on the PUMA 560. No bound comes
+#: near what a submission that finishes needs (about 1 s each idle, 4 s with five busy
+#: processes per core), so no verdict depends on the machine's load.
 FAST = [
     "--samples",
     "1",
     "--timeout",
-    "2",
+    "30",
     "--load-timeout",
-    "3",
+    "30",
     "--memory-mb",
     "512",
     "--submission-timeout",
-    "4",
+    "300",
 ]
 
 #: What each row of tests/submissions must say: passed, and a check of its object.
@@ -361,8 +381,6 @@ EXPECTED = {
     ),
     "exits_at_import": (False, lambda o: "error" in o and "load" in o["error"]),
     "folder_student": (True, lambda o: o["score"] == 100.0),
-    "hangs": (False, lambda o: o["error"] == "timed out after 4 s"),
-    "prints_forever": (False, lambda o: "error" in o and "load timeout" in o["error"]),
     "puma560_ik": (True, lambda o: o["score"] == 100.0 and o["reason"] == ""),
     "syntax_error": (False, lambda o: "error" in o and "syntax" in o["error"].lower()),
 }
@@ -380,12 +398,11 @@ def _only(obj: dict, *counters: str) -> bool:
     return all((t[c] > 0) == (c in counters) for c in COUNTERS)
 
 
-def _grade(folder: Path, *args: str) -> tuple[int, float, str]:
-    start = time.monotonic()
+def _grade(folder: Path, *args: str) -> tuple[int, str]:
     result = CliRunner().invoke(
         main, ["grade", "puma560", str(folder), *FAST, *args], catch_exceptions=False
     )
-    return result.exit_code, time.monotonic() - start, result.output
+    return result.exit_code, result.output
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -399,23 +416,25 @@ def _stable_code_fingerprint():
 
 @pytest.fixture(scope="module")
 def graded(tmp_path_factory):
-    """tests/submissions graded with --jobs 2 into a fresh cache: (folder, files, wall)."""
+    """tests/submissions graded with --jobs 2 into a fresh cache: (folder, files, output)."""
     tmp = tmp_path_factory.mktemp("grade")
     folder = _submissions_folder(tmp / "submissions")
-    code, wall, output = _grade(
+    code, output = _grade(
         folder, "--jobs", "2", "--json", str(tmp / "a.json"), "--csv", str(tmp / "a.csv")
     )
     assert code == 1, output
-    return folder, tmp, wall, output
+    return folder, tmp, output
 
 
-def test_every_row_right_and_run_bounded(graded):
-    folder, tmp, wall, output = graded
+def test_every_row_right(graded):
+    folder, tmp, output = graded
     objs = json.loads((tmp / "a.json").read_text())
     assert [o["submission"] for o in objs] == sorted(EXPECTED)
     for obj in objs:
         passed, check = EXPECTED[obj["submission"]]
         assert obj["passed"] is passed, obj["submission"]
+        expects_error = obj["submission"] in ("exits_at_import", "syntax_error")
+        assert ("error" in obj) == expects_error, (obj["submission"], obj.get("error"))
         assert check(obj), (obj["submission"], obj.get("totals"), obj.get("error"))
         assert 0.0 <= obj["score"] <= 100.0
         assert (obj["score"] == 100.0) == passed or "error" in obj
@@ -434,10 +453,58 @@ def test_every_row_right_and_run_bounded(graded):
         else:
             assert {"robot", "seed", "totals", "quadrants", "checks", "failures"} <= set(obj)
             assert "timing" not in obj
-    # one hanging submission costs its --submission-timeout (4 s), not 97 x 2 s
-    assert wall < 40, wall
     for name in EXPECTED:
         assert name in output
+
+
+#: The correct sample, but for a few poses (x > 0.6 m) where a call sleeps 1000 s.
+SLEEPS_SOMETIMES = """\
+import time
+
+from solver import ik as _correct
+
+
+def ik(T):
+    if T[0, 3] > 0.6:
+        time.sleep(1000)
+    return _correct(T)
+"""
+
+
+def test_endless_submissions_are_cut_and_their_rows_not_cached(tmp_path):
+    """hangs.py never returns from ik (and starts a stray process), prints_forever.py
+    never ends its import: the bounds cut them, whatever the load. A hang costs its
+    --submission-timeout, not 97 calls x --timeout (its row says so); the endless import
+    its --load-timeout, which fires long before the submission's bound (2 s against 60 s:
+    room for any start-up); a call that sleeps 1000 s its --timeout. A row a clock
+    decided is not cached: a slow submission cut on a loaded machine is graded again on
+    the next run."""
+    sleeper = tmp_path / "sleeps_sometimes" / "sleeps_sometimes"  # a folder submission
+    sleeper.mkdir(parents=True)
+    shutil.copy(CORRECT, sleeper / "solver.py")
+    (sleeper / "ik.py").write_text(SLEEPS_SOMETIMES)
+    cases = {
+        "sleeps_sometimes": (["--timeout", "0.5"], None),
+        "hangs": (["--timeout", "1", "--submission-timeout", "2"], "timed out after 2 s"),
+        "prints_forever": (
+            ["--load-timeout", "2", "--submission-timeout", "60"],
+            "loading took more than 2 s (load timeout)",
+        ),
+    }
+    for name, (bounds, words) in cases.items():
+        folder = tmp_path / name
+        if words is not None:
+            folder.mkdir()
+            shutil.copy(SUBMISSIONS / f"{name}.py", folder)
+        for run in ("a", "b"):  # the second run grades it again: nothing was cached
+            code, output = _grade(folder, *bounds, "--timings", "--json", str(tmp_path / run))
+            assert code == 1, output
+            (obj,) = json.loads((tmp_path / run).read_text())
+            assert obj["passed"] is False and obj["run"]["cached"] is False, obj
+            if words is None:
+                assert _only(obj, "timeouts"), obj["totals"]
+            else:
+                assert words in obj["error"], obj
     # nothing any submission started is still running (hangs.py starts this one)
     assert not [
         p for p in os.listdir("/proc") if p.isdigit() and _cmdline(int(p)) == "sleep 987.654 "
@@ -453,8 +520,8 @@ def _cmdline(pid: int) -> str:
 
 
 def test_byte_identical_across_jobs_and_fresh_runs(graded):
-    folder, tmp, _, _ = graded
-    code, _, out = _grade(
+    folder, tmp, _ = graded
+    code, out = _grade(
         folder, "--jobs", "1", "--fresh", "--json", str(tmp / "b.json"), "--csv", str(tmp / "b.csv")
     )
     assert code == 1
@@ -464,8 +531,8 @@ def test_byte_identical_across_jobs_and_fresh_runs(graded):
 
 
 def test_cache_reuse_and_a_changed_file_regraded(graded):
-    folder, tmp, wall, _ = graded
-    code, wall2, _ = _grade(
+    folder, tmp, _ = graded
+    code, _ = _grade(
         folder,
         "--jobs",
         "2",
@@ -487,7 +554,6 @@ def test_cache_reuse_and_a_changed_file_regraded(graded):
     assert all(row[-3:] == ["", "", ""] for row in timed[1:])
     plain = (tmp / "a.csv").read_text()
     assert [row[:-3] for row in timed] == list(csv.reader(io.StringIO(plain)))
-    assert wall2 < wall / 3, (wall2, wall)
     # a comment added to the correct sample: it, and each buggy one importing it, is re-graded
     with open(folder / "puma560_ik.py", "a") as fh:
         fh.write("# late change\n")
@@ -503,9 +569,9 @@ def test_cache_reuse_and_a_changed_file_regraded(graded):
 
 
 def test_a_submission_is_graded_the_same_alone(graded, tmp_path):
-    folder, tmp, _, _ = graded
+    folder, tmp, _ = graded
     shutil.copy(CORRECT, tmp_path / "puma560_ik.py")
-    code, _, _ = _grade(tmp_path, "--no-cache", "--json", str(tmp_path / "alone.json"))
+    code, _ = _grade(tmp_path, "--no-cache", "--json", str(tmp_path / "alone.json"))
     assert code == 0
     alone = json.loads((tmp_path / "alone.json").read_text())
     among = [o for o in json.loads((tmp / "a.json").read_text()) if o["submission"] == "puma560_ik"]
@@ -586,7 +652,7 @@ def ik(T, robot):
 
 def test_submission_runs_in_a_temporary_folder_without_network(tmp_path):
     (tmp_path / "probe.py").write_text(PROBE)
-    code, _, _ = _grade(tmp_path, "--no-cache", "--json", str(tmp_path / "out.json"))
+    code, _ = _grade(tmp_path, "--no-cache", "--json", str(tmp_path / "out.json"))
     assert code == 1
     (obj,) = json.loads((tmp_path / "out.json").read_text())
     assert obj["totals"]["crashes"] == obj["totals"]["cases"]
@@ -609,25 +675,24 @@ def test_interrupted_run_keeps_finished_results(tmp_path):
         "puma560",
         str(folder),
         *FAST,
-        "--submission-timeout",
-        "3",
         "--jobs",
         "1",
     ]
     proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     cache = folder / ".ikcheck-cache"
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + NO_HANG
     while not (cache.is_dir() and any(cache.glob("*.json"))) and time.monotonic() < deadline:
         time.sleep(0.05)
-    time.sleep(0.5)  # b_hangs is running now
+    while not descendants(proc.pid) and time.monotonic() < deadline:
+        time.sleep(0.05)  # b_hangs's worker starts just after a_first is cached
+    time.sleep(0.5)  # b_hangs is running now (it hangs for --submission-timeout, 300 s)
     workers = descendants(proc.pid)
     assert workers
     proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=20)
+    _, err = proc.communicate(timeout=NO_HANG)
     assert proc.returncode == 130, err.decode()
     assert b"interrupted" in err
-    time.sleep(0.2)
-    assert not [p for p in workers if os.path.exists(f"/proc/{p}") and not _zombie(p)]
+    assert _all_gone(workers)
     # what finished is in the cache, complete; nothing half-written
     entries = [json.loads(p.read_text()) for p in sorted(cache.iterdir())]
     assert [(e["result"]["submission"], e["result"]["passed"]) for e in entries] == [

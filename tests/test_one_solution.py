@@ -138,15 +138,14 @@ def test_three_argument_dispatch():
     assert [positional_arity(f) for f in (f3, f3_default, f2_option, f_args)] == [3, 3, 2, 2]
 
 
-def test_the_per_call_median_of_a_50_us_ik_is_reported_within_10_percent():
-    # the IK busy-waits exactly 50 µs by time.perf_counter and returns a constant: this
-    # measures ikcheck's measurement, not the machine's speed (a preempted call only
-    # lengthens the tail, not the median)
+def test_the_per_call_time_of_a_50_us_ik_holds_the_call():
+    # the IK busy-waits 50 µs by time.perf_counter and returns a constant: every call's
+    # time, measured in the worker around the call, is at least that, whatever the load.
+    # How close above it lies is the machine's business (benchmarks/, not a test).
     r = _verify("busy_50us", solutions="one")
     t = r["call_time_us"]
     assert t["calls"] == r["totals"]["cases"] and t["measured_by"] == "worker"
-    assert 50.0 <= t["median"] <= 55.0, t
-    assert t["median"] <= t["p95"] <= t["max"]
+    assert 50.0 <= t["median"] <= t["p95"] <= t["max"], t
 
 
 def test_cli_solutions_one_and_call_time_only_with_timings(tmp_path):

@@ -18,9 +18,10 @@ from ikcheck.model.robot import MAX_FILE_BYTES, bundled_robots, robot_from_dict
 
 #: FK of the same robot written two ways agrees to rounding of unit conversions.
 SAME_POSE_TOL = 1e-12
-#: A hostile file must be refused within this many seconds (the real time is well
-#: under 1 s; the margin absorbs a loaded 2-core CI machine)...
-HOSTILE_SECONDS = 10.0
+#: A hostile file must be refused within this many seconds: a bound that only catches a
+#: hang (an expanded bomb takes minutes), ten times what the slowest case needs on a
+#: loaded 2-core machine (0.33 s idle, under 3 s with two busy processes per core)...
+HOSTILE_SECONDS = 30.0
 #: ... and with at most this much Python memory allocated while parsing.
 HOSTILE_PEAK_BYTES = 50_000_000
 

@@ -22,7 +22,8 @@ import numpy as np
 import pytest
 
 import ikcheck
-from ikcheck.sandbox import transport
+from ikcheck.sandbox import python_protocol, transport
+from ikcheck.sandbox.command_protocol import CommandProtocol
 from ikcheck.sandbox.target import HEAD_BYTES, Command, TargetLoadError, TargetSession, run_target
 from ikcheck.sandbox.worker import fresh_copier
 
@@ -31,8 +32,10 @@ HOSTILE = HERE / "hostile"
 PROTOCOL = HERE / "ikcmd" / "protocol.py"
 #: Per-call limit used throughout: short, so hangs cost little, yet far above a call.
 TIMEOUT = 0.5
-#: Slack for starting and restarting workers on a loaded 2-core machine (s).
-SLACK = 6.0
+#: A run that must end (every hang cut by a limit) ends within this (s): ten times what
+#: the slowest of them needs on a 2-core machine with two busy processes per core. The
+#: tests assert what the limits did (counts, messages); this bound only catches a hang.
+NO_HANG = 60.0
 
 
 @pytest.fixture(scope="module")
@@ -235,23 +238,34 @@ def test_outcomes_are_handed_over_during_the_run(robot):
     assert run.counts["ok"] == 50 and called == []
 
 
-def test_many_calls_are_cheap(robot):
-    """Chunked protocol: thousands of calls in well under a second of overhead each
-    (a process round trip per call would take minutes here)."""
-    t0 = time.monotonic()
+def test_many_calls_are_cheap(robot, monkeypatch):
+    """Chunked protocol: thousands of calls sent in chunks of CHUNK poses, not one
+    message (a process round trip) per call."""
+    sent = []
+    chunk_frame = python_protocol._chunk_frame
+    def counted(generation, first, poses, *rest):
+        sent.append(len(poses))
+        return chunk_frame(generation, first, poses, *rest)
+
+    monkeypatch.setattr(python_protocol, "_chunk_frame", counted)
     run = run_target(echo_ik, robot, indexed_poses(3000), timeout=TIMEOUT)
     assert run.counts["ok"] == 3000
-    assert time.monotonic() - t0 < 3.0
+    assert sent == [python_protocol.CHUNK] * 11 + [3000 - 11 * python_protocol.CHUNK]
 
 
 def test_the_load_wait_says_how_much_of_it_imported_the_tested_code(robot, tmp_path):
+    """The import's share of the load wait holds the tested module's own run time (a
+    0.3 s sleep: a lower bound, whatever the load) and is a part of the wait, not all of
+    it (the worker starts before it imports)."""
     slow = tmp_path / "slow_import.py"
     slow.write_text("import time\ntime.sleep(0.3)\n\ndef ik(T):\n    return []\n")
     run = run_target(f"{slow}:ik", robot, indexed_poses(3), timeout=TIMEOUT)
     assert run.counts["ok"] == 3
-    assert 0.29 <= run.seconds_import <= run.seconds_load
-    quick = run_target(echo_ik, robot, indexed_poses(3), timeout=TIMEOUT)
-    assert quick.seconds_import < 0.29
+    assert 0.3 <= run.seconds_import < run.seconds_load
+    quick = tmp_path / "quick_import.py"
+    quick.write_text("def ik(T):\n    return []\n")
+    run = run_target(f"{quick}:ik", robot, indexed_poses(3), timeout=TIMEOUT)
+    assert 0 < run.seconds_import < run.seconds_load
 
 
 def test_fresh_copier_shares_no_container(robot):
@@ -328,8 +342,7 @@ def test_hostile_is_counted_and_the_run_goes_on(name, robot, capfd):
         for word in words:
             assert word.replace("pose 1", f"pose {i}") in o.message
     assert_good_rows(run)
-    limit = options.get("timeout", TIMEOUT)
-    assert seconds < 2 * limit + SLACK
+    assert seconds < NO_HANG
     assert capfd.readouterr() == ("", "")  # nothing reached ikcheck's own stdout or stderr
 
 
@@ -378,19 +391,25 @@ def test_a_threaded_implementation_is_restarted_from_scratch(robot, tmp_path):
 def test_timeouts_restart_and_every_hang_is_bounded(robot):
     run, seconds = run_file("sleeps", robot, count=3, timeout=0.3)
     assert run.counts == {"ok": 2, "crash": 0, "timeout": 1, "invalid": 0}
-    assert run.restarts == 1 and seconds < 0.3 + SLACK
+    assert run.restarts == 1 and seconds < NO_HANG
     always = run_target(f"{HOSTILE}/sleeps.py:ik", robot, indexed_poses(4)[[1, 1, 1, 1]],
                         timeout=0.2)
-    assert always.counts["timeout"] == 4 and always.seconds_total < 4 * 0.2 + SLACK
+    assert always.counts["timeout"] == 4 and always.seconds_total < NO_HANG
+    assert all("no answer within 0.2 s" in o.message for o in always.outcomes)
 
 
 def test_total_timeout_stops_a_run_of_hangs(robot):
+    """30 hangs of 0.3 s each under a 1 s total: at most ceil(1 / 0.3) = 4 wait out their
+    own limit (each takes 0.3 s or more, so a loaded machine fits fewer), the rest are
+    cut by the total limit at once."""
     t0 = time.monotonic()
     run = run_target(f"{HOSTILE}/sleeps.py:ik", robot, indexed_poses(4)[[1] * 30], timeout=0.3,
                      total_timeout=1.0)
-    assert time.monotonic() - t0 < 1.0 + 0.3 + SLACK
+    assert time.monotonic() - t0 < NO_HANG
     assert run.counts["timeout"] == 30
-    assert "total time limit of 1 s" in run.outcomes[-1].message
+    per_call = [o for o in run.outcomes if "no answer within 0.3 s" in o.message]
+    assert len(per_call) <= 4
+    assert all("total time limit of 1 s" in o.message for o in run.outcomes[len(per_call) :])
 
 
 def test_output_is_counted_bounded_and_kept_apart(robot, capfd):
@@ -406,7 +425,7 @@ def test_endless_output_is_a_timeout_with_bounded_memory(robot, capfd):
     run, seconds = run_file("prints_forever", robot)
     assert run.counts == {"ok": 4, "crash": 0, "timeout": 2, "invalid": 0}
     assert run.stdout.bytes > 2**20 and run.stdout.head == ("y" * 999 + "\n") * 2
-    assert seconds < 2 * TIMEOUT + SLACK
+    assert seconds < NO_HANG
     assert capfd.readouterr() == ("", "")
 
 
@@ -445,7 +464,7 @@ def test_children_of_the_tested_code_are_killed(name, robot, tmp_path, monkeypat
     assert run.counts["ok"] == 6
     pids = [int(p) for p in pid_file.read_text().split()]
     assert len(pids) == expected
-    deadline = time.monotonic() + 2.0
+    deadline = time.monotonic() + NO_HANG
     while any(running(pid) for pid in pids) and time.monotonic() < deadline:
         time.sleep(0.02)
     assert not any(running(pid) for pid in pids)
@@ -549,12 +568,15 @@ LOAD_ERRORS = {
 def test_load_errors_are_one_line_messages(kind, robot, tmp_path, capfd):
     source, words = LOAD_ERRORS[kind]
     (tmp_path / "bad.py").write_text(source)
+    # a short load limit only where the import hangs: elsewhere a loaded machine's slow
+    # start must not turn the load error into a load timeout
+    load_timeout = 0.5 if kind == "hangs" else NO_HANG / 2
     t0 = time.monotonic()
     with pytest.raises(TargetLoadError) as info:
-        run_target(f"{tmp_path}/bad.py", robot, indexed_poses(2), load_timeout=0.5)
+        run_target(f"{tmp_path}/bad.py", robot, indexed_poses(2), load_timeout=load_timeout)
     assert words in str(info.value) and "\n" not in str(info.value)
     assert isinstance(info.value, ikcheck.IkcheckError)
-    assert time.monotonic() - t0 < 0.5 + SLACK
+    assert time.monotonic() - t0 < NO_HANG
     assert capfd.readouterr() == ("", "")
 
 
@@ -628,13 +650,26 @@ def test_command_misbehaviour_is_counted(mode, status, words, robot):
         assert run.stderr.head == "robot PUMA 560 with 6 joints\n" * 3
 
 
-def test_command_that_never_flushes_times_out_with_a_hint(robot):
-    t0 = time.monotonic()
+def test_command_that_never_flushes_times_out_with_a_hint(robot, monkeypatch):
+    """The start-up allowance (load_timeout) is given once, to the first call, not again
+    at each restart of a program that never answered (the deadlines set, as what was
+    done, instead of the run's duration)."""
+    allowed = {}  # pose index -> seconds it was given, from when it was asked
+    deadline_of = CommandProtocol.call_deadline
+
+    def spy(self, state):
+        deadline = deadline_of(self, state)
+        if deadline is not None:
+            asked = max(state.next_sent_at(default=self.program_started_at),
+                        state.last_resolved_at)
+            allowed[state.resolved] = deadline - asked
+        return deadline
+
+    monkeypatch.setattr(CommandProtocol, "call_deadline", spy)
     run = run_cmd("buffered", robot, count=3, timeout=0.3, load_timeout=3.0)
     assert run.counts["timeout"] == 3
-    # the start-up allowance (load_timeout) once, not again at each restart (that would
-    # take 3 x 3.3 s)
-    assert 3 * 0.3 + 3.0 <= time.monotonic() - t0 < 3 * 0.3 + 3.0 + 2.5
+    assert sorted(allowed) == [0, 1, 2]
+    assert allowed[0] == pytest.approx(3.3) and allowed[1] == allowed[2] == pytest.approx(0.3)
     assert "does the program flush its output" in run.outcomes[0].message
 
 

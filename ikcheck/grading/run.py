@@ -199,7 +199,10 @@ class GradeResult:
     cached: bool = False
     notes: list[str] = field(default_factory=list)
     #: False for failures of the grading machinery rather than of the submission (a
-    #: worker that died, an internal error): such results are not cached.
+    #: worker that died, an internal error) and for results a clock decided (the
+    #: submission cut at ``submission_timeout``, a load timeout, any call timed out): on a
+    #: loaded machine a slow but correct submission can end that way, so such results
+    #: are not cached and the next run decides again.
     cacheable: bool = True
     #: verify's ``call_time_us`` of this run (None when cached or not verified): run-dependent,
     #: never in ``obj``.
@@ -330,9 +333,10 @@ def worker_main() -> None:
     }
     try:
         report = verify(request["robot"], request["target"], **request["verify"], **confine)
-        result = {"report": report}
+        timeouts = report.get("totals", {}).get("timeouts", 0)
+        result = {"report": report, "clocked": timeouts > 0}
     except IkcheckError as exc:
-        result = {"error": str(exc)}
+        result = {"error": str(exc), "clocked": bool(getattr(exc, "timed_out", False))}
         if getattr(exc, "confinement", None) is not None:
             result["confinement"] = exc.confinement
     except MemoryError:
@@ -486,7 +490,7 @@ def _collect(job: _Job, robot: Robot, options: GradeOptions, folder: Path) -> Gr
         obj,
         seconds,
         notes=notes,
-        cacheable=not result.get("internal"),
+        cacheable=not result.get("internal") and not result.get("clocked"),
         call_time_us=call_time if isinstance(call_time, dict) else None,
     )
 
@@ -614,7 +618,7 @@ def grade(
                     result = _collect(job, robot, options, root)
                 elif time.monotonic() - job.started > options.submission_timeout:
                     msg = f"timed out after {_fmt_seconds(options.submission_timeout)} s"
-                    result = _stopped(job, robot, options, msg, cacheable=True)
+                    result = _stopped(job, robot, options, msg, cacheable=False)
                 elif os.fstat(job.stderr.fileno()).st_size > MAX_WORKER_STDERR_BYTES:
                     mb = MAX_WORKER_STDERR_BYTES >> 20
                     msg = f"grading worker wrote more than {mb} MB of errors"

@@ -150,9 +150,11 @@ class CommandProtocol(TargetProtocol):
         if status is None or status[:1] not in (b"+", b"-") or status[1:]:
             self.transport.stop()
             if status is None:
-                why = f"not started within {self.limits.load_timeout:g} s"
-            else:
-                why = status[1:].decode("utf-8", "replace") or "the launcher failed"
+                raise TargetLoadError.load_timeout(
+                    f"cannot start {str(self.command)!r}: "
+                    f"not started within {self.limits.load_timeout:g} s"
+                )
+            why = status[1:].decode("utf-8", "replace") or "the launcher failed"
             raise TargetLoadError(f"cannot start {str(self.command)!r}: {why}")
         if not first and not self.has_answered:
             self.first_answer_allowance = 0.0

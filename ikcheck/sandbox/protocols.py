@@ -26,9 +26,19 @@ class TargetLoadError(IkcheckError):
     """The tested implementation cannot be loaded: no file, no module, syntax or import
     error, no such function, not callable, load timeout, a command that cannot start.
 
-    ``confinement``: the worker's confinement report when it was confined (else None)."""
+    ``confinement``: the worker's confinement report when it was confined (else None);
+    ``timed_out``: the load time limit decided it, not the code (a slow start on a loaded
+    machine can end the same way)."""
 
     confinement: dict | None = None
+    timed_out: bool = False
+
+    @classmethod
+    def load_timeout(cls, message: str) -> TargetLoadError:
+        """The error for a load that outlasted its time limit (``timed_out`` set)."""
+        exc = cls(message)
+        exc.timed_out = True
+        return exc
 
 
 @dataclass(frozen=True)

@@ -165,7 +165,7 @@ class PythonProtocol(TargetProtocol):
                 )
             if now >= until:
                 transport.stop()
-                raise TargetLoadError(
+                raise TargetLoadError.load_timeout(
                     f"cannot load {label!r}: loading took more than "
                     f"{self.limits.load_timeout:g} s (load timeout)"
                 )
