@@ -32,6 +32,9 @@ HOSTILE = HERE / "hostile"
 PROTOCOL = HERE / "ikcmd" / "protocol.py"
 #: Per-call limit used throughout: short, so hangs cost little, yet far above a call.
 TIMEOUT = 0.5
+#: Per-call limit where no call hangs: far above any call on a loaded machine, so a
+#: verdict there never depends on the load.
+CALL_LIMIT = 30.0
 #: A run that must end (every hang cut by a limit) ends within this (s): ten times what
 #: the slowest of them needs on a 2-core machine with two busy processes per core. The
 #: tests assert what the limits did (counts, messages); this bound only catches a hang.
@@ -99,12 +102,12 @@ def test_file_target_gets_exact_poses_and_answers_in_order(robot, tmp_path, capf
                              T[0, 1:4].tolist() + T[1, 1:4].tolist()])
     """))
     P = indexed_poses(300)
-    run = run_target(f"{target}:solve", robot, P, timeout=TIMEOUT)
+    run = run_target(f"{target}:solve", robot, P, timeout=CALL_LIMIT)
     assert run.counts == {"ok": 300, "crash": 0, "timeout": 0, "invalid": 0}
     for T, o in zip(P, run.outcomes):
         np.testing.assert_array_equal(o.solutions, echo_ik(T))  # bit for bit
         assert o.solutions.dtype == np.float64 and o.solutions.flags.writeable
-        assert 0 <= o.seconds < TIMEOUT
+        assert 0 <= o.seconds < CALL_LIMIT
     assert run.restarts == 0 and run.stdout.bytes == 0 and run.stderr.bytes == 0
     assert 0 < run.seconds_in_target < run.seconds_total
     assert capfd.readouterr() == ("", "")
@@ -116,13 +119,13 @@ def test_module_target_and_default_function_name(robot, tmp_path, monkeypatch):
     (pkg / "__init__.py").write_text("")
     (pkg / "solver.py").write_text("def ik(T, robot):\n    return [[len(robot['joints'])] * 6]\n")
     monkeypatch.chdir(tmp_path)  # pkg.module names resolve from the caller's directory
-    run = run_target("studentpkg.solver", robot, indexed_poses(3), timeout=TIMEOUT)
+    run = run_target("studentpkg.solver", robot, indexed_poses(3), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 3
     np.testing.assert_array_equal(run.outcomes[0].solutions, [[6] * 6])
 
 
 def test_importable_callable_runs_in_another_process(robot):
-    run = run_target(pid_ik, robot, indexed_poses(4), timeout=TIMEOUT)
+    run = run_target(pid_ik, robot, indexed_poses(4), timeout=CALL_LIMIT)
     pids = {o.solutions[0, 0] for o in run.outcomes}
     assert len(pids) == 1 and os.getpid() not in pids
     assert [o.solutions[0, 2] for o in run.outcomes] == [0, 1, 2, 3]
@@ -135,10 +138,10 @@ def test_lambda_and_closure_run_in_a_fork(robot):
         seen.append(T[0, 3])  # appends in the worker's copy of this list, not ours
         return [[os.getpid(), len(seen), 0, 0, 0, 0]]
 
-    run = run_target(closure, robot, indexed_poses(3), timeout=TIMEOUT)
+    run = run_target(closure, robot, indexed_poses(3), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 3 and seen == []
     assert {o.solutions[0, 0] for o in run.outcomes} != {os.getpid()}
-    run = run_target(lambda T: np.zeros((1, 6)), robot, indexed_poses(2), timeout=TIMEOUT)
+    run = run_target(lambda T: np.zeros((1, 6)), robot, indexed_poses(2), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 2
 
 
@@ -153,7 +156,7 @@ def test_two_positional_arguments_get_the_robot(robot):
         return [[1] * 6]
 
     for func, expected in ((star, 2), (one, 1), (single, 1)):
-        run = run_target(func, robot, indexed_poses(1), timeout=TIMEOUT)
+        run = run_target(func, robot, indexed_poses(1), timeout=CALL_LIMIT)
         assert run.outcomes[0].solutions[0, 0] == expected, func
 
 
@@ -164,7 +167,7 @@ def test_the_robot_dict_is_the_contract_one(robot):
                  all(set(j) == keys for j in robot["joints"]),
                  robot["joints"][1]["a"], robot["joints"][0]["limits"][1]]]
 
-    run = run_target(dump, robot, indexed_poses(1), timeout=TIMEOUT)
+    run = run_target(dump, robot, indexed_poses(1), timeout=CALL_LIMIT)
     d = robot.to_dict()
     np.testing.assert_array_equal(run.outcomes[0].solutions,
                                   [[1, 4, 4, 1, d["joints"][1]["a"], d["joints"][0]["limits"][1]]])
@@ -172,7 +175,7 @@ def test_the_robot_dict_is_the_contract_one(robot):
 
 def test_no_solution_is_a_valid_answer(robot):
     answers = [[], np.empty((0, 6)), np.empty(0), ()]
-    run = run_target(lambda T: answers[round(T[0, 3])], robot, indexed_poses(4), timeout=TIMEOUT)
+    run = run_target(lambda T: answers[round(T[0, 3])], robot, indexed_poses(4), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 4
     assert all(o.solutions.shape == (0, 6) for o in run.outcomes)
 
@@ -204,7 +207,7 @@ def test_small_pipe_buffers_neither_block_nor_lose_anything(robot, monkeypatch):
     32 KiB chunks and the output all take many writes and reads."""
     monkeypatch.setattr(transport, "PIPE_BYTES", 4096)  # where pipes are made
     monkeypatch.setattr(sys, "path", [*sys.path, *(f"/nonexistent/{i:04d}" * 4 for i in range(60))])
-    run = run_target(chatty_ik, robot, indexed_poses(300), timeout=TIMEOUT)
+    run = run_target(chatty_ik, robot, indexed_poses(300), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 300
     assert [o.solutions[0, 0] for o in run.outcomes] == list(range(300))
     assert run.stdout.bytes == 300 * 10_001
@@ -248,7 +251,7 @@ def test_many_calls_are_cheap(robot, monkeypatch):
         return chunk_frame(generation, first, poses, *rest)
 
     monkeypatch.setattr(python_protocol, "_chunk_frame", counted)
-    run = run_target(echo_ik, robot, indexed_poses(3000), timeout=TIMEOUT)
+    run = run_target(echo_ik, robot, indexed_poses(3000), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 3000
     assert sent == [python_protocol.CHUNK] * 11 + [3000 - 11 * python_protocol.CHUNK]
 
@@ -259,12 +262,12 @@ def test_the_load_wait_says_how_much_of_it_imported_the_tested_code(robot, tmp_p
     it (the worker starts before it imports)."""
     slow = tmp_path / "slow_import.py"
     slow.write_text("import time\ntime.sleep(0.3)\n\ndef ik(T):\n    return []\n")
-    run = run_target(f"{slow}:ik", robot, indexed_poses(3), timeout=TIMEOUT)
+    run = run_target(f"{slow}:ik", robot, indexed_poses(3), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 3
     assert 0.3 <= run.seconds_import < run.seconds_load
     quick = tmp_path / "quick_import.py"
     quick.write_text("def ik(T):\n    return []\n")
-    run = run_target(f"{quick}:ik", robot, indexed_poses(3), timeout=TIMEOUT)
+    run = run_target(f"{quick}:ik", robot, indexed_poses(3), timeout=CALL_LIMIT)
     assert 0 < run.seconds_import < run.seconds_load
 
 
@@ -286,7 +289,7 @@ def test_fresh_copier_shares_no_container(robot):
 
 
 def test_a_session_loads_in_the_background_and_serves_several_runs(robot):
-    with TargetSession(pid_ik, robot, timeout=TIMEOUT) as session:
+    with TargetSession(pid_ik, robot, timeout=CALL_LIMIT) as session:
         first = session.run(indexed_poses(3))
         second = session.run(indexed_poses(5))
     assert first.counts["ok"] == 3 and second.counts["ok"] == 5
@@ -357,7 +360,7 @@ def test_process_deaths_restart_the_worker(robot):
 
 
 def test_poses_sent_ahead_to_a_dead_process_run_exactly_once(robot):
-    run = run_target(exits_on_some, robot, indexed_poses(700), timeout=TIMEOUT)
+    run = run_target(exits_on_some, robot, indexed_poses(700), timeout=CALL_LIMIT)
     assert run.isolation["fast_restart"] and run.restarts == 3
     assert [i for i, o in enumerate(run.outcomes) if o.status != "ok"] == [1, 300, 599]
     assert_good_rows(run, bad=lambda i: i in (1, 300, 599))
@@ -380,7 +383,7 @@ def test_a_threaded_implementation_is_restarted_from_scratch(robot, tmp_path):
                 os._exit(2)
             return np.full((4000, 6), 0.5) if i == 3 else [[i, 0, 0, 0, 0, 0]]
     """))
-    run = run_target(f"{tmp_path}/threaded.py", robot, indexed_poses(6), timeout=TIMEOUT)
+    run = run_target(f"{tmp_path}/threaded.py", robot, indexed_poses(6), timeout=CALL_LIMIT)
     assert run.isolation["fast_restart"] is False
     assert run.counts["crash"] == 2 and run.restarts == 2
     assert [o.status for o in run.outcomes] == ["ok", "crash", "ok", "ok", "crash", "ok"]
@@ -433,7 +436,7 @@ def test_mutated_inputs_are_fresh_for_every_call(robot):
     before = robot.to_dict()
     P = indexed_poses(5)
     P_copy = P.copy()
-    run = run_target(f"{HOSTILE}/mutates.py:ik", robot, P, timeout=TIMEOUT)
+    run = run_target(f"{HOSTILE}/mutates.py:ik", robot, P, timeout=CALL_LIMIT)
     d = robot.to_dict()
     for i, o in enumerate(run.outcomes):
         assert o.status == "ok"
