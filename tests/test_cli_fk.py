@@ -20,7 +20,7 @@ ROT_TOL = 1e-12
 ENV = {"COLUMNS": "80", "NO_COLOR": "1", "TERM": "dumb"}
 
 KUKA_HOME_TABLE = """\
-                    KUKA KR 6 R900 sixx: TCP pose
+        KUKA KR 6 R900 sixx: TCP pose for joint values in deg
 ┌────────────────┬────────────┬───────────┬────────────┬────────────┐
 │ matrix         │   0.000000 │  0.000000 │   1.000000 │ 525.000000 │
 │                │   0.000000 │  1.000000 │   0.000000 │   0.000000 │

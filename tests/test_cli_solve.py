@@ -229,8 +229,9 @@ def test_limits_status_is_coloured_on_a_terminal():
     with console.capture() as capture:
         console.print(solution_table(puma, sol, 0, rows), end="")
     text = capture.get()
-    assert text.count("\x1b[32m  ok  \x1b[0m") == int(sol.within_limits[0].sum())
-    assert text.count("\x1b[31m out  \x1b[0m") == int((~sol.within_limits[0] & sol.valid[0]).sum())
+    assert text.count("\x1b[32mok     \x1b[0m") == int(sol.within_limits[0].sum())
+    outside = int((~sol.within_limits[0] & sol.valid[0]).sum())
+    assert text.count("\x1b[31mout: q") == outside > 0
 
 
 def test_within_limits_shows_only_in_limit_solutions(invoke):
@@ -366,6 +367,7 @@ def test_unsupported_robot_is_refused_saying_why(invoke, robot_file):
 
 #: A robot no reference IK covers (5 joints).
 FIVE_JOINTS = """name: Five joints
+units: {length: m, angle: deg}
 joints:
   - {a: 0, alpha: 90, d: 0.3}
   - {a: 0.4}
@@ -417,13 +419,13 @@ GOLDEN_TABLE = """\
 PUMA 560, pose: xyz (0.500000, 0.200000, 0.100000) m, rpy (180.0000, 0.0000, 0.0000) deg
   method: spherical wrist
   8 solutions, joint values in deg; FK error of each solution in m and rad
-configuration            q1       q2        q3       q4        q5        q6 limits   err m err rad
-back up noflip    -174.3774 116.5785   17.5659   0.0000   45.8556    5.6226  out   x.xe-xx x.xe-xx
-back up flip      -174.3774 116.5785   17.5659 180.0000  -45.8556 -174.3774  out   x.xe-xx x.xe-xx
-back down noflip  -174.3774 221.5350 -192.1827   0.0000  150.6477    5.6226  out   x.xe-xx x.xe-xx
-back down flip    -174.3774 221.5350 -192.1827 180.0000 -150.6477 -174.3774  out   x.xe-xx x.xe-xx
-front down noflip   37.9802 -41.5350   17.5659 180.0000  156.0309   37.9802  out   x.xe-xx x.xe-xx
-front down flip     37.9802 -41.5350   17.5659   0.0000 -156.0309 -142.0198  out   x.xe-xx x.xe-xx
-front up noflip     37.9802  63.4215 -192.1827 180.0000   51.2389   37.9802  out   x.xe-xx x.xe-xx
-front up flip       37.9802  63.4215 -192.1827   0.0000  -51.2389 -142.0198   ok   x.xe-xx x.xe-xx
-"""
+configuration            q1       q2        q3       q4        q5        q6 limits          err m err rad
+back up noflip    -174.3774 116.5785   17.5659   0.0000   45.8556    5.6226 out: q1       x.xe-xx x.xe-xx
+back up flip      -174.3774 116.5785   17.5659 180.0000  -45.8556 -174.3774 out: q1 q4    x.xe-xx x.xe-xx
+back down noflip  -174.3774 221.5350 -192.1827   0.0000  150.6477    5.6226 out: q1 q5    x.xe-xx x.xe-xx
+back down flip    -174.3774 221.5350 -192.1827 180.0000 -150.6477 -174.3774 out: q1 q4 q5 x.xe-xx x.xe-xx
+front down noflip   37.9802 -41.5350   17.5659 180.0000  156.0309   37.9802 out: q4 q5    x.xe-xx x.xe-xx
+front down flip     37.9802 -41.5350   17.5659   0.0000 -156.0309 -142.0198 out: q5       x.xe-xx x.xe-xx
+front up noflip     37.9802  63.4215 -192.1827 180.0000   51.2389   37.9802 out: q4       x.xe-xx x.xe-xx
+front up flip       37.9802  63.4215 -192.1827   0.0000  -51.2389 -142.0198 ok            x.xe-xx x.xe-xx
+"""  # noqa: E501 (the table is wider than the code)

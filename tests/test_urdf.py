@@ -156,7 +156,7 @@ def test_dh_table_of_the_ur5_fixture(invoke):
     assert result.exit_code == 0
     for text in ("standard D-H", "0.089159", "-0.425", "-0.39225", "0.09465", "0.0823", "kept"):
         assert text in result.stdout
-    assert "rpy [deg] (0 0 180)" in result.stdout
+    assert "rpy [rad] (0 0 3.141592654)" in result.stdout  # a URDF is m and rad
 
 
 def test_tip_link_is_named_after_a_colon(invoke):

@@ -20,9 +20,11 @@ def main() -> None:
 
     ROBOT is a robot file (YAML D-H table), a URDF or .xacro (extra ikcheck[urdf];
     robot.urdf:TIP_LINK names the tip), or a bundled robot's name (ikcheck robots).
-    Numbers on the command line are in the robot file's units; JSON is always
-    in metres and radians. Exit status: 0 success, 1 verification failed,
-    2 bad usage or input.
+    Numbers on the command line are in the robot file's units (a URDF: metres and
+    radians, as ROS defines it; --deg / --rad choose the angle unit where joint
+    values or angles are typed); each command's help and output header say which.
+    JSON is always in metres and radians; a tested IK gets and returns them too.
+    Exit status: 0 success, 1 verification failed, 2 bad usage or input.
     """
 
 

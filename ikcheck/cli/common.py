@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import shlex
@@ -9,6 +10,7 @@ import sys
 import time
 
 import click
+import numpy as np
 from rich.console import Console
 from rich.text import Text
 
@@ -58,6 +60,64 @@ xacro_option = click.option(
     callback=_store_xacro_args,
     help="An argument of a ROBOT.xacro, as on xacro's command line (repeatable).",
 )
+
+
+def angle_unit_options(what: str):
+    """``--deg`` / ``--rad``: the angle unit of ``what`` (the numbers typed and shown),
+    instead of the robot file's (a URDF's: rad). The command's ``angle_unit`` is
+    "deg", "rad" or None (the file's); `in_angle_unit` applies it."""
+
+    def add(func):
+        for unit, word in (("rad", "radians"), ("deg", "degrees")):
+            func = click.option(
+                f"--{unit}",
+                "angle_unit",
+                flag_value=unit,
+                default=None,
+                help=f"{what} in {word}, whatever the robot file's angle unit.",
+            )(func)
+        return func
+
+    return add
+
+
+def in_angle_unit(robot: Robot, unit: str | None) -> Robot:
+    """``robot`` with its command-line numbers read and shown in angle ``unit`` (None:
+    the file's). Only the display unit changes: the robot's SI data are the same."""
+    if unit is None or unit == robot.angle_unit:
+        return robot
+    return dataclasses.replace(robot, angle_unit=unit)
+
+
+def joint_units(robot: Robot) -> list[str]:
+    """The unit of each joint's value on the command line: angle or length unit."""
+    return [robot.angle_unit if j.revolute else robot.length_unit for j in robot.joints]
+
+
+def joint_units_text(robot: Robot) -> str:
+    """``joint values in deg (q3 in mm)``: the units of joint values typed or shown."""
+    units = joint_units(robot)
+    odd = [f"q{j + 1}" for j, u in enumerate(units) if u != robot.angle_unit]
+    tail = f" ({', '.join(odd)} in {robot.length_unit})" if odd else ""
+    return f"joint values in {robot.angle_unit}{tail}"
+
+
+def outside_limits(robot: Robot, q: np.ndarray) -> list[str]:
+    """``q5 = 300 deg is outside [-100, 100]`` for each joint of ``q`` (n,), SI, outside
+    the robot's limits; values and limits in the command line's units. A value beyond
+    a turn in radians asks whether degrees were meant."""
+    from ..solver.limits import outside
+
+    shown = robot.to_file_units(q)
+    lower, upper = robot.to_file_units(robot.lower), robot.to_file_units(robot.upper)
+    out = []
+    for j in np.flatnonzero(outside(robot, q)):
+        unit = joint_units(robot)[j]
+        text = f"q{j + 1} = {shown[j]:g} {unit} is outside [{lower[j]:g}, {upper[j]:g}]"
+        if unit == "rad" and abs(q[j]) > 2 * math.pi:
+            text += " (degrees? add --deg)"
+        out.append(text)
+    return out
 
 
 def consoles(json_path: str | None) -> tuple[Console, Console]:

@@ -35,6 +35,9 @@ per call of the tested code (median and 95th percentile, µs, measured in the
 worker; for --ik-cmd from request to answer line). The --ik rows come first,
 then the --ik-cmd ones, each in the order given.
 
+Units as in verify: each IK gets T in metres and returns radians (metres for
+prismatic joints); pose errors in m and rad, times in µs; JSON and CSV in m and rad.
+
 The table is the result: exit status 0 (2 for bad usage); an IK that cannot be
 loaded gets a row saying why.
 """

@@ -2,17 +2,25 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 
 import click
 from rich import box
 from rich.markup import escape
+from rich.measure import Measurement
 from rich.table import Table
 
 from ..errors import IkcheckError
 from ..model.dh import dh_table, table_to_dict, table_to_yaml
 from ..model.robot import load_chain
-from .common import UsageError, consoles, xacro_args_of_context, xacro_option
+from .common import (
+    UsageError,
+    angle_unit_options,
+    consoles,
+    xacro_args_of_context,
+    xacro_option,
+)
 
 DH_HELP = """The D-H table equivalent to ROBOT (a URDF, a .xacro, a robot file or a
 bundled name), with the base and tool transforms it needs: FK of the table equals
@@ -27,7 +35,9 @@ column); where it leaves a choice:
   intersect   axes meet: x = z_prev x z_next (alpha in (0, 180) deg, a = 0);
   parallel    the common normal through the previous origin (d = 0);
   coincident  d = 0, a = 0, x from the source's frame.
-Lengths in the source's unit (URDF: m), angles in deg (a robot file: its units).
+Units: the source's (a URDF: m and rad, as ROS defines it; a robot file: its
+own units), angles in deg / rad with --deg / --rad; the title says which.
+--yaml writes the same units into the file's units: line.
 """
 
 
@@ -87,15 +97,22 @@ def dh_renderable(table) -> Table:
     is_flag=True,
     help="Print the table as a robot file (that ikcheck reads back) instead of a table.",
 )
+@angle_unit_options("Angles (alpha, theta, revolute limits, rpy)")
 @xacro_option
-def dh_command(robot: str, modified: bool, as_yaml: bool) -> None:
+def dh_command(robot: str, modified: bool, as_yaml: bool, angle_unit: str | None) -> None:
     try:
         chain = load_chain(robot, xacro_args_of_context())
     except IkcheckError as exc:
         raise UsageError(str(exc)) from None
     table = dh_table(chain, modified=modified)
+    if angle_unit is not None:
+        table = dataclasses.replace(table, angle_unit=angle_unit)
     if as_yaml:
         sys.stdout.write(table_to_yaml(table))
         return
     out, _ = consoles(None)
-    out.print(dh_renderable(table))
+    renderable = dh_renderable(table)
+    # never squeezed to an 80-column default: a cut number is a wrong number
+    width = Measurement.get(out, out.options.update(width=10_000), renderable).maximum
+    out.width = max(out.width, width)
+    out.print(renderable)

@@ -13,8 +13,12 @@ from ..model.robot import bundled_robots, load_robot
 from ..solver.geometry import IkClass, robot_geometry
 from .common import (
     UsageError,
+    angle_unit_options,
     consoles,
+    in_angle_unit,
+    joint_units_text,
     json_option,
+    outside_limits,
     plot_check,
     plot_option,
     plot_write,
@@ -110,25 +114,40 @@ def pose_table(robot, T: np.ndarray, title: str) -> Table:
 @click.argument("robot")
 @xacro_option
 @click.argument("q", nargs=-1, required=True)
+@angle_unit_options("Joint values and the pose's rpy")
 @json_option
 @plot_option
 def fk_command(
-    robot: str, q: tuple[str, ...], json_path: str | None, plot_path: str | None
+    robot: str,
+    q: tuple[str, ...],
+    angle_unit: str | None,
+    json_path: str | None,
+    plot_path: str | None,
 ) -> None:
-    """The TCP pose of ROBOT for joint values Q1 ... Qn (in the robot file's units)."""
+    """The TCP pose of ROBOT for joint values Q1 ... Qn.
+
+    Units: Q in the robot file's units (a URDF: rad, prismatic joints m; a bundled
+    robot: see ikcheck robots), or in deg / rad with --deg / --rad; the pose is
+    printed in the file's length unit and the same angle unit (the title says
+    which), its JSON in m and rad. A joint value outside the limits is named in a
+    warning on stderr.
+    """
     plot_check(plot_path)
-    model = robot_argument(robot)
+    model = in_angle_unit(robot_argument(robot), angle_unit)
     values = parse_numbers(q, "joint values")
     if values.size != model.n:
         raise UsageError(f"{model.name} has {model.n} joints, got {values.size} joint values")
-    T = fk(model, model.from_file_units(values))
+    si = model.from_file_units(values)
+    T = fk(model, si)
     out, err = consoles(json_path)
-    out.print(pose_table(model, T, f"{model.name}: TCP pose"))
+    for warning in outside_limits(model, si):
+        err.print(f"warning: {warning}", highlight=False)
+    title = f"{model.name}: TCP pose for {joint_units_text(model)}"
+    out.print(pose_table(model, T, title))
     write_json(json_path, pose_json(T))
     if plot_path is not None:
         from ..pictures.plots import Panel
 
-        si = model.from_file_units(values)
         inside = bool(np.all((si >= model.lower) & (si <= model.upper)))
         label = "q = (" + ", ".join(f"{v:g}" for v in values) + ")"
         panel = Panel(f"{label}\nlimits {'ok' if inside else 'out'}", si, inside)

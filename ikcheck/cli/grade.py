@@ -38,6 +38,9 @@ submission gets the same seed and samples. Each one runs in its own worker proce
 and temporary folder, within --timeout per call, --memory-mb, and --submission-timeout
 in total; one that hangs, crashes or exits only loses its own row.
 
+Units as in verify: the tested code gets T in metres and returns radians (metres
+for prismatic joints); the tolerances are in m and rad; JSON and CSV in m and rad.
+
 \b
 {score_help()}
 

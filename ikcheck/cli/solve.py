@@ -11,10 +11,15 @@ from ..errors import IkcheckError
 from ..model.kinematics import matrix_to_rpy
 from ..model.poses import pose_from_options, poses_from_file
 from ..model.robot import Robot
+from ..solver.limits import outside
 from ..solver.reference import solve
 from .common import (
     UsageError,
+    angle_unit_options,
     consoles,
+    in_angle_unit,
+    joint_units,
+    joint_units_text,
     json_option,
     plot_check,
     plot_option,
@@ -111,6 +116,7 @@ def pose_options(command):
     is_flag=True,
     help="Show (and write to JSON) only the solutions inside the joint limits.",
 )
+@angle_unit_options("The pose's rpy (typed, in --poses files and shown) and the joint values")
 @json_option
 @plot_option
 def solve_command(
@@ -122,23 +128,29 @@ def solve_command(
     poses_path: str | None,
     all_turns: bool,
     within_limits: bool,
+    angle_unit: str | None,
     json_path: str | None,
     plot_path: str | None,
 ) -> None:
     """Every inverse kinematics solution of ROBOT for a pose (or a file of poses).
 
-    Give the pose as --matrix, as --xyz with --quat or --rpy, or --poses FILE, all
-    in the robot file's units. Each solution is shown with its configuration name,
-    its joint values (file units), whether it is inside the joint limits, and the
-    FK error of the solution against the pose. An unreachable pose is a valid
-    answer ("no solution", exit 0).
+    Give the pose as --matrix, as --xyz with --quat or --rpy, or --poses FILE.
+    Each solution is shown with its configuration name, its joint values, whether
+    it is inside the joint limits (or which joints are outside), and the FK error
+    of the solution against the pose. An unreachable pose is a valid answer ("no
+    solution", exit 0).
+
+    Units: the pose and the joint values are in the robot file's units (a URDF:
+    m and rad; a bundled robot: see ikcheck robots), angles in deg / rad with
+    --deg / --rad; each block's header says which. FK errors are in m and rad,
+    JSON in m and rad.
 
     \b
     Example:
       ikcheck solve puma560 --xyz 0.5 -0.2 0.3 --rpy 0 90 0
     """
     plot_check(plot_path)
-    model = robot_argument(robot)
+    model = in_angle_unit(robot_argument(robot), angle_unit)
     try:
         T = _read_poses(model, matrix, xyz, quat, rpy, poses_path)
         sol = solve(model, T, all_turns=all_turns)
@@ -287,12 +299,13 @@ def solution_table(robot: Robot, sol, i: int, rows: np.ndarray) -> Text:
     """The solutions ``rows`` (slot indices) of pose ``i`` as aligned columns, file units.
 
     A header line, then one line per solution: configuration, joint values,
-    limits status (``ok``/``out``), FK translation and rotation error. Columns
-    are separated by one space so that six joints fit 100 columns. Built as
+    limits status (``ok``, or ``out:`` and the joints outside), FK translation and
+    rotation error. Columns are separated by one space so that six joints fit about
+    100 columns. Built as
     plain aligned text (rich's ``Table`` measures every cell: 10 ms a pose,
     minutes for a file of 10,000 poses).
     """
-    units = _joint_units(robot)
+    units = joint_units(robot)
     q = robot.to_file_units(sol.q[i, rows])
     inside = sol.within_limits[i, rows]
     columns = [
@@ -301,7 +314,7 @@ def solution_table(robot: Robot, sol, i: int, rows: np.ndarray) -> Text:
             [f"q{j + 1}", *(_num(v, DISPLAY_DECIMALS[units[j]]) for v in q[:, j])]
             for j in range(robot.n)
         ],
-        ["limits", *np.where(inside, "ok", "out")],
+        ["limits", *(limits_cell(robot, sol.q[i, k], sol.within_limits[i, k]) for k in rows)],
         ["err m", *(f"{e:.1e}" for e in sol.translation_error[i, rows])],
         ["err rad", *(f"{e:.1e}" for e in sol.rotation_error[i, rows])],
     ]
@@ -311,7 +324,7 @@ def solution_table(robot: Robot, sol, i: int, rows: np.ndarray) -> Text:
     for r in range(rows.size + 1):
         cells = [col[r].rjust(w) for col, w in zip(columns, widths)]
         cells[0] = columns[0][r].ljust(widths[0])
-        cells[limits_col] = columns[limits_col][r].center(widths[limits_col])
+        cells[limits_col] = columns[limits_col][r].ljust(widths[limits_col])
         lines.append(" ".join(cells))
     text = Text("\n".join(lines) + "\n")
     text.stylize("bold", 0, len(lines[0]))
@@ -323,16 +336,17 @@ def solution_table(robot: Robot, sol, i: int, rows: np.ndarray) -> Text:
     return text
 
 
-def _joint_units(robot: Robot) -> list[str]:
-    return [robot.angle_unit if j.revolute else robot.length_unit for j in robot.joints]
+def limits_cell(robot: Robot, q: np.ndarray, within: bool) -> str:
+    """``ok``, or ``out: q2 q5``: which joints of the solution ``q`` (n,), SI, are
+    outside their limits."""
+    if within:
+        return "ok"
+    return " ".join(["out:", *(f"q{j + 1}" for j in np.flatnonzero(outside(robot, q)))])
 
 
 def units_line(robot: Robot) -> str:
     """``joint values in deg (q3 in mm); FK error of each solution in m and rad``."""
-    units = _joint_units(robot)
-    odd = [f"q{j + 1}" for j, u in enumerate(units) if u != robot.angle_unit]
-    tail = f" ({', '.join(odd)} in {robot.length_unit})" if odd else ""
-    return f"joint values in {robot.angle_unit}{tail}; FK error of each solution in m and rad"
+    return f"{joint_units_text(robot)}; FK error of each solution in m and rad"
 
 
 def _num(x: float, decimals: int) -> str:

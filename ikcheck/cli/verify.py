@@ -47,6 +47,12 @@ f(T, robot) with T the 4x4 TCP pose in metres, returning every solution as a
 JSON-lines protocol. It runs in a separate worker process with a time limit per
 call and a memory limit; crashes, hangs and bad output are counted, not fatal.
 
+Units: the tested IK gets T in metres and returns joint values in radians
+(metres for prismatic joints), whatever ROBOT's file says. The tables show joint
+values in the robot file's units (a URDF: rad) and pose errors in m and rad, the
+failing cases say which; --tol-translation is in m, --tol-rotation and
+--start near:RAD in rad (m for prismatic joints); the JSON is in m and rad.
+
 \b
 Checks (the course notes' methodology), on joint vectors sampled in every sign
 quadrant the limits allow plus hard cases (joints at 0 and +-pi/2, wrist and

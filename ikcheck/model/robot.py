@@ -41,6 +41,15 @@ JOINT_KEYS = ("type", "a", "alpha", "d", "theta", "limits")
 REQUIRED_EXPECTED = {"name": "a one-line text", "joints": "a list of at least one joint"}
 #: Longest robot name: it is a title in tables and messages, not a document.
 MAX_NAME_CHARS = 200
+#: Plausible magnitudes (SI), beyond which a value was written in the other unit (90
+#: meant as degrees in a file in radians, 431.8 meant as mm in a file in metres): a
+#: twist, offset or rpy angle is at most one turn; a joint limit at most two turns each
+#: way (ABB's IRB 120 turns axis 6 through +-400 deg); a length at most 100 m.
+MAX_ANGLE_RAD = 2 * math.pi
+MAX_LIMIT_RAD = 4 * math.pi
+MAX_LENGTH_M = 100.0
+#: The other unit a too-large value suggests, by declared unit.
+OTHER_UNIT = {"rad": ("deg", "degrees"), "m": ("mm", "millimetres")}
 
 
 @dataclass(frozen=True)
@@ -483,6 +492,31 @@ def _kind(value) -> str:
 class _Checker:
     def __init__(self, where: str):
         self.where = where
+        self.length_unit, self.angle_unit = "m", "rad"
+
+    def length(self, value, key: str, bound: float = MAX_LENGTH_M) -> float:
+        """A length in the file's unit -> m, refused beyond ``bound`` m (`plausible`)."""
+        return self.plausible(value, key, self.length_unit, "units.length", bound)
+
+    def angle(self, value, key: str, bound: float = MAX_ANGLE_RAD) -> float:
+        """An angle in the file's unit -> rad, refused beyond ``bound`` rad (`plausible`)."""
+        return self.plausible(value, key, self.angle_unit, "units.angle", bound)
+
+    def plausible(self, value, key: str, unit: str, unit_key: str, bound: float) -> float:
+        """``value`` (file unit ``unit``) in SI; beyond ``bound`` (SI) it was written in
+        the other unit: refused with a message that suggests it."""
+        scale = LENGTH_UNITS.get(unit) or ANGLE_UNITS[unit]
+        x = self.number(value, key, scale)
+        if abs(x) <= bound * (1 + 1e-9):  # 2 pi written to 12 digits is a turn
+            return x
+        limit = f"{bound / math.pi:g} pi rad" if unit == "rad" else f"{bound / scale:g} {unit}"
+        found = f"{self.where}: {key}: {value:g} {unit} is beyond {limit}"
+        if unit not in OTHER_UNIT:
+            raise IkcheckError(f"{found}: not a plausible value")
+        other, words = OTHER_UNIT[unit]
+        field = unit_key.split(".")[1]
+        hint = f"if the file gives {words}, say so: units: {{{field}: {other}}}"
+        raise IkcheckError(f"{found}; {hint}")
 
     def fail(self, key: str, expected: str, found=None, found_given: bool = True) -> IkcheckError:
         tail = f", found {_kind(found)}" if found_given else ""
@@ -549,6 +583,7 @@ def robot_from_dict(data, where: str = "<robot>") -> Robot:
     length_unit = ck.choice(units.get("length", "m"), "units.length", tuple(LENGTH_UNITS))
     angle_unit = ck.choice(units.get("angle", "rad"), "units.angle", tuple(ANGLE_UNITS))
     ls, as_ = LENGTH_UNITS[length_unit], ANGLE_UNITS[angle_unit]
+    ck.length_unit, ck.angle_unit = length_unit, angle_unit
 
     base = _frame(ck, data.get("base"), "base", ls, as_)
     tool = _frame(ck, data.get("tool"), "tool", ls, as_)
@@ -575,14 +610,18 @@ def _joint(ck: _Checker, row, key: str, ls: float, as_: float) -> Joint:
     ck.mapping(row, key, JOINT_KEYS)
     jtype = ck.choice(row.get("type", "revolute"), f"{key}.type", ("revolute", "prismatic"))
     values = {
-        "a": ck.number(row.get("a", 0), f"{key}.a", ls),
-        "alpha": ck.number(row.get("alpha", 0), f"{key}.alpha", as_),
-        "d": ck.number(row.get("d", 0), f"{key}.d", ls),
-        "theta": ck.number(row.get("theta", 0), f"{key}.theta", as_),
+        "a": ck.length(row.get("a", 0), f"{key}.a"),
+        "alpha": ck.angle(row.get("alpha", 0), f"{key}.alpha"),
+        "d": ck.length(row.get("d", 0), f"{key}.d"),
+        "theta": ck.angle(row.get("theta", 0), f"{key}.theta"),
     }
     limits = row.get("limits")
     if limits is not None:
-        lo, hi = ck.vector(limits, f"{key}.limits", 2, as_ if jtype == "revolute" else ls)
+        if not isinstance(limits, list) or len(limits) != 2:
+            raise ck.fail(f"{key}.limits", "a list of 2 numbers", limits)
+        read = ck.angle if jtype == "revolute" else ck.length
+        bound = MAX_LIMIT_RAD if jtype == "revolute" else MAX_LENGTH_M
+        lo, hi = (read(v, f"{key}.limits[{i}]", bound) for i, v in enumerate(limits))
         if lo > hi:
             found = f"[{limits[0]}, {limits[1]}]"
             raise IkcheckError(f"{ck.where}: {key}.limits: expected lower <= upper, found {found}")
@@ -609,7 +648,7 @@ def _frame(ck: _Checker, value, key: str, ls: float, as_: float) -> np.ndarray:
         if dev > RIGID_FILE_TOL or det < 0:
             expected = "a rigid transform (rotation part orthonormal with determinant +1)"
             raise ck.fail(key, expected, found_given=False)
-        M[:3, 3] *= ls
+        M[:3, 3] = [ck.length(value[i][3], f"{key}[{i}][3]") for i in range(3)]
         M[3] = (0, 0, 0, 1)
         return M
     if not isinstance(value, dict):
@@ -617,12 +656,19 @@ def _frame(ck: _Checker, value, key: str, ls: float, as_: float) -> np.ndarray:
     ck.mapping(value, key, ("xyz", "rpy", "quat"))
     if "rpy" in value and "quat" in value:
         raise IkcheckError(f"{ck.where}: {key}: give either rpy or quat, not both")
-    xyz = ck.vector(value.get("xyz", [0, 0, 0]), f"{key}.xyz", 3, ls)
+    xyz = _triple(ck, value.get("xyz", [0, 0, 0]), f"{key}.xyz", ck.length)
     if "quat" in value:
         quat = np.array(ck.vector(value["quat"], f"{key}.quat", 4))
         if abs(np.linalg.norm(quat) - 1) > 1e-3:
             raise ck.fail(f"{key}.quat", "a unit quaternion (w, x, y, z)", value["quat"])
         R = quat_to_matrix(quat)
     else:
-        R = rpy_to_matrix(ck.vector(value.get("rpy", [0, 0, 0]), f"{key}.rpy", 3, as_))
+        R = rpy_to_matrix(_triple(ck, value.get("rpy", [0, 0, 0]), f"{key}.rpy", ck.angle))
     return make_transform(R, np.array(xyz))
+
+
+def _triple(ck: _Checker, value, key: str, read) -> list[float]:
+    """Three lengths or angles (``read`` is ``ck.length`` or ``ck.angle``), SI."""
+    if not isinstance(value, list) or len(value) != 3:
+        raise ck.fail(key, "a list of 3 numbers", value)
+    return [read(v, f"{key}[{i}]") for i, v in enumerate(value)]

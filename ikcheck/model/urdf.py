@@ -16,6 +16,9 @@ parser, and xacro), imported only when a URDF is read.
   child link does not exist, no movable joint, several leaves and no tip, an
   unknown tip, and on the chain: a mimic, floating or planar joint, a non-finite
   number, a zero axis, limits with lower > upper.
+* Units are ROS's (REP 103): metres and radians. A length beyond 100 m, an origin
+  angle beyond 2 pi or a revolute limit beyond 4 pi (``robot.MAX_*``) was written in
+  millimetres or degrees: refused, saying so.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ import numpy as np
 from ..errors import IkcheckError
 from .chain import SerialChain
 from .kinematics import make_transform, rpy_to_matrix
+from .robot import MAX_ANGLE_RAD, MAX_LENGTH_M, MAX_LIMIT_RAD
 
 __all__ = ["URDF_SUFFIXES", "load_urdf_chain", "looks_like_urdf", "split_tip"]
 
@@ -253,9 +257,30 @@ def _origin(joint, where: str) -> np.ndarray:
     xyz = [0.0, 0.0, 0.0] if o is None or o.xyz is None else o.xyz
     rpy = [0.0, 0.0, 0.0] if o is None or o.rpy is None else o.rpy
     at = f"joint {joint.name!r} origin"
-    xyz = _numbers(xyz, where, f"{at} xyz", 3)
-    rpy = _numbers(rpy, where, f"{at} rpy", 3)
+    xyz = _plausible(_numbers(xyz, where, f"{at} xyz", 3), where, f"{at} xyz", "m")
+    rpy = _plausible(_numbers(rpy, where, f"{at} rpy", 3), where, f"{at} rpy", "rad")
     return make_transform(rpy_to_matrix(rpy), xyz)
+
+
+#: (bound, words of the SI unit, the other unit) of `_plausible`, by kind of value.
+_PLAUSIBLE = {
+    "m": (MAX_LENGTH_M, "100 m", "metres", "millimetres"),
+    "rad": (MAX_ANGLE_RAD, "2 pi rad", "radians", "degrees"),
+    "limit": (MAX_LIMIT_RAD, "4 pi rad", "radians", "degrees"),
+}
+
+
+def _plausible(values: np.ndarray, where: str, what: str, kind: str) -> np.ndarray:
+    """``values`` unchanged, or refused when one is beyond what ``kind`` can be in ROS's
+    units (a URDF written in mm or degrees)."""
+    bound, text, unit, other = _PLAUSIBLE[kind]
+    bad = np.abs(values) > bound * (1 + 1e-9)  # 2 pi written to 12 digits is a turn
+    if bad.any():
+        raise IkcheckError(
+            f"{where}: {what}: {values[bad][0]:g} is beyond {text}: a URDF gives {unit}"
+            f" (ROS REP 103); was it written in {other}?"
+        )
+    return values
 
 
 def _axis(joint, where: str) -> np.ndarray:
@@ -277,7 +302,9 @@ def _limits(joint, where: str) -> tuple[float, float] | None:
     lo, hi = joint.limit.lower, joint.limit.upper
     lo = 0.0 if lo is None else lo
     hi = 0.0 if hi is None else hi
-    _numbers([lo, hi], where, f"joint {joint.name!r} limit lower/upper", 2)
+    what = f"joint {joint.name!r} limit lower/upper"
+    kind = "m" if joint.type == "prismatic" else "limit"
+    _plausible(_numbers([lo, hi], where, what, 2), where, what, kind)
     if lo > hi:
         raise IkcheckError(
             f"{where}: joint {joint.name!r} limit: expected lower <= upper, found {lo:g} > {hi:g}"
@@ -326,5 +353,5 @@ def _chain(model, where: str, tip: str | None) -> SerialChain:
         tool=np.eye(4),
         source=where,
         length_unit="m",
-        angle_unit="deg",
+        angle_unit="rad",
     )

@@ -15,6 +15,7 @@ __all__ = [
     "FAMILY_LIMIT_MARGIN",
     "LIMIT_TOL",
     "limit_kinds",
+    "outside",
     "representative",
     "representatives",
     "shrunk",
@@ -68,6 +69,13 @@ def representative(kind: str, lo: float, hi: float, val, inside):
         k = np.where(kmin <= kmax, np.clip(0.0, kmin, kmax), 0.0)
         val = val + TWO_PI * np.where(np.isfinite(k), k, 0.0)
     return val, inside & (val >= lo) & (val <= hi)
+
+
+def outside(robot, q: np.ndarray) -> np.ndarray:
+    """Which joint values of ``q`` (..., n), SI, are outside their limits (beyond
+    ``LIMIT_TOL``), as they are: no 2 pi shift. Shape (..., n) bool."""
+    q = np.asarray(q, float)
+    return (q < robot.lower - LIMIT_TOL) | (q > robot.upper + LIMIT_TOL)
 
 
 def representatives(robot, q: np.ndarray):
