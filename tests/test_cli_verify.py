@@ -138,6 +138,7 @@ def test_a_robot_without_a_reference_ik_is_refused(invoke, robot_file):
 
 #: A robot no reference IK covers (5 joints).
 FIVE_JOINTS = """name: Five joints
+units: {length: m, angle: deg}
 joints:
   - {a: 0, alpha: 90, d: 0.3}
   - {a: 0.4}
