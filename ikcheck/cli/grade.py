@@ -14,6 +14,7 @@ from ..grading.cache import atomic_write
 from ..grading.results import csv_text, score_help
 from ..grading.run import GradeOptions, GradeResult, discover, grade
 from ..sandbox.confine import PROTECTIONS
+from ..texts import printable
 from ..verification.run import check_verifiable
 from .common import (
     SHARED_OPTIONS,
@@ -36,7 +37,9 @@ A submission is every NAME.py directly in DIR and every folder NAME/ holding the
 entry file (ik.py, see --file); names starting with '.' or '_' are skipped. Every
 submission gets the same seed and samples. Each one runs in its own worker process
 and temporary folder, within --timeout per call, --memory-mb, and --submission-timeout
-in total; one that hangs, crashes or exits only loses its own row.
+in total; one that hangs, crashes or exits only loses its own row. A NAME.py gets no
+other file of DIR (course helpers: --helper); a submission holding a symbolic link,
+a FIFO, a socket or a device is not graded, and its row names those entries.
 
 Units as in verify: the tested code gets T in metres and returns radians (metres
 for prismatic joints); the tolerances are in m and rad; JSON and CSV in m and rad.
@@ -60,7 +63,7 @@ def _table(robot, results: list[GradeResult], options: GradeOptions) -> Table:
     """One row per submission, sorted by name; the counters are spelled out in 'reason'."""
     title = f"{robot.name}: {len(results)} submissions, seed {options.seed}"
     table = Table(title=f"{title}, {options.samples} samples")
-    longest = max((len(r.obj["submission"]) for r in results), default=10)
+    longest = max((len(printable(r.obj["submission"])) for r in results), default=10)
     # whole names first: the reason column wraps instead
     table.add_column("submission", style="bold", overflow="fold", min_width=min(longest, 24))
     table.add_column("result")
@@ -79,11 +82,12 @@ def _table(robot, results: list[GradeResult], options: GradeOptions) -> Table:
             else ("[red]error[/]" if "error" in obj else "[red]FAIL[/]")
         )
         table.add_row(
-            Text(obj["submission"]),  # Text: names and messages are not rich markup
+            # Text: names and messages are not rich markup; printable: nor terminal controls
+            Text(printable(obj["submission"])),
             verdict,
             f"{obj['score']:.1f}",
             str(totals["cases"]) if totals else "-",
-            Text(obj["reason"]),
+            Text(printable(obj["reason"])),
             confinement_words(obj.get("confinement"), options.confine)[0],
             _call_cell(r.call_time_us),
             "cached" if r.cached else f"{r.seconds:.1f} s",
@@ -192,6 +196,15 @@ def _write_csv(path: str | None, objects: list[dict], call_times=None) -> None:
 @click.option(
     "--function", default="ik", show_default=True, metavar="NAME", help="Function to test."
 )
+@click.option(
+    "--helper",
+    "helpers",
+    multiple=True,
+    metavar="PATH",
+    help="A course helper (NAME.py or a package folder) copied next to every submission's"
+    " entry file, so that each may import it (repeatable). Otherwise a NAME.py submission"
+    " gets no other file of DIR.",
+)
 @check_options
 @solution_options
 @spec_option("submission_timeout")
@@ -251,6 +264,7 @@ def grade_command(
     folder,
     entry,
     function,
+    helpers,
     jobs,
     json_path,
     csv_path,
@@ -272,6 +286,7 @@ def grade_command(
             allow_network=allow_network,
             confine=not no_confine,
             forbid=tuple(m.strip() for m in forbid.split(",") if m.strip()),
+            helpers=tuple(helpers),
             **verify_options,
         )
     except IkcheckError as exc:
@@ -288,13 +303,14 @@ def grade_command(
         )
     out, err = consoles("-" if "-" in (json_path, csv_path) else None)
     for name in skipped:
-        err.print(f"[yellow]skipped[/] {escape(name)}/: no {escape(entry)} in it")
+        err.print(f"[yellow]skipped[/] {escape(printable(name))}/: no {escape(entry)} in it")
     try:
         with progress_bar(err) as bar:
             task = bar.add_task("grading", total=len(subs))
 
             def advance(result: GradeResult, done: int, total: int) -> None:
-                bar.update(task, completed=done, description=escape(f"graded {result.name}"))
+                shown = escape(printable(f"graded {result.name}"))
+                bar.update(task, completed=done, description=shown)
 
             results = grade(
                 model,
@@ -318,7 +334,7 @@ def grade_command(
         err.print(Text(line))
     notes = sorted({n for r in results for n in r.notes})
     for note in notes:
-        err.print(f"[yellow]note[/]: {note}")
+        err.print(f"[yellow]note[/]: {escape(printable(note))}")
     objects = [r.obj for r in results]
     if timings:
         objects = [
@@ -338,6 +354,7 @@ def grade_command(
     if html_dir is not None:
         words = ["ikcheck", "grade", robot, folder]
         words += ["--file", entry] if entry != "ik.py" else []
+        words += [w for h in helpers for w in ("--helper", h)]
         index = _write_html(
             html_dir,
             model,

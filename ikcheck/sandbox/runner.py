@@ -93,7 +93,7 @@ class Runner:
                 now = time.monotonic()
                 if state.run_deadline is not None and now >= state.run_deadline:
                     if protocol.busy(state):  # a call is running: the worker cannot be reused
-                        transport.stop(protocol.extra_groups())
+                        transport.stop(protocol.call_processes())
                     limit = state.run_deadline - state.started_at
                     state.stop_early(f"the total time limit of {limit:g} s was reached")
                     break
@@ -121,7 +121,7 @@ class Runner:
                         why = give_up.reason(state.outcomes, state.resolved) if give_up else ""
                         if why and not state.finished:
                             if protocol.busy(state):
-                                transport.stop(protocol.extra_groups())
+                                transport.stop(protocol.call_processes())
                             state.stop_early(f"{why}; ikcheck stopped calling it")
                 report_progress(now)
                 if on_outcomes is not None and handed < state.resolved < state.total:
@@ -133,7 +133,7 @@ class Runner:
         finally:
             # calls still out (the total time limit, an exception): never reuse the worker
             if protocol.busy(state):
-                transport.stop(protocol.extra_groups())
+                transport.stop(protocol.call_processes())
         if transport.has_process:
             transport.drain_output()  # printed up to its last answer
         stdout, stderr = transport.take_output()
@@ -153,4 +153,7 @@ class Runner:
 
     def close(self) -> None:
         """Kill the worker and everything it started; remove its directory."""
-        self.transport.close(self.protocol.extra_groups())
+        calls = self.protocol.call_processes()
+        self.transport.close(calls)
+        for call in calls:
+            call.close()
