@@ -317,7 +317,10 @@ def test_a_session_reports_load_errors_when_waited_for(robot, tmp_path):
 
 def test_a_run_cut_short_leaves_no_stale_answers(robot):
     with TargetSession(f"{HOSTILE}/sleeps.py:ik", robot, timeout=5.0) as session:
-        cut = session.run(indexed_poses(6), total_timeout=0.5)  # hangs on pose 1
+        # loaded first: the total limit counts from the run's start, loading included, and
+        # must leave pose 0 (an answer in ms) its time on a loaded machine
+        session.wait_loaded()
+        cut = session.run(indexed_poses(6), total_timeout=2.0)  # hangs on pose 1
         assert [o.status for o in cut.outcomes] == ["ok"] + ["timeout"] * 5
         again = session.run(indexed_poses(6)[[0, 2, 3]])
     assert again.counts["ok"] == 3
