@@ -11,7 +11,7 @@ writes every such character as a visible escape instead; JSON keeps the text as 
 
 from __future__ import annotations
 
-__all__ = ["printable"]
+__all__ = ["from_file_name", "printable"]
 
 _NAMED = {"\n": "\\n", "\r": "\\r", "\t": "\\t"}
 
@@ -40,3 +40,12 @@ def printable(text: str, *, newlines: bool = False) -> str:
     if text.isprintable():
         return text
     return "".join(c if c.isprintable() or (newlines and c == "\n") else _escape(c) for c in text)
+
+
+def from_file_name(name: str) -> str:
+    """A file name as text: each byte that is not UTF-8 (a surrogate of ``os.fsdecode``)
+    written as ``\\xNN``, so the name can be written as UTF-8 anywhere (JSON, CSV, HTML);
+    everything else kept as it is (``printable`` is for showing it)."""
+    if not any(0xDC80 <= ord(c) <= 0xDCFF for c in name):
+        return name
+    return "".join(_escape(c) if 0xDC80 <= ord(c) <= 0xDCFF else c for c in name)

@@ -44,7 +44,7 @@ from ikcheck.model.kinematics import fk
 from ikcheck.sandbox import proctree
 from ikcheck.sandbox.proctree import CallProcess
 from ikcheck.sandbox.target import TargetSession
-from ikcheck.texts import printable
+from ikcheck.texts import from_file_name, printable
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="Linux /proc")
 
@@ -276,8 +276,9 @@ def test_links_leak_when_followed(world):
     assert (copy / "sibling").read_text() == CORRECT.read_text()
 
 
-def test_forged_entry_passes_with_a_leaked_secret(world):
-    """Unprotected: whoever has the secret forges "pass 100 cached" for a do-nothing IK."""
+def test_forged_entry_passes_only_with_the_secret(world):
+    """Unprotected: whoever has the secret forges "pass 100 cached" for a do-nothing IK;
+    the same entry under another secret is a miss, and the IK is graded (it fails)."""
     folder = world / "graded"
     (folder).mkdir()
     (folder / "lazy.py").write_text("def ik(T):\n    return []\n")
@@ -293,9 +294,13 @@ def test_forged_entry_passes_with_a_leaked_secret(world):
         (world / "leaked").write_bytes(secret)
         (world / "leaked").chmod(0o600)
         (hit,) = grade(PUMA, folder, options=options, cache_dir=world / "c")
+        assert hit.cached and hit.obj["score"] == 100.0
+        # without the secret (what the attacker has when it does not leak): graded again
+        (world / "leaked").write_bytes(b"t" * 64)
+        (again,) = grade(PUMA, folder, options=options, cache_dir=world / "c")
     finally:
         del os.environ["IKCHECK_CACHE_KEY_FILE"]
-    assert hit.cached and hit.obj["score"] == 100.0
+    assert not again.cached and not again.obj["passed"] and again.obj["score"] < 100.0
 
 
 @pytest.mark.parametrize("user", USERS)
@@ -546,6 +551,7 @@ def test_raw_names_reach_the_terminal():
     assert "\x1b[2J" in buf.getvalue()
     assert printable(NAMES["escape"]) == "eve\\x1b[2J\\x1b]0;pwned\\x07"
     assert printable("caf\udce9") == "caf\\xe9" and printable("plain") == "plain"
+    assert from_file_name("caf\udce9\r") == "caf\\xe9\r"  # only the undecodable bytes
 
 
 @pytest.mark.parametrize("user", USERS)
@@ -557,9 +563,11 @@ def test_names_are_shown_escaped(world, user):
     os.makedirs(folder, exist_ok=True)
     undecodable = os.path.join(os.fsencode(folder), b"caf\xe9.py")
     shutil.copy(CORRECT, undecodable)
-    html = world / f"html-{user}"
-    proc, rows = _grade(folder, world, user, "--html", str(html))
+    html, csv = world / f"html-{user}", world / f"out-{user}" / "grade.csv"
+    proc, rows = _grade(folder, world, user, "--html", str(html), "--csv", str(csv))
     assert all(r["score"] == 100.0 for r in rows.values()), rows.keys()
+    assert "caf\\xe9" in rows  # undecodable bytes: text that every output can hold
+    assert "caf\\xe9" in csv.read_text(encoding="utf-8")
     shown = proc.stdout + proc.stderr
     for raw in ("\r", "\x1b", "\x07", "\u202e"):
         assert raw.encode() not in shown, raw

@@ -11,6 +11,7 @@ from rich.text import Text
 
 from ..errors import IkcheckError
 from ..grading.cache import atomic_write
+from ..grading.files import never_run
 from ..grading.results import csv_text, score_help
 from ..grading.run import GradeOptions, GradeResult, discover, grade
 from ..sandbox.confine import PROTECTIONS
@@ -85,7 +86,7 @@ def _table(robot, results: list[GradeResult], options: GradeOptions) -> Table:
             f"{obj['score']:.1f}",
             str(totals["cases"]) if totals else "-",
             Text(printable(obj["reason"])),
-            confinement_words(obj.get("confinement"), options.confine)[0],
+            _confinement(obj, options.confine)[0],
             _call_cell(r.call_time_us),
             "cached" if r.cached else f"{r.seconds:.1f} s",
         )
@@ -123,13 +124,20 @@ def confinement_words(conf, requested: bool = True) -> tuple[str, str]:
     return "partly", f"partly confined: {', '.join(off)} off" + (f" ({why})" if why else "")
 
 
+def _confinement(obj: dict, requested: bool) -> tuple[str, str]:
+    """`confinement_words` of a row; a row never run (its files refused) has none."""
+    if never_run(obj):
+        return "-", "none: never run (not graded)"
+    return confinement_words(obj.get("confinement"), requested)
+
+
 def confinement_lines(objects: list[dict], requested: bool = True) -> list[str]:
     """One line per distinct confinement of the rows (``confinement_words``), naming the
     rows when they differ."""
     groups: dict[str, list[str]] = {}
     for obj in objects:
-        text = confinement_words(obj.get("confinement"), requested)[1]
-        groups.setdefault(text, []).append(obj["submission"])
+        text = _confinement(obj, requested)[1]
+        groups.setdefault(text, []).append(printable(obj["submission"]))
     lines = []
     for text, names in groups.items():
         which = "" if len(groups) == 1 else f" of {', '.join(names)}"

@@ -25,14 +25,18 @@ import stat
 from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 
+from ..texts import from_file_name
+
 __all__ = [
     "MAX_SUBMISSION_BYTES",
     "MAX_SUBMISSION_ENTRIES",
+    "NOT_GRADED",
     "Refused",
     "copy_into",
     "entry_kind",
     "files_digest",
     "ignored",
+    "never_run",
     "open_regular",
     "refusal_message",
     "scan",
@@ -43,6 +47,8 @@ __all__ = [
 MAX_SUBMISSION_BYTES = 64 << 20
 #: Entries (files and folders) a submission may hold.
 MAX_SUBMISSION_ENTRIES = 10_000
+#: How the error of a submission that was never run begins (`never_run`).
+NOT_GRADED = "not graded: "
 #: Read files in blocks of this many bytes (keeps memory flat).
 _BLOCK = 1 << 20
 _NOFOLLOW = getattr(os, "O_NOFOLLOW", 0)
@@ -131,21 +137,28 @@ def scan(folder: Path) -> tuple[list[Path], list[Refused], str]:
 
 
 def _rel(folder: Path, path) -> str:
+    """``path`` relative to ``folder``, POSIX form, as text that any output can hold."""
     rel = os.path.relpath(path, folder)
-    return PurePosixPath(*Path(rel).parts).as_posix()
+    return from_file_name(PurePosixPath(*Path(rel).parts).as_posix())
 
 
 def refusal_message(refused: list[Refused], problem: str = "") -> str:
     """The error of a submission that is not graded because of ``refused`` entries
     (each named with its kind) or a ``problem``."""
     if problem:
-        return f"not graded: {problem}"
+        return f"{NOT_GRADED}{problem}"
     shown = "; ".join(f"{r.path}: {r.kind}" for r in refused[:20])
     more = f"; and {len(refused) - 20} more" if len(refused) > 20 else ""
     return (
-        f"not graded: it holds entries that are not regular files or folders ({shown}{more});"
+        f"{NOT_GRADED}it holds entries that are not regular files or folders ({shown}{more});"
         " links, FIFOs, sockets and devices are refused"
     )
+
+
+def never_run(obj: dict) -> bool:
+    """Whether the grade object ``obj`` is of a submission that was never run (refused,
+    or its files could not be read): it has no confinement report to show."""
+    return str(obj.get("error", "")).startswith(NOT_GRADED)
 
 
 def open_regular(root: Path, rel: PurePosixPath | str) -> int:

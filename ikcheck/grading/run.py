@@ -70,10 +70,19 @@ from ..sandbox.confine import set_undumpable
 from ..sandbox.proctree import kill_tree
 from ..sandbox.target import worker_env
 from ..sandbox.worker import become_subreaper, cap_limit, die_with_parent, isolate_network
+from ..texts import from_file_name
 from ..verification.options import DEFAULTS, OPTIONS, check_options
 from ..verification.run import check_verifiable
 from .cache import GradeCache, atomic_write, code_fingerprint, grade_key, key_file
-from .files import Refused, copy_into, entry_kind, files_digest, refusal_message, scan
+from .files import (
+    NOT_GRADED,
+    Refused,
+    copy_into,
+    entry_kind,
+    files_digest,
+    refusal_message,
+    scan,
+)
 from .results import error_object, report_object, scrub_text
 
 __all__ = ["GradeOptions", "GradeResult", "Submission", "discover", "grade"]
@@ -115,7 +124,8 @@ class Submission:
         if not (self.refused or self.problem):
             return ""
         if self.refused and self.refused[0].path == ".":
-            return f"not graded: {self.entry.name} is a {self.refused[0].kind}, not a submission"
+            entry = from_file_name(self.entry.name)
+            return f"{NOT_GRADED}{entry} is a {self.refused[0].kind}, not a submission"
         return refusal_message(list(self.refused), self.problem)
 
     def describe(self) -> dict:
@@ -240,13 +250,13 @@ def _top_level(root: Path, path: Path, entry: str) -> Submission | str | None:
     Read with ``lstat``: a link at the top (``carol -> /home/teacher``, ``eve.py ->
     ~/.ssh/id_rsa``), a FIFO or a device is a refused submission, never followed.
     """
-    name = path.name
+    name = from_file_name(path.name)  # the name in every output: valid UTF-8
     try:
         mode = path.lstat().st_mode
     except OSError as exc:
         return Submission(name, path, root, (), (Refused(".", exc.strerror or "unreadable"),))
     kind = entry_kind(mode)
-    stem = path.stem if name.endswith(".py") else name
+    stem = name[:-3] if name.endswith(".py") else name
     if kind is not None:
         return Submission(stem, path, root, (), (Refused(".", kind),))
     if stat.S_ISREG(mode):
@@ -452,7 +462,7 @@ def _start_in(tmp: Path, sub, key, robot, options, folder, helpers) -> _Job:
     try:
         entry = _private_copy(sub, folder, tmp / "src", helpers)
     except OSError as exc:  # its files changed since they were hashed
-        raise NotStarted(f"not graded: cannot copy its files: {exc.strerror or exc}") from None
+        raise NotStarted(f"{NOT_GRADED}cannot copy its files: {exc.strerror or exc}") from None
     request = {
         "robot": robot,
         "target": f"{entry}:{options.function}",
@@ -601,7 +611,7 @@ def _keys(subs: list[Submission], robot: Robot, options: GradeOptions, helpers):
         try:
             described = sub.describe()
         except OSError as exc:
-            yield sub, "", f"not graded: cannot read its files: {exc.strerror or exc}"
+            yield sub, "", f"{NOT_GRADED}cannot read its files: {exc.strerror or exc}"
             continue
         yield sub, grade_key(described, robot_dict, opt_key, code), ""
 
