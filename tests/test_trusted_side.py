@@ -508,6 +508,23 @@ def test_forged_frames_under_grade(world, user):
             victim.wait()
 
 
+def test_an_ended_worker_keeps_its_pid_until_killed():
+    """The worker's own group is killed by its pid: until then the pid stays taken (a
+    zombie), so no other process can have been given it."""
+    from ikcheck.sandbox.transport import WorkerProcess
+
+    popen = subprocess.Popen(["true"], start_new_session=True)
+    worker = WorkerProcess(popen.pid, popen, {})
+    for _ in range(1000):
+        if worker.poll() is not None:
+            break
+        time.sleep(0.01)
+    assert worker.poll() == 0
+    assert Path(f"/proc/{popen.pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    worker.kill()
+    assert popen.returncode == 0 and not Path(f"/proc/{popen.pid}").exists()
+
+
 def test_check_accepts_only_the_workers_descendants():
     """`CallProcess.check` on real processes: a child of the root in its session yes;
     the root itself, an unrelated process, pid 1, a pid that is gone: no."""

@@ -144,9 +144,21 @@ class WorkerProcess:
                 self.pidfd = -1
 
     def poll(self) -> int | None:
-        """Its exit code (Popen convention) once it has ended, else None."""
+        """Its exit code (Popen convention) once it has ended, else None.
+
+        Where the system has ``waitid``, an ended worker is left a zombie until `reap`:
+        meanwhile its pid, and so its process group id, cannot be given to another
+        process, so `kill` never signals a stranger's group."""
         if self.code is None:
-            if self.popen is not None:
+            if hasattr(os, "waitid"):
+                try:
+                    info = os.waitid(os.P_PID, self.pid, os.WEXITED | os.WNOHANG | os.WNOWAIT)
+                except ChildProcessError:
+                    return -signal.SIGKILL
+                if info is not None:
+                    exited = info.si_code == os.CLD_EXITED
+                    self.code = info.si_status if exited else -info.si_status
+            elif self.popen is not None:
                 self.code = self.popen.poll()
             else:
                 try:
@@ -156,6 +168,16 @@ class WorkerProcess:
                 if pid:
                     self.code = os.waitstatus_to_exitcode(status)
         return self.code
+
+    def reap(self) -> None:
+        """Collect its exit status (it has ended): its pid is free again after this."""
+        if self.popen is not None:
+            self.popen.poll()
+            return
+        try:
+            os.waitpid(self.pid, os.WNOHANG)
+        except ChildProcessError:
+            pass
 
     def wait(self, seconds: float) -> int | None:
         """Its exit code, waiting up to ``seconds`` for it to end; None if it still runs."""
@@ -190,6 +212,8 @@ class WorkerProcess:
         for pid in {self.pid, *tree}:  # self.pid: in case it had not made its group yet
             kill_process(pid)
         self.wait(REAP_WAIT)
+        if self.code is not None:
+            self.reap()
         self.drain(sinks or {})
         for fd in [*self.fds.values(), self.pidfd]:
             if fd >= 0:
