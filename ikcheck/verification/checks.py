@@ -427,6 +427,10 @@ class Checks:
     With ``solutions="one"`` only: ``absent`` (N, K) the in-limit reference slots not
     returned and ``original_absent`` (N,) (information; ``missing`` and
     ``original_missing`` are then all False but where the original is required).
+    ``nan_rows`` (N,) int: rows of the answer entirely NaN (empty slots of a fixed-slot
+    IK), dropped before the checks; information (an invalid output when strict).
+    ``required_slots`` (N, K) bool: the reference slots required at the answered cases
+    with a joint vector (found or ``missing``; for the diagnosis).
     """
 
     status: np.ndarray
@@ -452,10 +456,12 @@ class Checks:
     chosen: np.ndarray
     absent: np.ndarray
     original_absent: np.ndarray
+    nan_rows: np.ndarray
+    required_slots: np.ndarray
 
     def totals(self, cases: Cases, solutions: str = "all") -> dict:
         """The ``totals`` object of docs/json.md (ints); ``solutions="one"`` adds
-        ``unsolved`` (before ``notes``)."""
+        ``unsolved`` (before ``notes``); ``nan_rows`` (information) comes last."""
         reach = cases.reachable[self.owner] if len(self.owner) else np.zeros(0, bool)
         t = {
             "cases": int(len(self.status)),
@@ -471,6 +477,7 @@ class Checks:
         if solutions == "one":
             t["unsolved"] = int(np.count_nonzero(self.unsolved))
         t["notes"] = int(np.count_nonzero(self.notes))
+        t["nan_rows"] = int(self.nan_rows.sum())
         return t
 
     def information(self) -> dict:
@@ -554,11 +561,61 @@ def _case_checks(
     return orig, where, found, dups
 
 
+def _rounding_decides(
+    robot, has_q, on_boundary, starts, count, S, reaches, q0, ref_q, tol, jtol
+) -> tuple[np.ndarray, np.ndarray]:
+    """Which configurations on the boundary (``on_boundary`` (N, K)) have an existence that
+    rounding alone decides, and per case (N,) whether the original's does.
+
+    At a fold the pose is a few ulps from the boundary, so whether its merging branches
+    exist is rounding's call; but only theirs. A configuration whose arm solution (q1..q3
+    within the double-root tolerance ``sqrt(jtol)``) the IK returned exists (a wrist flip
+    of a returned arm solution, or the other wrist of a wrong row), and so does every
+    configuration on the boundary of a pose the IK showed reachable there (a row reaching
+    the pose that matches one of them: the fold's root exists, e.g. the merged q1 at the
+    shoulder cylinder, so the elbow branches on it do too). Neither is rounding's call:
+    its absence is a failure. True where rounding decides (and for the cases that are
+    not checked here: no row, or no configuration on the boundary).
+    """
+    decided = on_boundary.copy()
+    original = np.ones(len(has_q), dtype=bool)
+    sel = np.flatnonzero(has_q & on_boundary.any(axis=1) & (count > 0))
+    if not len(sel):
+        return decided, original
+    (P, R), _ = _padded(sel, starts, count, S, reaches)
+    G, local = len(sel), np.arange(len(sel))
+    loose = np.maximum(tol[sel], np.sqrt(jtol))  # a double root is fixed only to sqrt(jtol)
+    arm = loose.copy()
+    arm[:, 3:] = np.inf
+    anyrow, reaching = np.zeros(G, dtype=bool), np.ones(G, dtype=bool)
+    case, slot = np.nonzero(on_boundary[sel])
+    expected = ref_q[sel][case, slot]
+    arm_hit, _ = _matches(expected, case, P, arm, R, anyrow, robot.revolute)
+    reached, _ = _matches(expected, case, P, loose, R, reaching, robot.revolute)
+    shown = np.bincount(case, weights=reached, minlength=G) > 0
+    part = decided[sel]
+    part[case, slot] = ~arm_hit & ~shown[case]
+    decided[sel] = part
+    original_arm, _ = _matches(q0[sel], local, P, arm, R, anyrow, robot.revolute)
+    original[sel] = ~original_arm & ~shown
+    return decided, original
+
+
 def _allowed_copies(wrist, shoulder, double_root) -> np.ndarray:
     """How many times (N,) int a tested vector may be listed: once, doubled for each of a
     wrist family, a shoulder family and a double root at the boundary the case has (both
     rows of such a pair are the reference's one configuration)."""
     return (1 + wrist.astype(int)) * (1 + shoulder.astype(int)) * (1 + double_root.astype(int))
+
+
+def _statuses(outcomes, N: int, strict: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Per case (N,): the call's status (str) and its empty slots (int: rows entirely NaN,
+    dropped by the sandbox). With ``strict`` an answer with empty slots is an invalid output."""
+    status = np.array([o.status for o in outcomes], dtype="<U8").reshape(N)
+    nan_rows = np.array([getattr(o, "nan_rows", 0) for o in outcomes], dtype=int).reshape(N)
+    if strict:
+        status[(status == "ok") & (nan_rows > 0)] = "invalid"
+    return status, nan_rows
 
 
 def run_checks(
@@ -598,7 +655,7 @@ def run_checks(
         it must be among the rows. 0: the original is information.
     """
     N, n = len(cases), robot.n
-    status = np.array([o.status for o in outcomes], dtype=str).reshape(N)
+    status, nan_rows = _statuses(outcomes, N, strict)
     ok = status == "ok"
     ok_idx = np.flatnonzero(ok)
     blocks = [np.asarray(outcomes[i].solutions, dtype=float).reshape(-1, n) for i in ok_idx]
@@ -682,12 +739,18 @@ def run_checks(
     original_error[hit] = np.stack([e_t[where[hit]], e_r[where[hit]]], axis=1)
     missing = required & ~found & has_q[:, None]
 
-    # What rounding decides: notes, not failures (unless strict).
+    # What rounding decides: notes, not failures (unless strict). Only a configuration
+    # whose existence rounding decides: not one whose arm solution the IK returned, nor
+    # one of a pose the IK showed reachable on the boundary (see _rounding_decides).
+    decided, original_decided = _rounding_decides(
+        robot, has_q, on_boundary, starts, count, S, reaches, cases.q, ref_q, tol, jtol
+    )
     notes = np.zeros(N, dtype=int)
-    noted_missing = missing & on_boundary
+    noted_missing = missing & decided
     empty = has_q & (count == 0) & boundary
     notes[empty] |= NOTE_NO_SOLUTION
-    notes[original_missing & boundary & ~empty] |= NOTE_ORIGINAL
+    original_noted = original_missing & boundary & original_decided
+    notes[original_noted & ~empty] |= NOTE_ORIGINAL
     notes[noted_missing.any(axis=1) & ~empty] |= NOTE_DOUBLE_ROOT
     reach_all = (
         np.bincount(owner, weights=~reaches, minlength=N) == 0 if len(owner) else np.ones(N, bool)
@@ -695,7 +758,7 @@ def run_checks(
     barely = unreachable_with & reach_all
     notes[barely] |= NOTE_BARELY_UNREACHABLE
     if not strict:
-        original_missing &= ~boundary
+        original_missing &= ~original_noted
         missing &= ~noted_missing
         unreachable_with = unreachable_with & ~barely
 
@@ -757,6 +820,8 @@ def run_checks(
         chosen=chosen,
         absent=absent,
         original_absent=original_absent,
+        nan_rows=nan_rows,
+        required_slots=required & has_q[:, None],
     )
 
 
