@@ -202,7 +202,8 @@ def verify_command(
             )
     except IkcheckError as exc:
         raise UsageError(str(exc)) from None
-    out.print(case_renderables(report, model) if case is not None else verify_renderables(report, model))
+    render = case_renderables if case is not None else verify_renderables
+    out.print(render(report, model))
     if confine:
         from .grade import confinement_lines
 

@@ -158,7 +158,8 @@ def _diagnosis(report: dict, shown: int = CONFIGS_SHOWN) -> Group | None:
         for col in ("required", "missing", "nearest to a wrong row"):
             table.add_column(col, justify="right")
         for c in configs[:shown]:
-            table.add_row(c["config"] or "-", str(c["required"]), str(c["missing"]), str(c["wrong"]))
+            counts = (str(c[k]) for k in ("required", "missing", "wrong"))
+            table.add_row(c["config"] or "-", *counts)
         if len(configs) > shown:
             table.add_row(f"... {len(configs) - shown} more", "", "", "")
         parts.append(table)
@@ -360,7 +361,7 @@ def case_renderables(report: dict, robot) -> Group:
     row by its nearest configuration and how its joints differ from it)."""
     v = report["case"]
     js = _joint_scale(robot)
-    verdict = Text("FAILED", style="bold red") if v["failed"] else Text("PASSED", style="bold green")
+    verdict = Text.from_markup("[bold red]FAILED[/]" if v["failed"] else "[bold green]PASSED[/]")
     where = ", ".join(x for x in (v["kind"], v["signs"] and f"quadrant {v['signs']}") if x)
     head = Text.assemble(f"case {v['case']} ({where}): ", verdict, f"  status {v['status']}")
     pose = np.array([[np.nan if x is None else x for x in r] for r in v["pose"]], dtype=float)
@@ -389,7 +390,8 @@ def case_renderables(report: dict, robot) -> Group:
             side.add_row("", "IK  " + _fmt(v["returned"][k]["q"], js, 3))
             side.add_row("", "    " + _row_error(v["returned"][k]), end_section=True)
         else:
-            side.add_row("", "IK  " + ("[red]missing[/]" if r["missing"] else "-"), end_section=True)
+            got = "[red]missing[/]" if r["missing"] else "-"
+            side.add_row("", "IK  " + got, end_section=True)
     for k, row in enumerate(v["returned"]):
         if k in used:
             continue

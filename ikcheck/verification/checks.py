@@ -654,6 +654,56 @@ def run_checks(
         m per joint); where that makes the original the unambiguous nearest configuration,
         it must be among the rows. 0: the original is information.
     """
+    jtol = joint_tolerance(robot, tol_translation, tol_rotation)
+    a = _answers(robot, cases, outcomes, tol_translation, tol_rotation, strict)
+    f = _families(robot, cases, ref, jtol)
+    c = _completeness(robot, cases, ref, a, f, jtol, solutions)
+    notes, noted_missing = _notes(robot, cases, ref, a, f, c, jtol, strict)
+    one = _solved(robot, cases, ref, a, f, c, notes, strict, solutions, near_radius)
+    failed = (
+        ~a.ok
+        | c.unreachable_with
+        | (a.wrong_count > 0)
+        | c.original_missing
+        | c.missing.any(axis=1)
+        | ((c.duplicates > 0) & (solutions != "one"))
+        | (one.unsolved & (solutions == "one"))
+    )
+    return Checks(
+        status=a.status,
+        solutions=a.S,
+        owner=a.owner,
+        translation_error=a.e_t,
+        rotation_error=a.e_r,
+        wrong=a.wrong,
+        count=a.count,
+        wrong_count=a.wrong_count,
+        original_missing=c.original_missing,
+        original_error=c.original_error,
+        missing=c.missing,
+        duplicates=c.duplicates,
+        unreachable_with_solutions=c.unreachable_with,
+        failed=failed,
+        family=f.family,
+        notes=notes,
+        noted_missing=noted_missing,
+        solved=one.solved,
+        required=one.required_pose,
+        unsolved=one.unsolved,
+        chosen=one.chosen,
+        absent=one.absent,
+        original_absent=one.original_absent,
+        nan_rows=a.nan_rows,
+        required_slots=c.required & a.has_q[:, None],
+    )
+
+
+def _answers(robot, cases, outcomes, tol_translation, tol_rotation, strict) -> SimpleNamespace:
+    """The answers as flat arrays, and check 2 on them: every solution through the
+    reference FK, in one batch. Per solution (M): ``S`` (M, n), ``owner`` its case,
+    ``e_t``/``e_r`` its pose error (m, rad), ``reaches``, ``wrong``; per case (N):
+    ``status``, ``nan_rows``, ``ok``, ``has_q`` (answered, with a joint vector),
+    ``count``, ``starts`` (first solution), ``wrong_count`` (0 for unreachable poses)."""
     N, n = len(cases), robot.n
     status, nan_rows = _statuses(outcomes, N, strict)
     ok = status == "ok"
@@ -661,168 +711,190 @@ def run_checks(
     blocks = [np.asarray(outcomes[i].solutions, dtype=float).reshape(-1, n) for i in ok_idx]
     owner = np.repeat(ok_idx, [len(b) for b in blocks]).astype(int)
     S = np.concatenate(blocks or [np.zeros((0, n))], axis=0)
-
-    # Check 2: every solution through the reference FK, in one batch.
     with np.errstate(invalid="ignore", over="ignore"):
         e_t, e_r = (
             pose_error(cases.T[owner], fk(robot, S)) if len(S) else (np.zeros(0), np.zeros(0))
         )
     reaches = (e_t <= tol_translation) & (e_r <= tol_rotation)  # NaN: does not reach
-    wrong = ~reaches
     count = np.bincount(owner, minlength=N) if len(owner) else np.zeros(N, dtype=int)
-    starts = np.cumsum(count) - count
-    wrong_count = (
-        np.bincount(owner, weights=wrong, minlength=N).astype(int)
-        if len(owner)
-        else np.zeros(N, int)
-    )
+    wrong_count = _per_case(owner, ~reaches, N).astype(int)
     wrong_count[~cases.reachable] = 0  # counted as unreachable_with_solutions instead
-    unreachable_with = ok & ~cases.reachable & (count > 0)
+    return SimpleNamespace(
+        status=status,
+        nan_rows=nan_rows,
+        ok=ok,
+        has_q=ok & cases.reachable,
+        S=S,
+        owner=owner,
+        e_t=e_t,
+        e_r=e_r,
+        reaches=reaches,
+        wrong=~reaches,
+        count=count,
+        starts=np.cumsum(count) - count,
+        wrong_count=wrong_count,
+    )
 
-    # Families: from the sampled geometry and from the reference's flags.
-    jtol = joint_tolerance(robot, tol_translation, tol_rotation)
+
+def _per_case(owner: np.ndarray, values: np.ndarray, N: int) -> np.ndarray:
+    """Sum of ``values`` (M,) per case (N,) float (0 for a case without solutions)."""
+    return np.bincount(owner, weights=values, minlength=N) if len(owner) else np.zeros(N)
+
+
+def _families(robot, cases, ref, jtol) -> SimpleNamespace:
+    """How each case is judged, from the sampled geometry and the reference's flags (N,):
+    ``wrist``, ``shoulder``, ``boundary`` families, ``near_wrist``, ``is_family``,
+    ``double_root``, ``family`` (its name), ``tol`` (N, n) the joint matching tolerance,
+    and per reference slot ``on_boundary`` (N, K): rounding decides whether it exists."""
     wrist = (cases.wrist_offset <= SINGULAR_FAMILY_TOL) | np.asarray(ref.wrist_singular, bool)
     shoulder = (cases.shoulder_distance <= SINGULAR_FAMILY_TOL) | np.asarray(
         ref.shoulder_singular, bool
     )
     boundary = _fold_offset(robot, cases.q) <= SINGULAR_FAMILY_TOL
-    ref_q = np.asarray(ref.q, float)
     ref_valid = np.asarray(ref.valid, bool)
-    ref_offset = np.where(ref_valid, _fold_offset(robot, ref_q), np.inf)
-    on_boundary = ref_offset <= SINGULAR_FAMILY_TOL  # (N, K): rounding decides these slots
-    double_root = boundary | (ref_offset <= DOUBLE_ROOT_BAND).any(axis=1)
+    ref_offset = np.where(ref_valid, _fold_offset(robot, np.asarray(ref.q, float)), np.inf)
     near_wrist = ~wrist & (cases.wrist_offset <= WRIST_NEAR_BAND)
-    is_family = wrist | shoulder | boundary | near_wrist
     tol = _family_tolerances(robot, jtol, wrist, shoulder, boundary)
     with np.errstate(divide="ignore"):
         widened = np.minimum(jtol[3] / np.sin(cases.wrist_offset[near_wrist]), WRIST_FLIP_GAP)
     for j in family_joints(robot)[0]:
         tol[near_wrist, j] = np.maximum(tol[near_wrist, j], widened)
-    family = _FAMILY_NAMES[wrist.astype(int) + 2 * shoulder + 4 * boundary]
+    return SimpleNamespace(
+        wrist=wrist,
+        shoulder=shoulder,
+        boundary=boundary,
+        on_boundary=ref_offset <= SINGULAR_FAMILY_TOL,
+        double_root=boundary | (ref_offset <= DOUBLE_ROOT_BAND).any(axis=1),
+        is_family=wrist | shoulder | boundary | near_wrist,
+        tol=tol,
+        family=_FAMILY_NAMES[wrist.astype(int) + 2 * shoulder + 4 * boundary],
+    )
 
-    # Checks 1 and 3, for the cases with a joint vector: vectorized over the cases with
-    # at most PAD_SOLUTIONS solutions, case by case for the (hostile) ones with more.
-    has_q = ok & cases.reachable
-    required = ref_valid & np.asarray(ref.within_limits, bool)
+
+def _completeness(robot, cases, ref, a, f, jtol, solutions) -> SimpleNamespace:
+    """Checks 1 and 3 for the cases with a joint vector: vectorized over the cases with at
+    most PAD_SOLUTIONS solutions, case by case for the (hostile) ones with more. Returns
+    ``required`` (N, K) the in-limit reference slots, ``missing`` (N, K), ``duplicates``,
+    ``original_missing``, ``original_error`` (N, 2), ``unreachable_with`` (N,) and
+    ``loose`` (the matching tolerance of "one", None for "all")."""
+    N = len(cases)
+    ref_q = np.asarray(ref.q, float)
+    required = np.asarray(ref.valid, bool) & np.asarray(ref.within_limits, bool)
     required &= _clear_of_limits(robot, ref_q)  # at a limit: optional
-    copies = _allowed_copies(wrist, shoulder, double_root)
+    copies = _allowed_copies(f.wrist, f.shoulder, f.double_root)
     # "one" asks which configuration a (numerical) solver converged to: a row that reaches
     # the pose within the tolerances is that configuration's within ONE_ORIGINAL_FACTOR x
     # jtol (its joints are only as exact as its pose), still far below the gap between
     # distinct configurations
-    loose = np.maximum(tol, ONE_ORIGINAL_FACTOR * jtol) if solutions == "one" else None
+    loose = np.maximum(f.tol, ONE_ORIGINAL_FACTOR * jtol) if solutions == "one" else None
     found = np.ones(required.shape, dtype=bool)
     orig = np.ones(N, dtype=bool)
     where = np.full(N, -1)
     duplicates = np.zeros(N, dtype=int)
+    has_q, count = a.has_q, a.count
     small = np.flatnonzero(has_q & (count <= PAD_SOLUTIONS))
     groups = [small] + [np.array([i]) for i in np.flatnonzero(has_q & (count > PAD_SOLUTIONS))]
     for sel in groups:
         orig[sel], where[sel], found[sel], duplicates[sel] = _case_checks(
             sel,
-            starts,
+            a.starts,
             count,
-            S,
-            reaches,
+            a.S,
+            a.reaches,
             cases.q,
             ref_q,
             required,
-            tol,
-            is_family,
+            f.tol,
+            f.is_family,
             copies,
             robot.revolute,
             loose,
         )
-    original_missing = has_q & ~orig & _clear_of_limits(robot, cases.q)
     original_error = np.full((N, 2), np.nan)
     hit = has_q & orig
-    original_error[hit] = np.stack([e_t[where[hit]], e_r[where[hit]]], axis=1)
-    missing = required & ~found & has_q[:, None]
+    original_error[hit] = np.stack([a.e_t[where[hit]], a.e_r[where[hit]]], axis=1)
+    return SimpleNamespace(
+        required=required,
+        missing=required & ~found & has_q[:, None],
+        duplicates=duplicates,
+        original_missing=has_q & ~orig & _clear_of_limits(robot, cases.q),
+        original_error=original_error,
+        unreachable_with=a.ok & ~cases.reachable & (count > 0),
+        loose=loose,
+    )
 
-    # What rounding decides: notes, not failures (unless strict). Only a configuration
-    # whose existence rounding decides: not one whose arm solution the IK returned, nor
-    # one of a pose the IK showed reachable on the boundary (see _rounding_decides).
+
+def _notes(robot, cases, ref, a, f, c, jtol, strict) -> tuple[np.ndarray, np.ndarray]:
+    """What rounding decides: notes (``NOTE_*`` bits, (N,) int) and the noted missing
+    slots (N, K); not failures unless ``strict`` (then ``c``'s counters keep them; else
+    they are taken out of ``c`` here). Only a configuration whose existence rounding
+    decides: not one whose arm solution the IK returned, nor one of a pose the IK showed
+    reachable on the boundary (``_rounding_decides``)."""
+    N = len(cases)
     decided, original_decided = _rounding_decides(
-        robot, has_q, on_boundary, starts, count, S, reaches, cases.q, ref_q, tol, jtol
+        robot,
+        a.has_q,
+        f.on_boundary,
+        a.starts,
+        a.count,
+        a.S,
+        a.reaches,
+        cases.q,
+        np.asarray(ref.q, float),
+        f.tol,
+        jtol,
     )
     notes = np.zeros(N, dtype=int)
-    noted_missing = missing & decided
-    empty = has_q & (count == 0) & boundary
+    noted_missing = c.missing & decided
+    empty = a.has_q & (a.count == 0) & f.boundary
     notes[empty] |= NOTE_NO_SOLUTION
-    original_noted = original_missing & boundary & original_decided
+    original_noted = c.original_missing & f.boundary & original_decided
     notes[original_noted & ~empty] |= NOTE_ORIGINAL
     notes[noted_missing.any(axis=1) & ~empty] |= NOTE_DOUBLE_ROOT
-    reach_all = (
-        np.bincount(owner, weights=~reaches, minlength=N) == 0 if len(owner) else np.ones(N, bool)
-    )
-    barely = unreachable_with & reach_all
+    barely = c.unreachable_with & (_per_case(a.owner, ~a.reaches, N) == 0)
     notes[barely] |= NOTE_BARELY_UNREACHABLE
     if not strict:
-        original_missing &= ~original_noted
-        missing &= ~noted_missing
-        unreachable_with = unreachable_with & ~barely
+        c.original_missing = c.original_missing & ~original_noted
+        c.missing = c.missing & ~noted_missing
+        c.unreachable_with = c.unreachable_with & ~barely
+    return notes, noted_missing
 
-    # One reaching row per pose: what every mode reports, what "one" requires.
-    solved = (
-        np.bincount(owner, weights=reaches, minlength=N) > 0 if len(owner) else np.zeros(N, bool)
+
+def _solved(robot, cases, ref, a, f, c, notes, strict, solutions, near_radius):
+    """One reaching row per pose: what every mode reports, what "one" requires. Returns
+    ``solved``, ``required_pose``, ``unsolved``, ``chosen`` (N,), and with "one" moves
+    completeness to information (``absent`` (N, K), ``original_absent`` (N,); ``c`` and
+    ``notes`` changed in place), the original required only with a start near it."""
+    N = len(cases)
+    ref_q, ref_valid = np.asarray(ref.q, float), np.asarray(ref.valid, bool)
+    solved = _per_case(a.owner, a.reaches, N) > 0
+    required_pose = cases.reachable & (
+        c.required.any(axis=1) | _clear_of_limits(robot, cases.q)
     )
-    required_pose = cases.reachable & (required.any(axis=1) | _clear_of_limits(robot, cases.q))
     if not strict:
-        required_pose &= solved | ~boundary  # on the boundary to rounding: none is right too
-    unsolved = required_pose & ok & ~solved
-    chosen = _chosen_slots(
-        solved, owner, reaches, S, ref_q, ref_valid, tol if loose is None else loose, robot
+        required_pose &= solved | ~f.boundary  # on the boundary to rounding: none is right too
+    out = SimpleNamespace(
+        solved=solved,
+        required_pose=required_pose,
+        unsolved=required_pose & a.ok & ~solved,
+        chosen=_chosen_slots(
+            solved, a.owner, a.reaches, a.S, ref_q, ref_valid,
+            f.tol if c.loose is None else c.loose, robot,
+        ),
+        absent=np.zeros_like(c.missing),
+        original_absent=np.zeros(N, dtype=bool),
     )
-    absent = np.zeros_like(missing)
-    original_absent = np.zeros(N, dtype=bool)
-    one = solutions == "one"
-    if one:  # completeness is information; the original only with a start near it
-        absent, missing = missing, np.zeros_like(missing)
+    if solutions == "one":  # completeness is information; the original only with a start
+        out.absent, c.missing = c.missing, np.zeros_like(c.missing)
         notes &= ~NOTE_DOUBLE_ROOT
         wanted = _unambiguous(
-            robot, cases.q, ref_q, ref_valid, tol, near_radius, cases.wrist_offset
+            robot, cases.q, ref_q, ref_valid, f.tol, near_radius, cases.wrist_offset
         )
         if not near_radius:
             notes &= ~NOTE_ORIGINAL
-        original_absent = original_missing & ~wanted
-        original_missing = original_missing & wanted
-
-    failed = (
-        ~ok
-        | unreachable_with
-        | (wrong_count > 0)
-        | original_missing
-        | missing.any(axis=1)
-        | ((duplicates > 0) & (not one))
-        | (unsolved & one)
-    )
-    return Checks(
-        status=status,
-        solutions=S,
-        owner=owner,
-        translation_error=e_t,
-        rotation_error=e_r,
-        wrong=wrong,
-        count=count,
-        wrong_count=wrong_count,
-        original_missing=original_missing,
-        original_error=original_error,
-        missing=missing,
-        duplicates=duplicates,
-        unreachable_with_solutions=unreachable_with,
-        failed=failed,
-        family=family,
-        notes=notes,
-        noted_missing=noted_missing,
-        solved=solved,
-        required=required_pose,
-        unsolved=unsolved,
-        chosen=chosen,
-        absent=absent,
-        original_absent=original_absent,
-        nan_rows=nan_rows,
-        required_slots=required & has_q[:, None],
-    )
+        out.original_absent = c.original_missing & ~wanted
+        c.original_missing = c.original_missing & wanted
+    return out
 
 
 def _unambiguous(robot, q0, ref_q, ref_valid, tol, radius: float, wrist_offset) -> np.ndarray:

@@ -406,7 +406,8 @@ def _evidence(signs, kinds, whats) -> str:
     parts = []
     for s in signs:
         if s["what"] in whats:
-            share = f"all {s['of']}" if s["percent"] >= 100 else f"{s['percent']:g} % of the {s['of']}"
+            whole = s["percent"] >= 100
+            share = f"all {s['of']}" if whole else f"{s['percent']:g} % of the {s['of']}"
             parts.append(f"{share} {s['what']} have {s['joint']} {s['sign']}")
     for k in kinds:
         if k["what"] in whats:

@@ -2,13 +2,18 @@
 """Run ikcheck verify on every independent IK of this folder, over many seeds.
 
     python tests/independent_iks/check_seeds.py [--seeds N] [--bugs] [--only NAME ...]
+                                                [--strict] [--boundary-bugs]
 
 Python targets go through the public API ``ikcheck.verify(robot, "file.py:ik",
 seed=s)``; the --ik-cmd program and the roboticstoolbox wrapper (which needs
 another interpreter, /work/rtb-venv) go through the CLI ``verify --json -``.
 Prints one row per IK: the seeds passed, and for each failing kind the number
 of seeds at which it failed.  --bugs also runs every bug variant (make_ik(bug))
-at seed 0 and prints which counters it trips and which kinds fail.
+at seed 0 and prints which counters it trips and which kinds fail. --strict also runs
+every IK with strict=True and checks that its strict failures are exactly its noted
+cases (the notes counted, nothing else). --boundary-bugs also runs the defects of
+tests/boundary_bugs/puma_special_cases.py (one wrong only at a double root) over the
+seeds: each must fail at every seed.
 """
 import argparse
 import json
@@ -53,9 +58,39 @@ def _cli(python, robot, args, seed):
     return json.loads(p.stdout)
 
 
+BOUNDARY = os.path.join(ROOT, "tests", "boundary_bugs")
+BOUNDARY_BUGS = ["flip_at_stretch", "elbow_at_cylinder", "shoulder_at_stretch"]
+
+
+def run_boundary(job):
+    """("boundary", seed, bug) -> summary dict for a defect of puma_special_cases."""
+    _, seed, bug = job
+    sys.path.insert(0, BOUNDARY)
+    import ikcheck
+    import puma_special_cases
+
+    rep = ikcheck.verify("puma560", puma_special_cases.make_ik(bug), seed=seed)
+    return {"name": "boundary", "seed": seed, "bug": bug, "passed": bool(rep["passed"]),
+            "totals": {c: rep["totals"].get(c, 0) for c in COUNTERS}, "failed_kinds": []}
+
+
+def run_strict(job):
+    """(name, seed) -> whether verify(strict=True) fails exactly the noted cases."""
+    name, seed = job
+    import ikcheck
+
+    robot, kind, what = IKS[name]
+    rep = ikcheck.verify(robot, os.path.join(HERE, what) + ":ik", seed=seed, strict=True)
+    noted = {n["case"] for n in rep["notes"]}
+    failing = {f["case"] for f in rep["failures"]}
+    return {"name": name, "seed": seed, "noted": len(noted), "same": noted == failing}
+
+
 def run_one(job):
     """(name, seed, bug) -> summary dict."""
     name, seed, bug = job
+    if name == "boundary":
+        return run_boundary(job)
     robot, kind, what = IKS[name]
     path = os.path.join(HERE, what)
     if kind == "cmd":
@@ -91,6 +126,10 @@ def main():
     ap.add_argument("--only", nargs="*", help="IK names to run (default all)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--json", help="write every result to this file")
+    ap.add_argument("--strict", action="store_true",
+                    help="also check that strict=True fails exactly the noted cases")
+    ap.add_argument("--boundary-bugs", action="store_true",
+                    help="also run the boundary defects of tests/boundary_bugs at every seed")
     a = ap.parse_args()
     names = a.only or list(IKS)
     if not os.path.exists(RTB_PYTHON) and "rtb_puma_ikine_a" in names and not a.only:
@@ -99,8 +138,12 @@ def main():
     jobs = [(n, s, None) for n in names for s in range(a.seeds)]
     if a.bugs:
         jobs += [(n, 0, b) for n in names for b in BUGS]
+    if a.boundary_bugs:
+        jobs += [("boundary", s, b) for b in BOUNDARY_BUGS for s in range(a.seeds)]
+    strict_jobs = [(n, s) for n in names if IKS[n][1] == "py" for s in range(a.seeds)]
     with ProcessPoolExecutor(a.jobs) as ex:
         results = list(ex.map(run_one, jobs))
+        stricts = list(ex.map(run_strict, strict_jobs)) if a.strict else []
     if a.json:
         with open(a.json, "w") as f:
             json.dump(results, f, indent=1)
@@ -121,6 +164,21 @@ def main():
         rs = sorted((r for r in results if r["name"] == n and r["bug"] is None),
                     key=lambda r: r["seed"])
         print(f"  {n:<18} " + "".join("P" if r["passed"] else "F" for r in rs))
+    if a.boundary_bugs:
+        print()
+        print("boundary defects (tests/boundary_bugs/puma_special_cases.py), per seed:")
+        for b in BOUNDARY_BUGS:
+            rs = sorted((r for r in results if r["name"] == "boundary" and r["bug"] == b),
+                        key=lambda r: r["seed"])
+            print(f"  {b:<20} " + "".join("P" if r["passed"] else "F" for r in rs))
+    if a.strict:
+        print()
+        print("strict=True fails exactly the noted cases (S yes, X no), per seed:")
+        for n in sorted({r["name"] for r in stricts}, key=names.index):
+            rs = sorted((r for r in stricts if r["name"] == n), key=lambda r: r["seed"])
+            noted = sum(r["noted"] for r in rs)
+            print(f"  {n:<18} " + "".join("S" if r["same"] else "X" for r in rs)
+                  + f"  ({noted} noted cases in all)")
     if a.bugs:
         print()
         print("bug variants, seed 0 (non-zero counters; failing kinds):")
