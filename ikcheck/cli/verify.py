@@ -69,6 +69,11 @@ it; the report gives the success rate per quadrant and kind and the
 configurations the IK chose. An IK taking three positional arguments is called
 as f(T, robot, q0) with a start configuration (--start).
 
+A failing run ends its summary with a diagnosis: the most likely defect and its
+evidence (which configurations are missing, how wrong rows differ from the
+nearest correct one, signs the failures share). --case N reruns case N alone and
+shows it next to the reference configurations.
+
 The same --seed gives the same report (the per-call times, in the tables, join
 the JSON only with --timings). Exit status: 0 passed, 1 failed,
 2 bad usage or input (robot, target that cannot be loaded).
