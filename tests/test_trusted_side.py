@@ -508,6 +508,31 @@ def test_forged_frames_under_grade(world, user):
             victim.wait()
 
 
+@pytest.mark.skipif(not shutil.which("unshare"), reason="needs unshare(1)")
+def test_check_finds_a_pid_of_a_pid_namespace():
+    """A sandbox in its own pid namespace reports its pids as that namespace numbers
+    them: `check` finds the descendant that the namespace calls so, and no other."""
+    cmd = ["unshare", "--user", "--map-root-user", "--pid", "--fork"]
+    root = subprocess.Popen([*cmd, "sh", "-c", "sleep 300 & wait"], start_new_session=True)
+    try:
+        inner: list[int] = []
+        for _ in range(1000):  # until sh (pid 1 inside) has started sleep (pid 2 inside)
+            inner = [p for p in proctree.descendants(root.pid) if len(proctree._ns_pids(p)) > 1]
+            if len(inner) == 2:
+                break
+            time.sleep(0.01)
+        if len(inner) != 2:
+            pytest.skip("no pid namespace here")
+        sleeper = max(inner, key=lambda p: proctree._ns_pids(p)[-1])
+        got = CallProcess.check(root.pid, proctree._ns_pids(sleeper)[-1])
+        assert got is not None and got.pid == sleeper
+        got.close()
+        assert CallProcess.check(root.pid, proctree._ns_pids(sleeper)[-1], scan=False) is None
+    finally:
+        proctree.kill_tree(root.pid)
+        root.wait()
+
+
 def test_an_ended_worker_keeps_its_pid_until_killed():
     """The worker's own group is killed by its pid: until then the pid stays taken (a
     zombie), so no other process can have been given it."""
