@@ -289,6 +289,7 @@ def discover(folder, *, entry: str = "ik.py") -> tuple[list[Submission], list[st
         raise IkcheckError(f"{folder}: no such folder")
     root = root.resolve()
     found: dict[str, Submission] = {}
+    where: dict[str, str] = {}  # name -> the entry of the folder it comes from
     skipped = []
     for path in sorted(root.iterdir()):
         if path.name.startswith((".", "_")):
@@ -299,12 +300,12 @@ def discover(folder, *, entry: str = "ik.py") -> tuple[list[Submission], list[st
         if isinstance(sub, str):
             skipped.append(sub)
             continue
+        shown = from_file_name(path.name) + ("/" if path.is_dir() and not path.is_symlink() else "")
         if sub.name in found:
             raise IkcheckError(
-                f"{folder}: two submissions named {sub.name}: {found[sub.name].entry.name}"
-                f" and {path.name}"
+                f"{folder}: two submissions named {sub.name}: {where[sub.name]} and {shown}"
             )
-        found[sub.name] = sub
+        found[sub.name], where[sub.name] = sub, shown
     return [found[k] for k in sorted(found)], skipped
 
 
