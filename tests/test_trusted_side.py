@@ -222,6 +222,25 @@ def test_course_helper_is_given_explicitly(world, user):
     assert rows["thief"]["score"] == 100.0 and rows["honest"]["score"] == 100.0
 
 
+def test_bad_helpers_are_usage_errors(tmp_path):
+    """``--helper`` is read like a submission: a missing path, or a folder holding a link,
+    is ``Error: ...``, exit 2, before anything runs."""
+    from click.testing import CliRunner
+
+    from ikcheck.cli import main
+
+    _honest(tmp_path / "graded")
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "secret").symlink_to("/etc/hostname")
+    for helper, words in ((tmp_path / "nope.py", "expected a .py file"), (pkg, "symbolic link")):
+        args = ["grade", "puma560", str(tmp_path / "graded"), "--helper", str(helper)]
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == 2 and "Error: --helper" in result.output, result.output
+        assert words in result.output
+
+
 # ------------------------------------------------------------------ attack 4: links out
 
 LEAKER = """\
