@@ -342,6 +342,19 @@ def test_links_are_refused_and_named(world, user):
     assert where["folder"].joinpath("honest.py").read_text() == CORRECT.read_text()
 
 
+def test_a_copy_that_differs_from_its_key_is_not_run(tmp_path):
+    """Hashed (cache key) and copied at two moments: a file changed in between is a row
+    saying so, never a result stored under the old content's key."""
+    folder = tmp_path / "graded"
+    _honest(folder)
+    (sub,) = run_module.discover(folder)[0]
+    rows = sub.describe()["files"]
+    assert run_module._private_copy(sub, folder, tmp_path / "a", expected=rows).exists()
+    (folder / "honest.py").write_text("def ik(T):\n    return []\n")
+    with pytest.raises(OSError, match="changed after they were hashed"):
+        run_module._private_copy(sub, folder, tmp_path / "b", expected=rows)
+
+
 def test_unsafe_secrets_are_refused(tmp_path):
     """A secret that others may read, or too short to be one, gives no cache at all."""
     key = tmp_path / "key"

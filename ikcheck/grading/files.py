@@ -204,10 +204,13 @@ def files_digest(root: Path, files: list[Path]) -> list[list[str]]:
     return sorted(rows)
 
 
-def copy_into(root: Path, rel: PurePosixPath | str, dest: Path) -> None:
+def copy_into(root: Path, rel: PurePosixPath | str, dest: Path) -> str:
     """Copy the regular file ``root/rel`` (read through `open_regular`) to the new file
-    ``dest`` (its folder is created). Raises OSError."""
+    ``dest`` (its folder is created); the sha256 (hex) of what was copied. Raises OSError."""
     dest.parent.mkdir(parents=True, exist_ok=True)
+    h = hashlib.sha256()
     with os.fdopen(open_regular(root, rel), "rb") as src, open(dest, "xb") as out:
         while block := src.read(_BLOCK):
+            h.update(block)
             out.write(block)
+    return h.hexdigest()

@@ -422,14 +422,24 @@ def _worker_env(work: Path) -> dict:
     return env
 
 
-def _private_copy(sub: Submission, folder: Path, dest: Path, helpers=()) -> Path:
+def _private_copy(
+    sub: Submission, folder: Path, dest: Path, helpers=(), expected: list | None = None
+) -> Path:
     """Copy the submission's files to ``dest`` (same paths relative to ``folder``), then
     the course ``helpers`` (`helper_files`) next to its entry file where the submission
     has no file of that name; the copy's entry file. The tested code runs from the copy:
     it can neither edit the original nor see the other submissions. Every file is read
-    without following a link (`files.copy_into`). Raises OSError."""
+    without following a link (`files.copy_into`).
+
+    Raises OSError, also when ``expected`` (the `files_digest` rows its cache key was made
+    of) differs from what was copied: a result is never stored under another content's key.
+    """
+    rows = []
     for path in sub.files:
-        copy_into(sub.root, path.relative_to(sub.root), dest / path.relative_to(folder))
+        rel = path.relative_to(sub.root)
+        rows.append([rel.as_posix(), copy_into(sub.root, rel, dest / path.relative_to(folder))])
+    if expected is not None and sorted(rows) != expected:
+        raise OSError(errno.ESTALE, "they changed after they were hashed")
     entry = dest / sub.entry.relative_to(folder)
     for root, path in helpers:
         target = entry.parent / path.relative_to(root)
@@ -443,26 +453,33 @@ class NotStarted(Exception):
 
 
 def _start(
-    sub: Submission, key: str, robot: Robot, options: GradeOptions, folder: Path, helpers=()
+    sub: Submission,
+    key: str,
+    robot: Robot,
+    options: GradeOptions,
+    folder: Path,
+    helpers=(),
+    expected: list | None = None,
 ) -> _Job:
-    """Start the grading worker of ``sub``. Raises `NotStarted` (nothing is left behind
-    then) when its files cannot be copied or the worker cannot start."""
+    """Start the grading worker of ``sub`` (``expected``: see `_private_copy`). Raises
+    `NotStarted` (nothing is left behind then) when its files cannot be copied or the
+    worker cannot start."""
     tmp = Path(tempfile.mkdtemp(prefix="ikcheck-grade-"))
     try:
-        return _start_in(tmp, sub, key, robot, options, folder, helpers)
+        return _start_in(tmp, sub, key, robot, options, folder, helpers, expected)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
 
 
-def _start_in(tmp: Path, sub, key, robot, options, folder, helpers) -> _Job:
+def _start_in(tmp: Path, sub, key, robot, options, folder, helpers, expected) -> _Job:
     """`_start` in the fresh temporary folder ``tmp``."""
     control, work = tmp / "control", tmp / "work"
     control.mkdir()
     work.mkdir()
     try:
-        entry = _private_copy(sub, folder, tmp / "src", helpers)
-    except OSError as exc:  # its files changed since they were hashed
+        entry = _private_copy(sub, folder, tmp / "src", helpers, expected)
+    except OSError as exc:  # e.g. its files changed since they were hashed
         raise NotStarted(f"{NOT_GRADED}cannot copy its files: {exc.strerror or exc}") from None
     request = {
         "robot": robot,
@@ -598,8 +615,9 @@ def _open_cache(folder: Path, root: Path, notes: list[str]) -> GradeCache | None
 
 
 def _keys(subs: list[Submission], robot: Robot, options: GradeOptions, helpers):
-    """``(submission, cache key, refusal)`` of each submission: the refusal ("" when it
-    is graded) of one with refused entries or files that cannot be read (no key)."""
+    """``(submission, cache key, refusal, files_digest rows)`` of each submission: the
+    refusal ("" when it is graded) of one with refused entries or files that cannot be
+    read (no key, no rows)."""
     robot_dict = robot.to_dict()
     code = code_fingerprint()
     opt_key = options.key()
@@ -607,14 +625,14 @@ def _keys(subs: list[Submission], robot: Robot, options: GradeOptions, helpers):
         opt_key["helpers"] = sorted(row for r, p in helpers for row in files_digest(r, [p]))
     for sub in subs:
         if sub.refusal:
-            yield sub, "", sub.refusal
+            yield sub, "", sub.refusal, None
             continue
         try:
             described = sub.describe()
         except OSError as exc:
-            yield sub, "", f"{NOT_GRADED}cannot read its files: {exc.strerror or exc}"
+            yield sub, "", f"{NOT_GRADED}cannot read its files: {exc.strerror or exc}", None
             continue
-        yield sub, grade_key(described, robot_dict, opt_key, code), ""
+        yield sub, grade_key(described, robot_dict, opt_key, code), "", described["files"]
 
 
 def grade(
@@ -675,7 +693,7 @@ def grade(
     results: dict[str, GradeResult] = {}
     total = len(subs)
     todo = []
-    for sub, key, refusal in _keys(subs, robot, options, helpers):
+    for sub, key, refusal, rows in _keys(subs, robot, options, helpers):
         hit = cache.get(key) if use_cache and key and not fresh else None
         if refusal:  # never run, never cached: it costs nothing to say it again
             obj = error_object(sub.name, robot, options, refusal)
@@ -683,7 +701,7 @@ def grade(
         elif hit is not None:
             results[sub.name] = GradeResult(sub.name, hit, cached=True)
         else:
-            todo.append((sub, key))
+            todo.append((sub, key, rows))
             continue
         if progress:
             progress(results[sub.name], len(results), total)
@@ -703,9 +721,9 @@ def grade(
     try:
         while todo or running:
             while todo and len(running) < jobs:
-                sub, key = todo.pop(0)
+                sub, key, rows = todo.pop(0)
                 try:
-                    running.append(_start(sub, key, robot, options, root, helpers))
+                    running.append(_start(sub, key, robot, options, root, helpers, rows))
                 except NotStarted as exc:
                     obj = error_object(sub.name, robot, options, exc.args[0])
                     done(GradeResult(sub.name, obj, cacheable=False), key)
