@@ -22,7 +22,8 @@ import numpy as np
 import pytest
 
 import ikcheck
-from ikcheck.sandbox import transport
+from ikcheck.sandbox import python_protocol, transport
+from ikcheck.sandbox.command_protocol import CommandProtocol
 from ikcheck.sandbox.target import (
     HEAD_BYTES,
     Command,
@@ -38,8 +39,13 @@ HOSTILE = HERE / "hostile"
 PROTOCOL = HERE / "ikcmd" / "protocol.py"
 #: Per-call limit used throughout: short, so hangs cost little, yet far above a call.
 TIMEOUT = 0.5
-#: Slack for starting and restarting workers on a loaded 2-core machine (s).
-SLACK = 6.0
+#: Per-call limit where no call hangs: far above any call on a loaded machine, so a
+#: verdict there never depends on the load.
+CALL_LIMIT = 30.0
+#: A run that must end (every hang cut by a limit) ends within this (s): ten times what
+#: the slowest of them needs on a 2-core machine with two busy processes per core. The
+#: tests assert what the limits did (counts, messages); this bound only catches a hang.
+NO_HANG = 60.0
 
 
 @pytest.fixture(scope="module")
@@ -103,12 +109,12 @@ def test_file_target_gets_exact_poses_and_answers_in_order(robot, tmp_path, capf
                              T[0, 1:4].tolist() + T[1, 1:4].tolist()])
     """))
     P = indexed_poses(300)
-    run = run_target(f"{target}:solve", robot, P, timeout=TIMEOUT)
+    run = run_target(f"{target}:solve", robot, P, timeout=CALL_LIMIT)
     assert run.counts == {"ok": 300, "crash": 0, "timeout": 0, "invalid": 0}
     for T, o in zip(P, run.outcomes):
         np.testing.assert_array_equal(o.solutions, echo_ik(T))  # bit for bit
         assert o.solutions.dtype == np.float64 and o.solutions.flags.writeable
-        assert 0 <= o.seconds < TIMEOUT
+        assert 0 <= o.seconds < CALL_LIMIT
     assert run.restarts == 0 and run.stdout.bytes == 0 and run.stderr.bytes == 0
     assert 0 < run.seconds_in_target < run.seconds_total
     assert capfd.readouterr() == ("", "")
@@ -120,13 +126,13 @@ def test_module_target_and_default_function_name(robot, tmp_path, monkeypatch):
     (pkg / "__init__.py").write_text("")
     (pkg / "solver.py").write_text("def ik(T, robot):\n    return [[len(robot['joints'])] * 6]\n")
     monkeypatch.chdir(tmp_path)  # pkg.module names resolve from the caller's directory
-    run = run_target("studentpkg.solver", robot, indexed_poses(3), timeout=TIMEOUT)
+    run = run_target("studentpkg.solver", robot, indexed_poses(3), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 3
     np.testing.assert_array_equal(run.outcomes[0].solutions, [[6] * 6])
 
 
 def test_importable_callable_runs_in_another_process(robot):
-    run = run_target(pid_ik, robot, indexed_poses(4), timeout=TIMEOUT)
+    run = run_target(pid_ik, robot, indexed_poses(4), timeout=CALL_LIMIT)
     pids = {o.solutions[0, 0] for o in run.outcomes}
     assert len(pids) == 1 and os.getpid() not in pids
     assert [o.solutions[0, 2] for o in run.outcomes] == [0, 1, 2, 3]
@@ -139,10 +145,10 @@ def test_lambda_and_closure_run_in_a_fork(robot):
         seen.append(T[0, 3])  # appends in the worker's copy of this list, not ours
         return [[os.getpid(), len(seen), 0, 0, 0, 0]]
 
-    run = run_target(closure, robot, indexed_poses(3), timeout=TIMEOUT)
+    run = run_target(closure, robot, indexed_poses(3), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 3 and seen == []
     assert {o.solutions[0, 0] for o in run.outcomes} != {os.getpid()}
-    run = run_target(lambda T: np.zeros((1, 6)), robot, indexed_poses(2), timeout=TIMEOUT)
+    run = run_target(lambda T: np.zeros((1, 6)), robot, indexed_poses(2), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 2
 
 
@@ -157,7 +163,7 @@ def test_two_positional_arguments_get_the_robot(robot):
         return [[1] * 6]
 
     for func, expected in ((star, 2), (one, 1), (single, 1)):
-        run = run_target(func, robot, indexed_poses(1), timeout=TIMEOUT)
+        run = run_target(func, robot, indexed_poses(1), timeout=CALL_LIMIT)
         assert run.outcomes[0].solutions[0, 0] == expected, func
 
 
@@ -168,7 +174,7 @@ def test_the_robot_dict_is_the_contract_one(robot):
                  all(set(j) == keys for j in robot["joints"]),
                  robot["joints"][1]["a"], robot["joints"][0]["limits"][1]]]
 
-    run = run_target(dump, robot, indexed_poses(1), timeout=TIMEOUT)
+    run = run_target(dump, robot, indexed_poses(1), timeout=CALL_LIMIT)
     d = robot.to_dict()
     np.testing.assert_array_equal(run.outcomes[0].solutions,
                                   [[1, 4, 4, 1, d["joints"][1]["a"], d["joints"][0]["limits"][1]]])
@@ -176,7 +182,7 @@ def test_the_robot_dict_is_the_contract_one(robot):
 
 def test_no_solution_is_a_valid_answer(robot):
     answers = [[], np.empty((0, 6)), np.empty(0), ()]
-    run = run_target(lambda T: answers[round(T[0, 3])], robot, indexed_poses(4), timeout=TIMEOUT)
+    run = run_target(lambda T: answers[round(T[0, 3])], robot, indexed_poses(4), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 4
     assert all(o.solutions.shape == (0, 6) for o in run.outcomes)
 
@@ -208,7 +214,7 @@ def test_small_pipe_buffers_neither_block_nor_lose_anything(robot, monkeypatch):
     32 KiB chunks and the output all take many writes and reads."""
     monkeypatch.setattr(transport, "PIPE_BYTES", 4096)  # where pipes are made
     monkeypatch.setattr(sys, "path", [*sys.path, *(f"/nonexistent/{i:04d}" * 4 for i in range(60))])
-    run = run_target(chatty_ik, robot, indexed_poses(300), timeout=TIMEOUT)
+    run = run_target(chatty_ik, robot, indexed_poses(300), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 300
     assert [o.solutions[0, 0] for o in run.outcomes] == list(range(300))
     assert run.stdout.bytes == 300 * 10_001
@@ -242,23 +248,34 @@ def test_outcomes_are_handed_over_during_the_run(robot):
     assert run.counts["ok"] == 50 and called == []
 
 
-def test_many_calls_are_cheap(robot):
-    """Chunked protocol: thousands of calls in well under a second of overhead each
-    (a process round trip per call would take minutes here)."""
-    t0 = time.monotonic()
-    run = run_target(echo_ik, robot, indexed_poses(3000), timeout=TIMEOUT)
+def test_many_calls_are_cheap(robot, monkeypatch):
+    """Chunked protocol: thousands of calls sent in chunks of CHUNK poses, not one
+    message (a process round trip) per call."""
+    sent = []
+    chunk_frame = python_protocol._chunk_frame
+    def counted(generation, first, poses, *rest):
+        sent.append(len(poses))
+        return chunk_frame(generation, first, poses, *rest)
+
+    monkeypatch.setattr(python_protocol, "_chunk_frame", counted)
+    run = run_target(echo_ik, robot, indexed_poses(3000), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 3000
-    assert time.monotonic() - t0 < 3.0
+    assert sent == [python_protocol.CHUNK] * 11 + [3000 - 11 * python_protocol.CHUNK]
 
 
 def test_the_load_wait_says_how_much_of_it_imported_the_tested_code(robot, tmp_path):
+    """The import's share of the load wait holds the tested module's own run time (a
+    0.3 s sleep: a lower bound, whatever the load) and is a part of the wait, not all of
+    it (the worker starts before it imports)."""
     slow = tmp_path / "slow_import.py"
     slow.write_text("import time\ntime.sleep(0.3)\n\ndef ik(T):\n    return []\n")
-    run = run_target(f"{slow}:ik", robot, indexed_poses(3), timeout=TIMEOUT)
+    run = run_target(f"{slow}:ik", robot, indexed_poses(3), timeout=CALL_LIMIT)
     assert run.counts["ok"] == 3
-    assert 0.29 <= run.seconds_import <= run.seconds_load
-    quick = run_target(echo_ik, robot, indexed_poses(3), timeout=TIMEOUT)
-    assert quick.seconds_import < 0.29
+    assert 0.3 <= run.seconds_import < run.seconds_load
+    quick = tmp_path / "quick_import.py"
+    quick.write_text("def ik(T):\n    return []\n")
+    run = run_target(f"{quick}:ik", robot, indexed_poses(3), timeout=CALL_LIMIT)
+    assert 0 < run.seconds_import < run.seconds_load
 
 
 def test_fresh_copier_shares_no_container(robot):
@@ -279,7 +296,7 @@ def test_fresh_copier_shares_no_container(robot):
 
 
 def test_a_session_loads_in_the_background_and_serves_several_runs(robot):
-    with TargetSession(pid_ik, robot, timeout=TIMEOUT) as session:
+    with TargetSession(pid_ik, robot, timeout=CALL_LIMIT) as session:
         first = session.run(indexed_poses(3))
         second = session.run(indexed_poses(5))
     assert first.counts["ok"] == 3 and second.counts["ok"] == 5
@@ -300,7 +317,10 @@ def test_a_session_reports_load_errors_when_waited_for(robot, tmp_path):
 
 def test_a_run_cut_short_leaves_no_stale_answers(robot):
     with TargetSession(f"{HOSTILE}/sleeps.py:ik", robot, timeout=5.0) as session:
-        cut = session.run(indexed_poses(6), total_timeout=0.5)  # hangs on pose 1
+        # loaded first: the total limit counts from the run's start, loading included, and
+        # must leave pose 0 (an answer in ms) its time on a loaded machine
+        session.wait_loaded()
+        cut = session.run(indexed_poses(6), total_timeout=2.0)  # hangs on pose 1
         assert [o.status for o in cut.outcomes] == ["ok"] + ["timeout"] * 5
         again = session.run(indexed_poses(6)[[0, 2, 3]])
     assert again.counts["ok"] == 3
@@ -335,8 +355,7 @@ def test_hostile_is_counted_and_the_run_goes_on(name, robot, capfd):
         for word in words:
             assert word.replace("pose 1", f"pose {i}") in o.message
     assert_good_rows(run)
-    limit = options.get("timeout", TIMEOUT)
-    assert seconds < 2 * limit + SLACK
+    assert seconds < NO_HANG
     assert capfd.readouterr() == ("", "")  # nothing reached ikcheck's own stdout or stderr
 
 
@@ -351,7 +370,7 @@ def test_process_deaths_restart_the_worker(robot):
 
 
 def test_poses_sent_ahead_to_a_dead_process_run_exactly_once(robot):
-    run = run_target(exits_on_some, robot, indexed_poses(700), timeout=TIMEOUT)
+    run = run_target(exits_on_some, robot, indexed_poses(700), timeout=CALL_LIMIT)
     assert run.isolation["fast_restart"] and run.restarts == 3
     assert [i for i, o in enumerate(run.outcomes) if o.status != "ok"] == [1, 300, 599]
     assert_good_rows(run, bad=lambda i: i in (1, 300, 599))
@@ -374,7 +393,7 @@ def test_a_threaded_implementation_is_restarted_from_scratch(robot, tmp_path):
                 os._exit(2)
             return np.full((4000, 6), 0.5) if i == 3 else [[i, 0, 0, 0, 0, 0]]
     """))
-    run = run_target(f"{tmp_path}/threaded.py", robot, indexed_poses(6), timeout=TIMEOUT)
+    run = run_target(f"{tmp_path}/threaded.py", robot, indexed_poses(6), timeout=CALL_LIMIT)
     assert run.isolation["fast_restart"] is False
     assert run.counts["crash"] == 2 and run.restarts == 2
     assert [o.status for o in run.outcomes] == ["ok", "crash", "ok", "ok", "crash", "ok"]
@@ -385,19 +404,25 @@ def test_a_threaded_implementation_is_restarted_from_scratch(robot, tmp_path):
 def test_timeouts_restart_and_every_hang_is_bounded(robot):
     run, seconds = run_file("sleeps", robot, count=3, timeout=0.3)
     assert run.counts == {"ok": 2, "crash": 0, "timeout": 1, "invalid": 0}
-    assert run.restarts == 1 and seconds < 0.3 + SLACK
+    assert run.restarts == 1 and seconds < NO_HANG
     always = run_target(f"{HOSTILE}/sleeps.py:ik", robot, indexed_poses(4)[[1, 1, 1, 1]],
                         timeout=0.2)
-    assert always.counts["timeout"] == 4 and always.seconds_total < 4 * 0.2 + SLACK
+    assert always.counts["timeout"] == 4 and always.seconds_total < NO_HANG
+    assert all("no answer within 0.2 s" in o.message for o in always.outcomes)
 
 
 def test_total_timeout_stops_a_run_of_hangs(robot):
+    """30 hangs of 0.3 s each under a 1 s total: at most ceil(1 / 0.3) = 4 wait out their
+    own limit (each takes 0.3 s or more, so a loaded machine fits fewer), the rest are
+    cut by the total limit at once."""
     t0 = time.monotonic()
     run = run_target(f"{HOSTILE}/sleeps.py:ik", robot, indexed_poses(4)[[1] * 30], timeout=0.3,
                      total_timeout=1.0)
-    assert time.monotonic() - t0 < 1.0 + 0.3 + SLACK
+    assert time.monotonic() - t0 < NO_HANG
     assert run.counts["timeout"] == 30
-    assert "total time limit of 1 s" in run.outcomes[-1].message
+    per_call = [o for o in run.outcomes if "no answer within 0.3 s" in o.message]
+    assert len(per_call) <= 4
+    assert all("total time limit of 1 s" in o.message for o in run.outcomes[len(per_call) :])
 
 
 def test_give_up_stops_calling_an_ik_that_only_times_out(robot):
@@ -450,7 +475,7 @@ def test_endless_output_is_a_timeout_with_bounded_memory(robot, capfd):
     run, seconds = run_file("prints_forever", robot)
     assert run.counts == {"ok": 4, "crash": 0, "timeout": 2, "invalid": 0}
     assert run.stdout.bytes > 2**20 and run.stdout.head == ("y" * 999 + "\n") * 2
-    assert seconds < 2 * TIMEOUT + SLACK
+    assert seconds < NO_HANG
     assert capfd.readouterr() == ("", "")
 
 
@@ -458,7 +483,7 @@ def test_mutated_inputs_are_fresh_for_every_call(robot):
     before = robot.to_dict()
     P = indexed_poses(5)
     P_copy = P.copy()
-    run = run_target(f"{HOSTILE}/mutates.py:ik", robot, P, timeout=TIMEOUT)
+    run = run_target(f"{HOSTILE}/mutates.py:ik", robot, P, timeout=CALL_LIMIT)
     d = robot.to_dict()
     for i, o in enumerate(run.outcomes):
         assert o.status == "ok"
@@ -489,7 +514,7 @@ def test_children_of_the_tested_code_are_killed(name, robot, tmp_path, monkeypat
     assert run.counts["ok"] == 6
     pids = [int(p) for p in pid_file.read_text().split()]
     assert len(pids) == expected
-    deadline = time.monotonic() + 2.0
+    deadline = time.monotonic() + NO_HANG
     while any(running(pid) for pid in pids) and time.monotonic() < deadline:
         time.sleep(0.02)
     assert not any(running(pid) for pid in pids)
@@ -593,12 +618,15 @@ LOAD_ERRORS = {
 def test_load_errors_are_one_line_messages(kind, robot, tmp_path, capfd):
     source, words = LOAD_ERRORS[kind]
     (tmp_path / "bad.py").write_text(source)
+    # a short load limit only where the import hangs: elsewhere a loaded machine's slow
+    # start must not turn the load error into a load timeout
+    load_timeout = 0.5 if kind == "hangs" else NO_HANG / 2
     t0 = time.monotonic()
     with pytest.raises(TargetLoadError) as info:
-        run_target(f"{tmp_path}/bad.py", robot, indexed_poses(2), load_timeout=0.5)
+        run_target(f"{tmp_path}/bad.py", robot, indexed_poses(2), load_timeout=load_timeout)
     assert words in str(info.value) and "\n" not in str(info.value)
     assert isinstance(info.value, ikcheck.IkcheckError)
-    assert time.monotonic() - t0 < 0.5 + SLACK
+    assert time.monotonic() - t0 < NO_HANG
     assert capfd.readouterr() == ("", "")
 
 
@@ -672,13 +700,26 @@ def test_command_misbehaviour_is_counted(mode, status, words, robot):
         assert run.stderr.head == "robot PUMA 560 with 6 joints\n" * 3
 
 
-def test_command_that_never_flushes_times_out_with_a_hint(robot):
-    t0 = time.monotonic()
+def test_command_that_never_flushes_times_out_with_a_hint(robot, monkeypatch):
+    """The start-up allowance (load_timeout) is given once, to the first call, not again
+    at each restart of a program that never answered (the deadlines set, as what was
+    done, instead of the run's duration)."""
+    allowed = {}  # pose index -> seconds it was given, from when it was asked
+    deadline_of = CommandProtocol.call_deadline
+
+    def spy(self, state):
+        deadline = deadline_of(self, state)
+        if deadline is not None:
+            asked = max(state.next_sent_at(default=self.program_started_at),
+                        state.last_resolved_at)
+            allowed[state.resolved] = deadline - asked
+        return deadline
+
+    monkeypatch.setattr(CommandProtocol, "call_deadline", spy)
     run = run_cmd("buffered", robot, count=3, timeout=0.3, load_timeout=3.0)
     assert run.counts["timeout"] == 3
-    # the start-up allowance (load_timeout) once, not again at each restart (that would
-    # take 3 x 3.3 s)
-    assert 3 * 0.3 + 3.0 <= time.monotonic() - t0 < 3 * 0.3 + 3.0 + 2.5
+    assert sorted(allowed) == [0, 1, 2]
+    assert allowed[0] == pytest.approx(3.3) and allowed[1] == allowed[2] == pytest.approx(0.3)
     assert "does the program flush its output" in run.outcomes[0].message
 
 

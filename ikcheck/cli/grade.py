@@ -42,6 +42,9 @@ in total; one that hangs, crashes or exits only loses its own row. A NAME.py get
 other file of DIR (course helpers: --helper); a submission holding a symbolic link,
 a FIFO, a socket or a device is not graded, and its row names those entries.
 
+Units as in verify: the tested code gets T in metres and returns radians (metres
+for prismatic joints); the tolerances are in m and rad; JSON and CSV in m and rad.
+
 \b
 {score_help()}
 
