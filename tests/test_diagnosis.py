@@ -119,6 +119,7 @@ def test_the_diagnosis_shows_in_the_tables_the_html_and_grade(invoke, tmp_path):
     assert "--case" in result.stdout
     page = html.read_text()
     assert 'id="diagnosis-headline"' in page and "q1 differs by pi" in page
+    assert f"(--case {report['failures'][0]['case']} reruns it)" in page
     from ikcheck.grading.results import reason
 
     assert "likely: q1 differs by pi" in reason(report)

@@ -376,7 +376,8 @@ def _failure(f: dict, robot, drawn: bool) -> str:
     )
     return (
         f'<section class="case" id="case-{int(f["case"])}" data-case="{int(f["case"])}">'
-        f"<h3>case {int(f['case'])}: {esc(where)}</h3>"
+        f"<h3>case {int(f['case'])}: {esc(where)}"
+        f' <span class="note">(--case {int(f["case"])} reruns it)</span></h3>'
         f'<ul class="problems">{problems}</ul><p class="note">{esc(returned)}</p>'
         + _pose_table(f, robot)
         + _joint_rows(f, robot)
