@@ -27,7 +27,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The files that hold generated blocks.
-DOCS = ("README.md", "samples/README.md", "docs/json.md")
+DOCS = ("README.md", "samples/README.md", "docs/json.md", "docs/robot-file.md", "docs/commands.md")
 #: Terminal of the runs: rich tables at a fixed width, no colour codes.
 ENV = {**os.environ, "COLUMNS": "110", "NO_COLOR": "1", "TERM": "dumb"}
 #: One generated block: ``<!-- doc_outputs: NAME -->``, its text, ``<!-- /doc_outputs -->``.
@@ -37,6 +37,13 @@ BLOCK = re.compile(r"(<!-- doc_outputs: ([\w-]+) -->\n)(.*?)(<!-- /doc_outputs -
 VERIFY = ("verify", "puma560", "--ik", "samples/puma560_ik.py")
 GRADE_PUMA = ("grade", "puma560", "samples", "--helper", "samples/puma560_ik.py")
 GRADE_UR5 = ("grade", "ur5", "samples/ur5", "--helper", "samples/ur5/ur5_ik.py")
+#: The README's example of each command that runs no tested code, shown whole.
+EXAMPLES = {
+    "robots-table": ("robots",),
+    "readme-fk": ("fk", "puma560", "0", "-45", "-90", "0", "30", "0"),
+    "readme-solve": ("solve", "puma560", "--xyz", "0.5", "0.2", "0.1", "--rpy", "180", "0", "0"),
+    "readme-dh": ("dh", "tests/urdf/ur5.urdf", "--deg"),
+}
 #: The report shown as docs/json.md's example of verify's JSON.
 JSON_EXAMPLE = "buggy_elbow_sign"
 
@@ -83,6 +90,15 @@ def counts_table(rows: list[dict]) -> str:
     return "\n".join(out) + "\n"
 
 
+def scores_table(rows: list[dict]) -> str:
+    """One Markdown row per graded submission: verdict, score and cases."""
+    out = ["| submission | passed | score | cases |", "|---|---|---:|---:|"]
+    for r in rows:
+        passed, cases = "yes" if r["passed"] else "no", r["totals"]["cases"]
+        out.append(f"| `{r['submission']}` | {passed} | {r['score']:.1f} | {cases} |")
+    return "\n".join(out) + "\n"
+
+
 def json_example(report: dict) -> str:
     """docs/json.md's example: the keys every consumer may rely on, from a real report."""
     totals = list(report["totals"].items())
@@ -117,8 +133,10 @@ def fresh_blocks() -> dict[str, str]:
     puma_table, puma = grades["puma560"]
     example = next(r for r in puma if r["submission"] == JSON_EXAMPLE)
     return {
+        **{name: console(command, ikcheck(*command)) for name, command in EXAMPLES.items()},
         "readme-verify": console(VERIFY, verify_excerpt(verify_text)),
-        "readme-grade": console(GRADE_PUMA, puma_table),
+        "commands-grade": console(GRADE_PUMA, puma_table),
+        "readme-grade-summary": scores_table(puma),
         "samples-puma560": counts_table(puma),
         "samples-ur5": counts_table(grades["ur5"][1]),
         "json-verify": json_example(example),
