@@ -280,11 +280,14 @@ def test_probes_work_unconfined(tmp_path):
 
 #: mechanism switched off -> protections that must then be reported off.
 FALLBACKS = {
-    "landlock": {"filesystem", "signals", "ptrace", "reference_hidden"},
+    "landlock": {"filesystem", "signals", "memory", "reference_hidden"},
     "landlock-scope": {"signals"},
-    "seccomp": {"local_sockets"},
+    "seccomp": {"processes", "local_sockets", "capabilities", "memory"},
     "import-guard": {"reference_hidden"},
-    "userns": set(),  # the network stays closed by seccomp (no socket at all)
+    "caps": {"capabilities"},
+    # the network stays closed by seccomp (no socket at all); root drops its capabilities
+    # in the host's namespace instead
+    "userns": set(),
     "landlock-net": set(),
 }
 

@@ -351,7 +351,8 @@ def test_poses_sent_ahead_to_a_dead_process_run_exactly_once(robot):
 
 
 def test_a_threaded_implementation_is_restarted_from_scratch(robot, tmp_path):
-    """A thread started at import makes forking unsafe: restarts start a new interpreter.
+    """A thread started at import lives in the call process only (the zygote never imports
+    the tested code), so restarts still fork a fresh call process that imports it again.
 
     Pose 3 answers 4000 solutions (192 KB, more than one read of the pipe) just before
     pose 4 ends the process: that answer must still count, and the crash go to pose 4.
@@ -368,7 +369,7 @@ def test_a_threaded_implementation_is_restarted_from_scratch(robot, tmp_path):
             return np.full((4000, 6), 0.5) if i == 3 else [[i, 0, 0, 0, 0, 0]]
     """))
     run = run_target(f"{tmp_path}/threaded.py", robot, indexed_poses(6), timeout=TIMEOUT)
-    assert run.isolation["fast_restart"] is False
+    assert run.isolation["fast_restart"] is True
     assert run.counts["crash"] == 2 and run.restarts == 2
     assert [o.status for o in run.outcomes] == ["ok", "crash", "ok", "ok", "crash", "ok"]
     np.testing.assert_array_equal(run.outcomes[3].solutions, np.full((4000, 6), 0.5))

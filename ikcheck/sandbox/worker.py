@@ -95,6 +95,8 @@ MAX_MESSAGE_CHARS = 1200
 TRACE_FRAMES = 4
 #: A call process exits with this status when the parent closed the command pipe.
 EXIT_EOF = 86
+#: A call process exits with this status when the tested code failed to load.
+EXIT_LOADERR = 88
 #: Exit status of the --exec launcher when the program cannot be started.
 EXIT_EXEC_FAILED = 127
 #: RLIMIT_FSIZE of the worker: no single file written larger than this (bytes). An IK has
@@ -154,35 +156,69 @@ def isolate_network() -> bool:
     Linux only. Root can unshare the network namespace directly; another user first
     unshares a user namespace mapping its own uid and gid. Must run while the process is
     single-threaded (before numpy starts any thread). Fails quietly (returns False) where
-    the kernel or the container does not allow it.
+    the kernel or the container does not allow it. (The grading worker's own isolation;
+    a confined target worker uses `isolate`.)
     """
-    if not sys.platform.startswith("linux"):
-        return False
-    off = os.environ.get("IKCHECK_SANDBOX_OFF", "")  # confine.OFF_ENV (forced fallbacks)
-    if "userns" in (part.strip() for part in off.split(",")):
+    if not sys.platform.startswith("linux") or _switched_off("userns"):
         return False
     try:
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
         if os.geteuid() == 0:
-            return libc.unshare(_CLONE_NEWNET) == 0
-        uid, gid = os.geteuid(), os.getegid()
-        if libc.unshare(_CLONE_NEWUSER | _CLONE_NEWNET) != 0:
-            return False
-        for name, text in (
-            ("setgroups", "deny"),
-            ("uid_map", f"{uid} {uid} 1"),
-            ("gid_map", f"{gid} {gid} 1"),
-        ):
-            try:
-                with open(f"/proc/self/{name}", "w") as f:
-                    f.write(text)
-            except OSError:
-                pass
-        return True
+            return _unshare(_CLONE_NEWNET)
+        return _own_user_namespace(_CLONE_NEWNET)
     except Exception:
         return False
+
+
+def isolate(network_off: bool) -> dict:
+    """A confined worker's namespaces: a user namespace of its own, root or not (so that
+    dropping every capability in it leaves none of the host's), with an empty network
+    namespace when ``network_off``. {"userns": made, "network": empty network namespace}.
+
+    Where no user namespace can be made, root still gets the network namespace alone
+    (the capabilities are then dropped in the host's namespace). Linux only; must run
+    single-threaded; never raises."""
+    done = {"userns": False, "network": False}
+    if not sys.platform.startswith("linux") or _switched_off("userns"):
+        return done
+    net = _CLONE_NEWNET if network_off else 0
+    try:
+        if _own_user_namespace(net):
+            return {"userns": True, "network": bool(net)}
+        if net and os.geteuid() == 0:
+            done["network"] = _unshare(net)
+    except Exception:
+        pass
+    return done
+
+
+def _switched_off(name: str) -> bool:
+    off = os.environ.get("IKCHECK_SANDBOX_OFF", "")  # confine.OFF_ENV (forced fallbacks)
+    return name in (part.strip() for part in off.split(","))
+
+
+def _unshare(flags: int) -> bool:
+    import ctypes
+
+    return ctypes.CDLL(None, use_errno=True).unshare(flags) == 0
+
+
+def _own_user_namespace(extra: int) -> bool:
+    """unshare a user namespace (and ``extra`` namespaces) mapping this uid and gid to
+    themselves; False when the kernel refuses."""
+    uid, gid = os.geteuid(), os.getegid()
+    if not _unshare(_CLONE_NEWUSER | extra):
+        return False
+    for name, text in (
+        ("setgroups", "deny"),
+        ("uid_map", f"{uid} {uid} 1"),
+        ("gid_map", f"{gid} {gid} 1"),
+    ):
+        try:
+            with open(f"/proc/self/{name}", "w") as f:
+                f.write(text)
+        except OSError:
+            pass
+    return True
 
 
 def die_with_parent() -> None:
@@ -289,16 +325,19 @@ def _load_confine():
     """ikcheck/sandbox/confine.py as a private module (ikcheck itself stays unimportable)."""
     import importlib.util
 
+    if "_ikcheck_confine" in sys.modules:
+        return sys.modules["_ikcheck_confine"]
     path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "confine.py")
     spec = importlib.util.spec_from_file_location("_ikcheck_confine", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
+    sys.modules["_ikcheck_confine"] = module
     return module
 
 
-def confine(plan: dict | None, network: bool, fork_kind: bool, program: bool = False):
+def confine(plan: dict | None, spaces: dict, fork_kind: bool, memory_mb=None, program=False):
     """Apply the parent's confinement plan (None: report that there is none); returns
-    (report dict, import guard or None)."""
+    (report dict, import guard or None). ``spaces``: what `isolate` made."""
     global _TASK_DIR_FD
     try:
         _TASK_DIR_FD = os.open("/proc/self/task", os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
@@ -310,13 +349,27 @@ def confine(plan: dict | None, network: bool, fork_kind: bool, program: bool = F
     try:
         return module.apply_plan(
             plan,
-            network_namespace=network,
+            network_namespace=spaces.get("network", False),
+            user_namespace=spaces.get("userns", False),
             threads=thread_count(),
             fork_kind=fork_kind,
             program=program,
+            memory_mb=memory_mb,
         )
     except Exception as exc:  # never lose the run: report it unconfined
         return module.unconfined_report(f"confinement failed: {exc}"), None
+
+
+def forbid_processes(report: dict | None) -> None:
+    """In the process about to run the tested code: no fork, no exec from now on (every
+    thread), where the confinement has seccomp. Raises LoadError when that fails, so the
+    tested code never runs with less than the report says."""
+    if not report or "seccomp-allow-list" not in report.get("mechanisms", []):
+        return
+    try:
+        _load_confine().forbid_processes()
+    except Exception as exc:
+        raise LoadError(f"confinement failed: {exc}") from None
 
 
 # ---- loading the tested function --------------------------------------------------------
@@ -627,17 +680,60 @@ def serve(np, func, nargs: int, robot: dict, n: int, cmd_fd: int, res_fd: int, g
             pass
 
 
-def zygote(np, func, nargs, robot, n, cmd_fd, res_fd) -> None:
-    """Fork call processes one after the other; report each one's pid and its end."""
+def _ready(init: dict, preloaded, guard, report, res_fd: int, gen: int, info: dict):
+    """In the process that serves the calls: forbid new processes, load the tested
+    function (generation 1 reports R_LOADED or R_LOADERR); (func, nargs). A load that
+    fails ends the process with EXIT_LOADERR."""
+    try:
+        forbid_processes(report)
+        t_import = time.perf_counter()
+        func = preloaded if preloaded is not None else load_function(init, guard)
+        t_import = time.perf_counter() - t_import
+        nargs = positional_arity(func)
+    except LoadError as exc:
+        text = str(exc)
+    except BaseException as exc:
+        text = "loading failed: " + describe_exception(exc).split("\n")[0]
+    else:
+        if gen == 1:
+            done = {**info, "nargs": nargs, "seconds": time.perf_counter() - info["seconds"]}
+            done["import_seconds"] = t_import
+            write_all(res_fd, frame(R_LOADED, json.dumps(done).encode()))
+        try:
+            sys.stdout.flush()
+            sys.stderr.flush()
+        except Exception:
+            pass
+        return func, nargs
+    if gen == 1:
+        write_all(res_fd, frame(R_LOADERR, short(text).encode("utf-8", "replace")))
+    os._exit(EXIT_LOADERR)
+
+
+def zygote(ready, robot, n, cmd_fd, res_fd, np, loaded) -> None:
+    """Fork call processes one after the other; report each one's pid and its end.
+
+    The zygote itself never runs the tested code: each call process loads it afresh
+    (``ready``, after forbidding itself new processes), so what the tested code does at
+    import or in a call cannot fork. A call process that ends before it has loaded in
+    generation 1 ends the zygote the same way (its status is the load's). ``loaded``: a
+    pipe (read, write) on which a call process says it has loaded."""
     parent = os.getppid()
+    loaded_r, loaded_w = loaded
     gen = 0
     while os.getppid() == parent:
         gen += 1
         pid = os.fork()
         if pid == 0:
             try:
+                os.close(loaded_r)
                 os.setpgid(0, 0)
                 die_with_parent()
+                func, nargs = ready(gen)
+                os.write(loaded_w, b"+")
+                os.close(loaded_w)
+                if gen == 1:
+                    write_all(res_fd, frame(R_FORKED, FORKED_BODY.pack(gen, os.getpid())))
                 serve(np, func, nargs, robot, n, cmd_fd, res_fd, gen)
             finally:
                 os._exit(EXIT_EOF)
@@ -645,19 +741,41 @@ def zygote(np, func, nargs, robot, n, cmd_fd, res_fd) -> None:
             os.setpgid(pid, pid)
         except OSError:
             pass  # the child did it first, or already died
-        write_all(res_fd, frame(R_FORKED, FORKED_BODY.pack(gen, pid)))
-        while True:  # also reaps orphans the tested code left (this is their subreaper)
+        if gen > 1:
+            write_all(res_fd, frame(R_FORKED, FORKED_BODY.pack(gen, pid)))
+        while True:  # also reaps orphans (this is their subreaper)
             done, status = os.waitpid(-1, 0)
             if done == pid:
                 break
-        if os.WIFEXITED(status) and os.WEXITSTATUS(status) == EXIT_EOF:
+        if gen == 1 and not _poll_byte(loaded_r):
+            _end_like(status)
+        if os.WIFEXITED(status) and os.WEXITSTATUS(status) in (EXIT_EOF, EXIT_LOADERR):
             break
         write_all(res_fd, frame(R_DIED, DIED_BODY.pack(gen, status)))
     os._exit(0)
 
 
+def _poll_byte(fd: int) -> bool:
+    """Whether ``fd`` has a byte to read now (without blocking)."""
+    import select
+
+    return bool(select.select([fd], [], [], 0)[0]) and os.read(fd, 1) == b"+"
+
+
+def _end_like(status: int) -> None:
+    """End this process as the wait ``status`` of a child says: the same exit code, or
+    killed by the same signal."""
+    if os.WIFSIGNALED(status):
+        import signal
+
+        sig = os.WTERMSIG(status)
+        signal.signal(sig, signal.SIG_DFL)
+        os.kill(os.getpid(), sig)
+    os._exit(os.WEXITSTATUS(status) if os.WIFEXITED(status) else 1)
+
+
 def child_main(cmd_fd: int, res_fd: int, preloaded=None) -> None:
-    """The worker's life: read INIT, isolate, load, report, serve. Never returns."""
+    """The worker's life: read INIT, isolate, confine, report, load, serve. Never returns."""
     for fd in (cmd_fd, res_fd):
         os.set_inheritable(fd, False)  # programs the tested code starts do not get them
     msg = read_frame(cmd_fd)
@@ -667,47 +785,34 @@ def child_main(cmd_fd: int, res_fd: int, preloaded=None) -> None:
     t0 = time.perf_counter()
     die_with_parent()
     become_subreaper()
-    network = isolate_network() if init.get("no_network") else False
-    set_limits(init.get("memory_mb"))
+    plan, memory_mb = init.get("confine"), init.get("memory_mb")
+    if plan is not None:
+        spaces = isolate(bool(init.get("no_network")))
+    else:
+        spaces = {"network": isolate_network() if init.get("no_network") else False}
+    set_limits(memory_mb)
     try:
-        try:
-            import numpy as np
-        except MemoryError:
-            raise LoadError(
-                f"numpy cannot even be imported within the memory limit "
-                f"({init.get('memory_mb')} MB)"
-            ) from None
-        report, guard = confine(init.get("confine"), network, preloaded is not None)
-        if report is not None:
-            write_all(res_fd, frame(R_CONFINED, json.dumps(report).encode()))
-        t_import = time.perf_counter()
-        func = preloaded if preloaded is not None else load_function(init, guard)
-        t_import = time.perf_counter() - t_import
-        nargs = positional_arity(func)
-    except LoadError as exc:
-        write_all(res_fd, frame(R_LOADERR, short(str(exc)).encode("utf-8", "replace")))
+        import numpy as np
+    except MemoryError:
+        text = f"numpy cannot even be imported within the memory limit ({memory_mb} MB)"
+        write_all(res_fd, frame(R_LOADERR, text.encode()))
         os._exit(0)
-    except BaseException as exc:
-        text = "loading failed: " + describe_exception(exc).split("\n")[0]
-        write_all(res_fd, frame(R_LOADERR, short(text).encode("utf-8", "replace")))
-        os._exit(0)
+    loaded = os.pipe()  # made before the confinement, which allows no new pipe
+    report, guard = confine(plan, spaces, preloaded is not None, memory_mb)
+    if report is not None:
+        write_all(res_fd, frame(R_CONFINED, json.dumps(report).encode()))
     n = int(init["n"])
     use_zygote = bool(init.get("zygote", True)) and hasattr(os, "fork") and thread_count() == 1
-    info = {
-        "nargs": nargs,
-        "zygote": use_zygote,
-        "network": network,
-        "seconds": time.perf_counter() - t0,
-        "import_seconds": t_import,
-    }
-    write_all(res_fd, frame(R_LOADED, json.dumps(info).encode()))
-    try:
-        sys.stdout.flush()
-        sys.stderr.flush()
-    except Exception:
-        pass
+    info = {"zygote": use_zygote, "network": spaces["network"], "seconds": t0}
+
+    def ready(gen: int):
+        return _ready(init, preloaded, guard, report, res_fd, gen, info)
+
     if use_zygote:
-        zygote(np, func, nargs, init["robot"], n, cmd_fd, res_fd)
+        zygote(ready, init["robot"], n, cmd_fd, res_fd, np, loaded)
+    for fd in loaded:
+        os.close(fd)
+    func, nargs = _ready(init, preloaded, guard, report, res_fd, 1, info)
     serve(np, func, nargs, init["robot"], n, cmd_fd, res_fd, 1)
     os._exit(EXIT_EOF)
 
@@ -721,9 +826,14 @@ def exec_main(status_fd: int, config: dict, argv: list[str]) -> None:
     """
     die_with_parent()
     become_subreaper()  # both kept across execve
-    network = bool(config.get("no_network")) and isolate_network()
-    set_limits(config.get("memory_mb"))
-    report, _ = confine(config.get("confine"), network, False, program=True)
+    plan, memory_mb = config.get("confine"), config.get("memory_mb")
+    if plan is not None:
+        spaces = isolate(bool(config.get("no_network")))
+    else:
+        spaces = {"network": bool(config.get("no_network")) and isolate_network()}
+    network = spaces["network"]
+    set_limits(memory_mb)
+    report, _ = confine(plan, spaces, False, memory_mb, program=True)
     write_all(status_fd, b"+" if network else b"-")
     if report is not None:
         write_all(status_fd, json.dumps(report).encode() + b"\n")
