@@ -34,6 +34,7 @@ def _sibling(name: str):
     if key not in sys.modules:
         path = os.path.join(os.path.dirname(os.path.abspath(__file__)), name + ".py")
         spec = importlib.util.spec_from_file_location(key, path)
+        assert spec is not None and spec.loader is not None  # a .py file next to this one
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
         sys.modules[key] = module
@@ -60,7 +61,15 @@ PROTECTIONS = (
 #: ``landlock`` (all of it), ``landlock-net``, ``landlock-scope``, ``seccomp``, ``userns``
 #: (the user + network namespace), ``caps`` (dropping capabilities), ``import-guard``.
 OFF_ENV = "IKCHECK_SANDBOX_OFF"
-MECHANISMS = ("landlock", "landlock-net", "landlock-scope", "seccomp", "userns", "caps", "import-guard")
+MECHANISMS = (
+    "landlock",
+    "landlock-net",
+    "landlock-scope",
+    "seccomp",
+    "userns",
+    "caps",
+    "import-guard",
+)
 ALWAYS_FORBIDDEN = policy.ALWAYS_FORBIDDEN
 SYSTEM_READ, SYSTEM_FILES, DEVICES = policy.SYSTEM_READ, policy.SYSTEM_FILES, policy.DEVICES
 
@@ -157,9 +166,9 @@ def hidden_paths(forbidden) -> dict[str, str]:
             spec = importlib.util.find_spec(name)
         except (ImportError, ValueError):
             spec = None
-        locations = []
+        locations: list[str] = []
         if spec is not None:
-            locations = list(spec.submodule_search_locations or []) or [spec.origin]
+            locations = list(spec.submodule_search_locations or []) or [spec.origin or ""]
         for entry in sys.path:
             if isinstance(entry, str) and entry:
                 locations += [os.path.join(entry, name), os.path.join(entry, name + ".py")]
@@ -398,7 +407,9 @@ def _args_equal(conditions, denied: tuple) -> list[tuple]:
             block += [(_LD, 0, 0, _ARGS + 8 * index + half), (_JEQ, 0, None, word)]
     block += [(_RET, 0, 0, _ALLOW), denied]
     deny_at = len(block) - 1
-    return [(c, jt, deny_at - i - 1 if jf is None else jf, k) for i, (c, jt, jf, k) in enumerate(block)]
+    return [
+        (c, jt, deny_at - i - 1 if jf is None else jf, k) for i, (c, jt, jf, k) in enumerate(block)
+    ]
 
 
 def _clone_rule(processes: bool, denied: tuple) -> list[tuple]:
@@ -425,7 +436,9 @@ def seccomp_program(machine: str, *, processes: bool, exec_: bool) -> list[tuple
     """
     index, audit_arch = _numbers.ARCHES[machine]
     denied = _deny(policy.DEFAULT_ERRNO)
-    numbers = {name: pair[index] for name, pair in _numbers.NUMBERS.items() if pair[index] is not None}
+    numbers = {
+        name: pair[index] for name, pair in _numbers.NUMBERS.items() if pair[index] is not None
+    }
     prog = [(_LD, 0, 0, _ARCH), (_JEQ, 1, 0, audit_arch), denied, (_LD, 0, 0, _NR)]
     if machine == "x86_64":
         prog += [(_JSET, 0, 1, _X32_BIT), denied]
@@ -502,7 +515,9 @@ def _status_caps() -> dict[str, int]:
             lines = f.read().splitlines()
     except OSError:
         return {}
-    return {k: int(v, 16) for k, _, v in (ln.partition(":\t") for ln in lines) if k.startswith("Cap")}
+    return {
+        k: int(v, 16) for k, _, v in (ln.partition(":\t") for ln in lines) if k.startswith("Cap")
+    }
 
 
 def drop_capabilities() -> bool:
@@ -525,11 +540,17 @@ def drop_capabilities() -> bool:
     caps = _status_caps()
     if not caps:
         return False
-    held = caps.get("CapEff", 1) | caps.get("CapPrm", 1) | caps.get("CapAmb", 0) | caps.get("CapInh", 0)
+    held = (
+        caps.get("CapEff", 1)
+        | caps.get("CapPrm", 1)
+        | caps.get("CapAmb", 0)
+        | caps.get("CapInh", 0)
+    )
     return held == 0
 
 
 # ---------------------------------------------------------------- applying the plan
+
 
 def apply_plan(
     plan: dict,
@@ -608,7 +629,9 @@ def apply_plan(
     memory = bool(memory_mb) and seccomp and landlock and not program
     if plan.get("write_on_memory_fs"):
         memory = False
-        notes.append("the temporary folder is on tmpfs: files written there are memory no limit counts")
+        notes.append(
+            "the temporary folder is on tmpfs: files written there are memory no limit counts"
+        )
     if program:
         notes.append("an --ik-cmd program may start processes, each with its own memory limit")
     report = {

@@ -25,6 +25,7 @@ ALWAYS_FORBIDDEN = ("ikcheck",)
 #: Landlock grants, memory, threads, signals to itself, time, waiting, its pipes to ikcheck).
 #: Measured with ``strace -f`` on the samples and tests/independent_iks, plus what
 #: tracebacks, faulthandler, time.sleep and thread start-up need.
+# fmt: off
 SYSCALLS_ALLOWED = (
     # files (Landlock decides which)
     "read", "write", "readv", "writev", "pread64", "pwrite64", "preadv", "pwritev",
@@ -60,6 +61,7 @@ SYSCALLS_ALLOWED = (
     # confining itself further is always allowed
     "seccomp", "landlock_create_ruleset", "landlock_add_rule", "landlock_restrict_self",
 )
+# fmt: on
 #: Allowed only when each listed argument has the given value: the calls that name a
 #: process act on the caller only (pid 0), never on a process outside the sandbox.
 #: {name: ((argument index, value), ...)}
