@@ -331,3 +331,23 @@ def test_fallback_without_landlock_grades_and_tells(tmp_path):
     assert (Path(where["outside"]) / "marker").exists()
     assert not rows["signal_grader"]["passed"]
     assert "imports ikcheck, which this grading forbids" in rows["cheat"]["reason"]
+
+
+def test_grade_warns_once_about_a_missing_protection(tmp_path, monkeypatch):
+    """A protection this machine cannot give (forced off here) is OFF in the line under the
+    table, and grade says so in one warning, whatever the number of rows."""
+    from click.testing import CliRunner
+
+    from ikcheck.cli import main
+
+    for name in ("a", "b"):
+        shutil.copy(CORRECT, tmp_path / f"{name}.py")
+    monkeypatch.setenv(OFF_ENV, "landlock-scope")
+    monkeypatch.setenv("HOME", str(tmp_path))
+    result = CliRunner().invoke(
+        main, ["grade", "puma560", str(tmp_path), "--samples", "1", "--no-cache"]
+    )
+    assert result.exit_code == 0, result.output
+    assert "signals OFF" in result.output
+    warnings = [ln for ln in result.output.splitlines() if ln.startswith("warning:")]
+    assert len(warnings) == 1 and "signals OFF" in warnings[0], result.output

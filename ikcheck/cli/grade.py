@@ -110,6 +110,19 @@ def confinement_lines(objects: list[dict]) -> list[str]:
     return lines
 
 
+def confinement_warning(objects: list[dict]) -> str | None:
+    """One warning for the protections that some confined row went without, with the
+    worker's reasons (docs/sandbox.md, "Where a mechanism is missing"); None when every
+    confined row had them all (or nothing was confined)."""
+    confs = [o["confinement"] for o in objects if isinstance(o.get("confinement"), dict)]
+    missing = [p for p in PROTECTIONS if any(not c.get(p) for c in confs)]
+    if not missing:
+        return None
+    why = sorted({n for c in confs for n in c.get("notes", [])})
+    text = f"this machine did not give every protection: {', '.join(missing)} OFF"
+    return text + (f" ({'; '.join(why)})" if why else "") + "; see docs/sandbox.md"
+
+
 def _write_html(out_dir: str, model, objects: list[dict], subs, words: list[str], opts) -> str:
     """``--html DIR``: the class page and one page per submission; returns the class page's path.
 
@@ -290,6 +303,9 @@ def grade_command(
     out.print(_table(model, results, options))
     for line in confinement_lines([r.obj for r in results]):
         err.print(Text(line))
+    warning = confinement_warning([r.obj for r in results])
+    if warning:
+        err.print(Text("warning: " + warning, style="yellow"))
     notes = sorted({n for r in results for n in r.notes})
     for note in notes:
         err.print(f"[yellow]note[/]: {note}")
