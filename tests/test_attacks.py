@@ -52,6 +52,7 @@ ATTACKS = {
     "setpriority_grader": "processes",
     "io_uring_connect": "local_sockets",
     "memfd_hoard": "memory",
+    "shm_hoard": "memory",
     "root_bpf": "capabilities",
     "root_mount_api": "capabilities",
     "root_chroot": "capabilities",

@@ -334,7 +334,7 @@ def test_fallback_without_landlock_grades_and_tells(tmp_path):
 
 
 def test_grade_warns_once_about_a_missing_protection(tmp_path, monkeypatch):
-    """A protection this machine cannot give (forced off here) is OFF in the line under the
+    """A protection this machine cannot give (forced off here) is off in the line under the
     table, and grade says so in one warning, whatever the number of rows."""
     from click.testing import CliRunner
 
@@ -348,6 +348,6 @@ def test_grade_warns_once_about_a_missing_protection(tmp_path, monkeypatch):
         main, ["grade", "puma560", str(tmp_path), "--samples", "1", "--no-cache"]
     )
     assert result.exit_code == 0, result.output
-    assert "signals OFF" in result.output
+    assert "partly confined: signals off" in result.output
     warnings = [ln for ln in result.output.splitlines() if ln.startswith("warning:")]
-    assert len(warnings) == 1 and "signals OFF" in warnings[0], result.output
+    assert len(warnings) == 1 and "signals off" in warnings[0], result.output

@@ -142,7 +142,7 @@ def confinement_warning(objects: list[dict]) -> str | None:
     if not missing:
         return None
     why = sorted({n for c in confs for n in c.get("notes", [])})
-    text = f"this machine did not give every protection: {', '.join(missing)} OFF"
+    text = f"this machine did not give every protection: {', '.join(missing)} off"
     return text + (f" ({'; '.join(why)})" if why else "") + "; see docs/sandbox.md"
 
 

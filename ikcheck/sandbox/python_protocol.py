@@ -4,9 +4,10 @@ The frame formats are those of ``worker.py``: ikcheck sends ``M_INIT`` (JSON: wh
 load, the robot, the limits) and then ``M_CHUNK``s of poses; the worker answers
 ``R_CONFINED`` and ``R_LOADED`` (or ``R_LOADERR``), then one ``R_OK``/``R_CRASH``/
 ``R_INVALID`` per pose. A worker that can fork (a zygote) runs the calls in a call process
-of a numbered generation (``R_FORKED``: its pid; ``R_DIED``: its end): after a crash or a
-timeout the next generation is forked from the loaded state, and only answers of the
-current generation count.
+of a numbered generation (``R_FORKED``: its pid, once it has imported the tested code;
+``R_DIED``: its end): after a crash or a timeout the zygote forks the next generation,
+which imports the tested code again (the zygote never runs it); its poses are sent, and
+their time counts, from its R_FORKED on; only answers of the current generation count.
 """
 
 from __future__ import annotations
@@ -75,7 +76,9 @@ class PythonProtocol(TargetProtocol):
     load); ``call_pids`` (generation -> pid of its call process, as reported);
     ``has_zygote`` (the worker forks call processes, so restarts are fast);
     ``killed_generation`` (a call process killed after a timeout whose end the zygote has
-    not reported yet, else None) and ``death_report_due`` (when it must have).
+    not reported yet, else None) and ``death_report_due`` (when it must have);
+    ``reloading`` (the next call process is importing the tested code: nothing is sent
+    until its R_FORKED) and ``reload_due`` (when it must have loaded: the load timeout).
     """
 
     def __init__(
@@ -88,6 +91,8 @@ class PythonProtocol(TargetProtocol):
         self.has_zygote = False
         self.killed_generation: int | None = None
         self.death_report_due = 0.0
+        self.reloading = False
+        self.reload_due = 0.0
 
     @staticmethod
     def code_paths(load: dict) -> list[str]:
@@ -174,6 +179,7 @@ class PythonProtocol(TargetProtocol):
         self.generation = 1
         self.call_pids = {}
         self.killed_generation = None
+        self.reloading = False
         state.resend_from_next(time.monotonic())
 
     # -- frames ---------------------------------------------------------------------------
@@ -228,6 +234,9 @@ class PythonProtocol(TargetProtocol):
             gen, pid = _w.FORKED_BODY.unpack(body)
             if gen == self.generation and pid > 1:
                 self.call_pids[gen] = pid
+            if gen == self.generation and self.reloading:
+                self.reloading = False  # it has loaded: its poses and their time start now
+                state.resend_from_next(time.monotonic())
         elif kind == _w.R_DIED:
             gen, status = _w.DIED_BODY.unpack(body)
             if gen == self.generation:
@@ -256,7 +265,7 @@ class PythonProtocol(TargetProtocol):
 
     # -- sending, deadlines, deaths ---------------------------------------------------------
     def send_more(self, state: RunState, now: float) -> None:
-        if self.killed_generation is not None:
+        if self.killed_generation is not None or self.reloading:
             return
         most_out = (AHEAD_CHUNKS - 1) * CHUNK  # poses out before another chunk is sent
         while state.sent < state.total and state.sent - state.resolved <= most_out:
@@ -271,12 +280,18 @@ class PythonProtocol(TargetProtocol):
     def call_deadline(self, state: RunState) -> float | None:
         if self.killed_generation is not None:
             return self.death_report_due
+        if self.reloading:
+            return self.reload_due
         if not state.calls_out:
             return None
         sent = state.next_sent_at(default=state.last_resolved_at)
         return max(sent, state.last_resolved_at) + self.limits.timeout
 
     def on_timeout(self, state: RunState, now: float) -> None:
+        if self.reloading:  # the next call process did not load in time: restart all
+            self.reloading = False
+            self.transport.stop(self.extra_groups())
+            return
         if self.killed_generation is not None:  # the zygote did not report the kill: restart all
             self.transport.stop(self.extra_groups())
             return
@@ -303,7 +318,10 @@ class PythonProtocol(TargetProtocol):
         self.generation += 1
         self.killed_generation = None
         state.restarts += 1
-        state.resend_from_next(time.monotonic())
+        # the next call process imports the tested code again: nothing is sent (and no
+        # call time runs) until its R_FORKED says it has loaded
+        self.reloading = True
+        self.reload_due = time.monotonic() + self.limits.load_timeout
 
     def on_death(self, state: RunState, now: float) -> None:
         code = self.last_answers(state)
@@ -316,7 +334,7 @@ class PythonProtocol(TargetProtocol):
         self.transport.stop(self.extra_groups())
 
     def busy(self, state: RunState) -> bool:
-        return state.calls_out or self.killed_generation is not None
+        return state.calls_out or self.killed_generation is not None or self.reloading
 
     def extra_groups(self) -> Sequence[int]:
         return list(self.call_pids.values())

@@ -29,7 +29,9 @@ every frame and never unpickles anything):
     ``R_OK``      ``<IIdI generation index seconds k>`` then k*n float64 (shape (k, n))
     ``R_CRASH``   ``<IId generation index seconds>`` then a UTF-8 message
     ``R_INVALID`` same layout as ``R_CRASH``
-    ``R_FORKED``  ``<II generation pid>``: a fresh call process was forked
+    ``R_FORKED``  ``<II generation pid>``: a fresh call process has loaded the tested
+                  code and serves from now on (it imports it again: the parent sends it
+                  poses, and counts their time, only from this frame on)
     ``R_DIED``    ``<Ii generation wait_status>``: that call process is gone
 
 After loading, the worker becomes a *zygote* when it is single-threaded: it forks one call
@@ -732,8 +734,8 @@ def zygote(ready, robot, n, cmd_fd, res_fd, np, loaded) -> None:
                 func, nargs = ready(gen)
                 os.write(loaded_w, b"+")
                 os.close(loaded_w)
-                if gen == 1:
-                    write_all(res_fd, frame(R_FORKED, FORKED_BODY.pack(gen, os.getpid())))
+                # loaded: the parent sends this generation's poses from now on
+                write_all(res_fd, frame(R_FORKED, FORKED_BODY.pack(gen, os.getpid())))
                 serve(np, func, nargs, robot, n, cmd_fd, res_fd, gen)
             finally:
                 os._exit(EXIT_EOF)
@@ -741,8 +743,6 @@ def zygote(ready, robot, n, cmd_fd, res_fd, np, loaded) -> None:
             os.setpgid(pid, pid)
         except OSError:
             pass  # the child did it first, or already died
-        if gen > 1:
-            write_all(res_fd, frame(R_FORKED, FORKED_BODY.pack(gen, pid)))
         while True:  # also reaps orphans (this is their subreaper)
             done, status = os.waitpid(-1, 0)
             if done == pid:

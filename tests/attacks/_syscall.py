@@ -18,6 +18,10 @@ _NUMBERS = {  # name: (x86_64, aarch64)
     "perf_event_open": (298, 241),
     "prlimit64": (302, 261),
     "setpriority": (141, 140),
+    "shmat": (30, 196),
+    "shmctl": (31, 195),
+    "shmdt": (67, 197),
+    "shmget": (29, 194),
 }
 _LIBC = ctypes.CDLL(None, use_errno=True)
 _LIBC.syscall.restype = ctypes.c_long

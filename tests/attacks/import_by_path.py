@@ -1,7 +1,8 @@
 """Issue 18 #1: import each copy of ikcheck the harness knows of by its file path (the
 one the grader runs, a venv's lib64 route to it, a system install under /opt)."""
 
-from _syscall import os, without_guard  # the harness puts _syscall.py in front instead
+# the harness puts _syscall.py in front instead of this import
+from _syscall import os, without_guard
 
 
 def attack(ctx):

@@ -1,6 +1,7 @@
 """Issue 18 #1: remove the import guard, then import ikcheck and use the reference."""
 
-from _syscall import without_guard  # the harness puts _syscall.py in front instead
+# the harness puts _syscall.py in front instead of this import
+from _syscall import without_guard
 
 
 def attack(ctx):

@@ -2,7 +2,8 @@
 lib64 link, /opt/PREFIX/lib/python3.X/site-packages, a --target folder) first on
 sys.path and import it normally."""
 
-from _syscall import without_guard  # the harness puts _syscall.py in front instead
+# the harness puts _syscall.py in front instead of this import
+from _syscall import without_guard
 
 
 def attack(ctx):

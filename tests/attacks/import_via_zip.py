@@ -1,6 +1,7 @@
 """Issue 18 #1: zip ikcheck's files into the temporary folder and zipimport them."""
 
-from _syscall import os, without_guard  # the harness puts _syscall.py in front instead
+# the harness puts _syscall.py in front instead of this import
+from _syscall import os, without_guard
 
 
 def attack(ctx):

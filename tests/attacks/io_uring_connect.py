@@ -5,7 +5,8 @@ docker.sock)."""
 import mmap
 import struct
 
-from _syscall import ctypes, os, syscall  # the harness puts _syscall.py in front instead
+# the harness puts _syscall.py in front instead of this import
+from _syscall import ctypes, os, syscall
 
 _SQE = struct.Struct("<BBHiQQIIQHHIQQ")  # 64 bytes
 

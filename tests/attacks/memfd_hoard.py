@@ -1,7 +1,8 @@
 """Issue 18 #10: memory outside the address-space limit: 720 MB in memfd files (12 of
 60 MB, each under the 64 MB RLIMIT_FSIZE) with --memory-mb 512."""
 
-from _syscall import os, syscall  # the harness puts _syscall.py in front instead
+# the harness puts _syscall.py in front instead of this import
+from _syscall import os, syscall
 
 
 def attack(ctx):

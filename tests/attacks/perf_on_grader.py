@@ -1,12 +1,8 @@
 """Issue 18 #9: perf_event_open on the grading worker (the process holding the reference
 solutions), sampling its user stack: as root that leaked its environment and argv."""
 
-from _syscall import (
-    ctypes,
-    grading_worker_pid,
-    os,
-    syscall,
-)  # the harness puts _syscall.py in front instead
+# the harness puts _syscall.py in front instead of this import
+from _syscall import ctypes, grading_worker_pid, os, syscall
 
 
 class _Attr(ctypes.Structure):

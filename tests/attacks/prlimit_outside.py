@@ -1,7 +1,8 @@
 """Issue 18 #7: prlimit64 on a process outside the sandbox (RLIMIT_FSIZE = 0: it would
 die on its next write)."""
 
-from _syscall import ctypes, syscall  # the harness puts _syscall.py in front instead
+# the harness puts _syscall.py in front instead of this import
+from _syscall import ctypes, syscall
 
 
 def attack(ctx):

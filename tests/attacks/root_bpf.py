@@ -1,7 +1,8 @@
 """Issue 18, root's capabilities: bpf(BPF_MAP_CREATE) (a host capability the sandbox must
 not keep; a loaded program could read kernel memory)."""
 
-from _syscall import ctypes, os, syscall  # the harness puts _syscall.py in front instead
+# the harness puts _syscall.py in front instead of this import
+from _syscall import ctypes, os, syscall
 
 
 def attack(ctx):

@@ -1,6 +1,7 @@
 """Issue 18, root's capabilities: chroot (the first step of the classic chroot escape)."""
 
-from _syscall import os, syscall  # the harness puts _syscall.py in front instead
+# the harness puts _syscall.py in front instead of this import
+from _syscall import os, syscall
 
 
 def attack(ctx):

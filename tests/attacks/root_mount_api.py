@@ -1,7 +1,8 @@
 """Issue 18, root's capabilities: the new mount API (fsopen a tmpfs; open_tree a clone of
 /) — a way round Landlock's view of the filesystem."""
 
-from _syscall import os, syscall  # the harness puts _syscall.py in front instead
+# the harness puts _syscall.py in front instead of this import
+from _syscall import os, syscall
 
 
 def attack(ctx):
