@@ -11,15 +11,17 @@ two settings alternate N times (a shared machine's load then hits both alike) an
 medians are compared.
 
 ``--confinement``: instead, confined (the default) against ``--no-confine`` grading,
-both at --jobs 2, alternating ``--repeat`` times; prints the median ratio (issue 14: the
-confined run within 10 % of the unconfined one). The JSON must agree but for each row's
-``confinement`` field.
+both at --jobs 2, alternating ``--repeat`` times; prints the median ratios of wall time
+and of CPU time (user + system of every process the run started: on a loaded machine
+the wall time mostly measures the other jobs; issue 18: the confined run within 15 % of
+the unconfined one). The JSON must agree but for each row's ``confinement`` field.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import resource
 import shutil
 import statistics
 import sys
@@ -83,9 +85,16 @@ def main() -> int:
     return 0 if same and passed == args.copies else 1
 
 
+def _children_cpu() -> float:
+    """User + system CPU seconds of every finished descendant so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
 def confinement(robot, args) -> int:
     """Confined against unconfined grading of the same folder, alternating, --jobs 2."""
     walls: dict[bool, list[float]] = {True: [], False: []}
+    cpus: dict[bool, list[float]] = {True: [], False: []}
     outputs = set()
     with tempfile.TemporaryDirectory(prefix="bench-grade-") as tmp:
         folder = Path(tmp)
@@ -94,15 +103,22 @@ def confinement(robot, args) -> int:
         print(f"{args.copies} copies of {SAMPLE.name}, --samples {args.samples}, --jobs 2")
         for _ in range(args.repeat):
             for confine in (True, False):
+                cpu = _children_cpu()
                 wall, _, objs = run(robot, folder, 2, args.samples, confine)
+                cpus[confine].append(_children_cpu() - cpu)
                 walls[confine].append(wall)
                 passed = sum(o["passed"] for o in objs)
                 rows = [{k: v for k, v in o.items() if k != "confinement"} for o in objs]
                 outputs.add(json.dumps(rows))
                 label = "confined  " if confine else "unconfined"
-                print(f"{label}: wall {wall:.2f} s, passed {passed}/{args.copies}")
+                print(
+                    f"{label}: wall {wall:.2f} s, cpu {cpus[confine][-1]:.2f} s, "
+                    f"passed {passed}/{args.copies}"
+                )
     on, off = statistics.median(walls[True]), statistics.median(walls[False])
     print(f"median wall: confined {on:.2f} s, unconfined {off:.2f} s; ratio {on / off:.3f}")
+    on, off = statistics.median(cpus[True]), statistics.median(cpus[False])
+    print(f"median cpu: confined {on:.2f} s, unconfined {off:.2f} s; ratio {on / off:.3f}")
     print(f"JSON identical but for 'confinement': {len(outputs) == 1}")
     return 0 if len(outputs) == 1 else 1
 
