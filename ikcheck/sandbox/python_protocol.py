@@ -6,8 +6,8 @@ load, the robot, the limits) and then ``M_CHUNK``s of poses; the worker answers
 ``R_INVALID`` per pose. A worker that can fork (a zygote) runs the calls in a call process
 of a numbered generation (``R_FORKED``: its pid, once it has imported the tested code;
 ``R_DIED``: its end): after a crash or a timeout the zygote forks the next generation,
-which imports the tested code again (the zygote never runs it); its poses are sent, and
-their time counts, from its R_FORKED on; only answers of the current generation count.
+which imports the tested code again (the zygote never runs it); the time of its calls
+counts from its R_FORKED on; only answers of the current generation count.
 
 Every frame comes from the tested code's side (it can write the result pipe): the pid of
 an ``R_FORKED`` is used only once `proctree.CallProcess.check` has found it to be a live
@@ -82,7 +82,7 @@ class PythonProtocol(TargetProtocol):
     ``has_zygote`` (the worker forks call processes, so restarts are fast);
     ``killed_generation`` (a call process killed after a timeout whose end the zygote has
     not reported yet, else None) and ``death_report_due`` (when it must have);
-    ``reloading`` (the next call process is importing the tested code: nothing is sent
+    ``reloading`` (the next call process is importing the tested code: no call time runs
     until its R_FORKED) and ``reload_due`` (when it must have loaded: the load timeout).
     """
 
@@ -243,8 +243,8 @@ class PythonProtocol(TargetProtocol):
             if gen == self.generation:
                 self._forked(gen, pid)
             if gen == self.generation and self.reloading:
-                self.reloading = False  # it has loaded: its poses and their time start now
-                state.resend_from_next(time.monotonic())
+                self.reloading = False  # it has loaded: the time of its calls starts now
+                state.restart_clock(time.monotonic())
         elif kind == _w.R_DIED:
             gen, status = _w.DIED_BODY.unpack(body)
             if gen == self.generation:
@@ -299,7 +299,7 @@ class PythonProtocol(TargetProtocol):
 
     # -- sending, deadlines, deaths ---------------------------------------------------------
     def send_more(self, state: RunState, now: float) -> None:
-        if self.killed_generation is not None or self.reloading:
+        if self.killed_generation is not None:
             return
         most_out = (AHEAD_CHUNKS - 1) * CHUNK  # poses out before another chunk is sent
         while state.sent < state.total and state.sent - state.resolved <= most_out:
@@ -354,10 +354,11 @@ class PythonProtocol(TargetProtocol):
         self.generation += 1
         self.killed_generation = None
         state.restarts += 1
-        # the next call process imports the tested code again: nothing is sent (and no
-        # call time runs) until its R_FORKED says it has loaded
+        # the next call process imports the tested code again: no call time runs until
+        # its R_FORKED says it has loaded (the poses wait in its pipe meanwhile)
         self.reloading = True
         self.reload_due = time.monotonic() + self.limits.load_timeout
+        state.resend_from_next(time.monotonic())
 
     def on_death(self, state: RunState, now: float) -> None:
         code = self.last_answers(state)

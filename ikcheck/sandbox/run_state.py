@@ -165,6 +165,12 @@ class RunState:
             batches.popleft()
         return batches[0][1] if batches else default
 
+    def restart_clock(self, now: float) -> None:
+        """The target starts answering only ``now`` (a call process that has just loaded):
+        the poses already sent to it count their time from ``now``."""
+        self.batches = type(self.batches)((end, now) for end, _ in self.batches)
+        self.last_resolved_at = now
+
     def resend_from_next(self, now: float) -> None:
         """A fresh target (a restart, a new call process) answers from the next pose on:
         what was sent to the previous one is sent again, and its time counts from ``now``."""

@@ -732,6 +732,11 @@ def zygote(ready, robot, n, cmd_fd, res_fd, np, loaded) -> None:
     import or in a call cannot fork. A call process that ends before it has loaded in
     generation 1 ends the zygote the same way (its status is the load's). ``loaded``: a
     pipe (read, write) on which a call process says it has loaded."""
+    import importlib.util  # noqa: F401  (what each call process loads with: imported once)
+    import inspect  # noqa: F401
+    import select
+    import traceback  # noqa: F401
+
     parent = os.getppid()
     loaded_r, loaded_w = loaded
     gen = 0
@@ -759,7 +764,7 @@ def zygote(ready, robot, n, cmd_fd, res_fd, np, loaded) -> None:
             done, status = os.waitpid(-1, 0)
             if done == pid:
                 break
-        if gen == 1 and not _poll_byte(loaded_r):
+        if gen == 1 and not _poll_byte(select, loaded_r):
             _end_like(status)
         if os.WIFEXITED(status) and os.WEXITSTATUS(status) in (EXIT_EOF, EXIT_LOADERR):
             break
@@ -767,10 +772,8 @@ def zygote(ready, robot, n, cmd_fd, res_fd, np, loaded) -> None:
     os._exit(0)
 
 
-def _poll_byte(fd: int) -> bool:
-    """Whether ``fd`` has a byte to read now (without blocking)."""
-    import select
-
+def _poll_byte(select, fd: int) -> bool:
+    """Whether ``fd`` has a byte to read now (without blocking); ``select``: the module."""
     return bool(select.select([fd], [], [], 0)[0]) and os.read(fd, 1) == b"+"
 
 
