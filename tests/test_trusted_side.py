@@ -44,7 +44,7 @@ from ikcheck.model.kinematics import fk
 from ikcheck.sandbox import proctree
 from ikcheck.sandbox.proctree import CallProcess
 from ikcheck.sandbox.target import TargetSession
-from ikcheck.texts import printable
+from ikcheck.texts import from_file_name, printable
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="Linux /proc")
 
@@ -222,6 +222,25 @@ def test_course_helper_is_given_explicitly(world, user):
     assert rows["thief"]["score"] == 100.0 and rows["honest"]["score"] == 100.0
 
 
+def test_bad_helpers_are_usage_errors(tmp_path):
+    """``--helper`` is read like a submission: a missing path, or a folder holding a link,
+    is ``Error: ...``, exit 2, before anything runs."""
+    from click.testing import CliRunner
+
+    from ikcheck.cli import main
+
+    _honest(tmp_path / "graded")
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "secret").symlink_to("/etc/hostname")
+    for helper, words in ((tmp_path / "nope.py", "expected a .py file"), (pkg, "symbolic link")):
+        args = ["grade", "puma560", str(tmp_path / "graded"), "--helper", str(helper)]
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == 2 and "Error: --helper" in result.output, result.output
+        assert words in result.output
+
+
 # ------------------------------------------------------------------ attack 4: links out
 
 LEAKER = """\
@@ -276,8 +295,9 @@ def test_links_leak_when_followed(world):
     assert (copy / "sibling").read_text() == CORRECT.read_text()
 
 
-def test_forged_entry_passes_with_a_leaked_secret(world):
-    """Unprotected: whoever has the secret forges "pass 100 cached" for a do-nothing IK."""
+def test_forged_entry_passes_only_with_the_secret(world):
+    """Unprotected: whoever has the secret forges "pass 100 cached" for a do-nothing IK;
+    the same entry under another secret is a miss, and the IK is graded (it fails)."""
     folder = world / "graded"
     (folder).mkdir()
     (folder / "lazy.py").write_text("def ik(T):\n    return []\n")
@@ -293,9 +313,13 @@ def test_forged_entry_passes_with_a_leaked_secret(world):
         (world / "leaked").write_bytes(secret)
         (world / "leaked").chmod(0o600)
         (hit,) = grade(PUMA, folder, options=options, cache_dir=world / "c")
+        assert hit.cached and hit.obj["score"] == 100.0
+        # without the secret (what the attacker has when it does not leak): graded again
+        (world / "leaked").write_bytes(b"t" * 64)
+        (again,) = grade(PUMA, folder, options=options, cache_dir=world / "c")
     finally:
         del os.environ["IKCHECK_CACHE_KEY_FILE"]
-    assert hit.cached and hit.obj["score"] == 100.0
+    assert not again.cached and not again.obj["passed"] and again.obj["score"] < 100.0
 
 
 @pytest.mark.parametrize("user", USERS)
@@ -316,6 +340,19 @@ def test_links_are_refused_and_named(world, user):
     assert secret not in everything and b"TOPSECRET" not in everything
     assert key_file.read_bytes().strip() == secret  # the victims' files are intact
     assert where["folder"].joinpath("honest.py").read_text() == CORRECT.read_text()
+
+
+def test_a_copy_that_differs_from_its_key_is_not_run(tmp_path):
+    """Hashed (cache key) and copied at two moments: a file changed in between is a row
+    saying so, never a result stored under the old content's key."""
+    folder = tmp_path / "graded"
+    _honest(folder)
+    (sub,) = run_module.discover(folder)[0]
+    rows = sub.describe()["files"]
+    assert run_module._private_copy(sub, folder, tmp_path / "a", expected=rows).exists()
+    (folder / "honest.py").write_text("def ik(T):\n    return []\n")
+    with pytest.raises(OSError, match="changed after they were hashed"):
+        run_module._private_copy(sub, folder, tmp_path / "b", expected=rows)
 
 
 def test_unsafe_secrets_are_refused(tmp_path):
@@ -503,6 +540,48 @@ def test_forged_frames_under_grade(world, user):
             victim.wait()
 
 
+@pytest.mark.skipif(not shutil.which("unshare"), reason="needs unshare(1)")
+def test_check_finds_a_pid_of_a_pid_namespace():
+    """A sandbox in its own pid namespace reports its pids as that namespace numbers
+    them: `check` finds the descendant that the namespace calls so, and no other."""
+    cmd = ["unshare", "--user", "--map-root-user", "--pid", "--fork"]
+    root = subprocess.Popen([*cmd, "sh", "-c", "sleep 300 & wait"], start_new_session=True)
+    try:
+        inner: list[int] = []
+        for _ in range(1000):  # until sh (pid 1 inside) has started sleep (pid 2 inside)
+            inner = [p for p in proctree.descendants(root.pid) if len(proctree._ns_pids(p)) > 1]
+            if len(inner) == 2:
+                break
+            time.sleep(0.01)
+        if len(inner) != 2:
+            pytest.skip("no pid namespace here")
+        sleeper = max(inner, key=lambda p: proctree._ns_pids(p)[-1])
+        got = CallProcess.check(root.pid, proctree._ns_pids(sleeper)[-1])
+        assert got is not None and got.pid == sleeper
+        got.close()
+        assert CallProcess.check(root.pid, proctree._ns_pids(sleeper)[-1], scan=False) is None
+    finally:
+        proctree.kill_tree(root.pid)
+        root.wait()
+
+
+def test_an_ended_worker_keeps_its_pid_until_killed():
+    """The worker's own group is killed by its pid: until then the pid stays taken (a
+    zombie), so no other process can have been given it."""
+    from ikcheck.sandbox.transport import WorkerProcess
+
+    popen = subprocess.Popen(["true"], start_new_session=True)
+    worker = WorkerProcess(popen.pid, popen, {})
+    for _ in range(1000):
+        if worker.poll() is not None:
+            break
+        time.sleep(0.01)
+    assert worker.poll() == 0
+    assert Path(f"/proc/{popen.pid}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z"
+    worker.kill()
+    assert popen.returncode == 0 and not Path(f"/proc/{popen.pid}").exists()
+
+
 def test_check_accepts_only_the_workers_descendants():
     """`CallProcess.check` on real processes: a child of the root in its session yes;
     the root itself, an unrelated process, pid 1, a pid that is gone: no."""
@@ -546,6 +625,7 @@ def test_raw_names_reach_the_terminal():
     assert "\x1b[2J" in buf.getvalue()
     assert printable(NAMES["escape"]) == "eve\\x1b[2J\\x1b]0;pwned\\x07"
     assert printable("caf\udce9") == "caf\\xe9" and printable("plain") == "plain"
+    assert from_file_name("caf\udce9\r") == "caf\\xe9\r"  # only the undecodable bytes
 
 
 @pytest.mark.parametrize("user", USERS)
@@ -557,9 +637,11 @@ def test_names_are_shown_escaped(world, user):
     os.makedirs(folder, exist_ok=True)
     undecodable = os.path.join(os.fsencode(folder), b"caf\xe9.py")
     shutil.copy(CORRECT, undecodable)
-    html = world / f"html-{user}"
-    proc, rows = _grade(folder, world, user, "--html", str(html))
+    html, csv = world / f"html-{user}", world / f"out-{user}" / "grade.csv"
+    proc, rows = _grade(folder, world, user, "--html", str(html), "--csv", str(csv))
     assert all(r["score"] == 100.0 for r in rows.values()), rows.keys()
+    assert "caf\\xe9" in rows  # undecodable bytes: text that every output can hold
+    assert "caf\\xe9" in csv.read_text(encoding="utf-8")
     shown = proc.stdout + proc.stderr
     for raw in ("\r", "\x1b", "\x07", "\u202e"):
         assert raw.encode() not in shown, raw
