@@ -404,7 +404,7 @@ def test_give_up_stops_calling_an_ik_that_only_times_out(robot):
     """Five timeouts in a row: the other calls are not made, they count as timeouts, and
     the run says why; without ``give_up`` every call is made."""
     poses = indexed_poses(4)[[1] * 40]  # sleeps.py hangs on pose 1
-    with TargetSession(f"{HOSTILE}/sleeps.py:ik", robot, timeout=0.2) as session:
+    with TargetSession(f"{HOSTILE}/sleeps.py:ik", robot, timeout=TIMEOUT) as session:
         run = session.run(poses, give_up=GiveUp())
     assert run.counts["timeout"] == 40 and run.restarts == 4  # none after the fifth
     assert run.stopped_early == {
@@ -412,16 +412,16 @@ def test_give_up_stops_calling_an_ik_that_only_times_out(robot):
         "calls_made": 5,
         "not_run": 35,
     }
-    assert run.outcomes[4].message.startswith("no answer within 0.2 s")
+    assert run.outcomes[4].message.startswith(f"no answer within {TIMEOUT:g} s")
     assert run.outcomes[5].message == f"not run: {run.stopped_early['reason']}"
-    every = run_target(f"{HOSTILE}/sleeps.py:ik", robot, poses[:7], timeout=0.2)
+    every = run_target(f"{HOSTILE}/sleeps.py:ik", robot, poses[:7], timeout=TIMEOUT)
     assert every.counts["timeout"] == 7 and every.stopped_early is None
 
 
 def test_give_up_on_most_of_the_first_calls_not_on_some(robot):
     """Eleven timeouts in the first 20 calls, never five in a row: given up after the
     eleventh; an IK that hangs on one call in three is called on every pose."""
-    with TargetSession(f"{HOSTILE}/hangs_mostly.py:ik", robot, timeout=0.2) as session:
+    with TargetSession(f"{HOSTILE}/hangs_mostly.py:ik", robot, timeout=TIMEOUT) as session:
         run = session.run(indexed_poses(30), give_up=GiveUp())
     made = run.stopped_early["calls_made"]
     assert made == 17  # calls 0..16: answers at 0, 3, ..., 15, the 11th timeout at 16
@@ -430,7 +430,7 @@ def test_give_up_on_most_of_the_first_calls_not_on_some(robot):
         "ok" if i % 3 == 0 else "timeout" for i in range(made)
     ]
     assert run.counts["timeout"] == 30 - 6
-    with TargetSession(f"{HOSTILE}/sleeps.py:ik", robot, timeout=0.2) as session:
+    with TargetSession(f"{HOSTILE}/sleeps.py:ik", robot, timeout=TIMEOUT) as session:
         some = session.run(indexed_poses(24), give_up=GiveUp())
     assert some.stopped_early is None and some.counts == {
         "ok": 16, "crash": 0, "timeout": 8, "invalid": 0

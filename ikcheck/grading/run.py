@@ -357,8 +357,13 @@ def worker_main() -> None:
         "no_network": not request["allow_network"],
         "confine_context": "grading",
     }
+    shared = {}
+    if request.get("cases"):  # sampled and solved once by the grader, the same for all
+        shared["cases"], shared["reference"] = pickle.loads(request["cases"])
     try:
-        report = verify(request["robot"], request["target"], **request["verify"], **confine)
+        report = verify(
+            request["robot"], request["target"], **request["verify"], **confine, **shared
+        )
         result = {"report": report}
     except IkcheckError as exc:
         result = {"error": str(exc)}
@@ -431,20 +436,40 @@ class NotStarted(Exception):
     """A submission's worker was not started; ``args[0]`` says why (its row's error)."""
 
 
+def shared_cases(robot: Robot, options: GradeOptions) -> bytes:
+    """The cases of ``options`` (samples, seed) and their reference solutions, pickled:
+    the same for every submission, so the grader samples and solves once and hands them to
+    every grading worker (``request["cases"]``) instead of each doing it again. A pose's
+    reference solutions do not depend on the process or the batch (``solver.reference``),
+    so the reports are the same to the last byte."""
+    from ..solver.reference import solve
+    from ..verification.sampling import build_cases
+
+    cases = build_cases(robot, options.samples, options.seed, solve=solve)
+    return pickle.dumps((cases, solve(robot, cases.T)), protocol=pickle.HIGHEST_PROTOCOL)
+
+
 def _start(
-    sub: Submission, key: str, robot: Robot, options: GradeOptions, folder: Path, helpers=()
+    sub: Submission,
+    key: str,
+    robot: Robot,
+    options: GradeOptions,
+    folder: Path,
+    helpers=(),
+    cases: bytes = b"",
 ) -> _Job:
-    """Start the grading worker of ``sub``. Raises `NotStarted` (nothing is left behind
-    then) when its files cannot be copied or the worker cannot start."""
+    """Start the grading worker of ``sub`` (``cases``: ``shared_cases``, or b"" for the
+    worker to sample). Raises `NotStarted` (nothing is left behind then) when its files
+    cannot be copied or the worker cannot start."""
     tmp = Path(tempfile.mkdtemp(prefix="ikcheck-grade-"))
     try:
-        return _start_in(tmp, sub, key, robot, options, folder, helpers)
+        return _start_in(tmp, sub, key, robot, options, folder, helpers, cases)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
 
 
-def _start_in(tmp: Path, sub, key, robot, options, folder, helpers) -> _Job:
+def _start_in(tmp: Path, sub, key, robot, options, folder, helpers, cases) -> _Job:
     """`_start` in the fresh temporary folder ``tmp``."""
     control, work = tmp / "control", tmp / "work"
     control.mkdir()
@@ -460,6 +485,7 @@ def _start_in(tmp: Path, sub, key, robot, options, folder, helpers) -> _Job:
         "allow_network": options.allow_network,
         "confine": options.confine,
         "forbid": list(options.forbid),
+        "cases": cases,
     }
     with open(control / "request.pkl", "wb") as fh:
         pickle.dump(request, fh)
@@ -690,11 +716,15 @@ def grade(
 
     running: list[_Job] = []
     try:
+        cases = shared_cases(robot, options) if todo else b""
+    except Exception:  # each worker samples, and its row says what went wrong, as before
+        cases = b""
+    try:
         while todo or running:
             while todo and len(running) < jobs:
                 sub, key = todo.pop(0)
                 try:
-                    running.append(_start(sub, key, robot, options, root, helpers))
+                    running.append(_start(sub, key, robot, options, root, helpers, cases))
                 except NotStarted as exc:
                     obj = error_object(sub.name, robot, options, exc.args[0])
                     done(GradeResult(sub.name, obj, cacheable=False), key)

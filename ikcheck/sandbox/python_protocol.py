@@ -61,6 +61,60 @@ def _loaded_import_seconds(body: bytes) -> float:
         return 0.0
 
 
+#: Answers taken at once from which ``_Answers`` decodes them together (below it, numpy's
+#: fixed cost of the joint decoding outweighs the per-answer one it saves).
+BATCH_DECODE = 8
+
+
+class _Answers:
+    """The R_OK answers of one ``take``, decoded together: their outcomes are resolved
+    "ok" in order as the frames come (so ``_current`` sees each next index), and ``decode``
+    then gives each its solutions (k, n), a view of one array built by one ``frombuffer``
+    for all, or makes it "invalid" when a row holds a NaN or an inf (the worker leaves that
+    check to ikcheck). Per answer that saves numpy's per-call overhead (a few µs), the
+    largest part of the parent's work per call; nothing reads the outcomes in between."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.outcomes: list = []
+        self.payloads: list = []
+
+    def add(self, outcome, body: bytes) -> None:
+        """``outcome`` resolved "ok" for the R_OK frame ``body`` (its size checked)."""
+        self.outcomes.append(outcome)
+        self.payloads.append(memoryview(body)[_w.OK_HEAD.size :])
+
+    def decode(self) -> None:
+        if len(self.outcomes) < BATCH_DECODE:
+            for outcome, payload in zip(self.outcomes, self.payloads):
+                self._one(outcome, np.frombuffer(payload, np.float64).reshape(-1, self.n).copy())
+            self.outcomes, self.payloads = [], []
+            return
+        rows = np.array([len(p) // (8 * self.n) for p in self.payloads])
+        sol = np.frombuffer(b"".join(self.payloads), np.float64).reshape(-1, self.n).copy()
+        ends = np.cumsum(rows)
+        starts = ends - rows
+        bad_rows = np.concatenate([[0], np.cumsum(~np.isfinite(sol).all(axis=1))])
+        bad = bad_rows[ends] > bad_rows[starts]
+        for outcome, a, b, nonfinite in zip(
+            self.outcomes, starts.tolist(), ends.tolist(), bad.tolist()
+        ):
+            if nonfinite:
+                self._one(outcome, sol[a:b])
+            else:
+                outcome.solutions = sol[a:b]
+        self.outcomes, self.payloads = [], []
+
+    @staticmethod
+    def _one(outcome, sol: np.ndarray) -> None:
+        """Give ``outcome`` its solutions ``sol`` (k, n), or make it "invalid" (NaN, inf)."""
+        if np.isfinite(sol).all():
+            outcome.solutions = sol
+        else:
+            outcome.status = "invalid"
+            outcome.message = _w.nonfinite_message(np, sol)
+
+
 def _chunk_frame(
     generation: int, first: int, poses: np.ndarray, starts: np.ndarray | None = None
 ) -> bytes:
@@ -202,28 +256,29 @@ class PythonProtocol(TargetProtocol):
     def take(self, state: RunState) -> None:
         n = self.n
         transport = self.transport
-        while transport.has_process:
-            got = self._frame()
-            if got is None:
-                return
-            kind, body = got
-            try:
-                self._handle(kind, body, n, state)
-            except (ValueError, UnicodeError, OverflowError) as exc:  # struct.error is a ValueError
-                self._corrupt(str(exc), state)
+        answers = _Answers(n)
+        try:
+            while transport.has_process:
+                got = self._frame()
+                if got is None:
+                    return
+                kind, body = got
+                try:
+                    self._handle(kind, body, n, state, answers)
+                except (ValueError, UnicodeError, OverflowError) as exc:  # struct.error too
+                    self._corrupt(str(exc), state)
+        finally:
+            answers.decode()
 
-    def _handle(self, kind: int, body: bytes, n: int, state: RunState) -> None:
+    def _handle(self, kind: int, body: bytes, n: int, state: RunState, answers) -> None:
         if kind == _w.R_OK:
             gen, idx, seconds, k = _w.OK_HEAD.unpack_from(body)
             if len(body) != _w.OK_HEAD.size + 8 * k * n or k > _w.MAX_SOLUTIONS:
                 raise ValueError("bad result frame")
             if not self._current(gen, idx, state):
                 return
-            sol = np.frombuffer(body, np.float64, offset=_w.OK_HEAD.size).reshape(k, n).copy()
-            if not np.isfinite(sol).all():  # (the worker leaves this check to ikcheck)
-                state.resolve("invalid", None, _w.nonfinite_message(np, sol), _seconds(seconds))
-            else:
-                state.resolve("ok", sol, "", _seconds(seconds))
+            state.resolve("ok", None, "", _seconds(seconds))
+            answers.add(state.outcomes[state.resolved - 1], body)
         elif kind in (_w.R_CRASH, _w.R_INVALID):
             gen, idx, seconds = _w.MSG_HEAD.unpack_from(body)
             if self._current(gen, idx, state):

@@ -71,6 +71,7 @@ def compare(robot, targets, *, samples: int = 10, seed: int = 0, progress=None, 
     if not targets:
         raise IkcheckError("compare needs at least one IK (--ik or --ik-cmd)")
     cases = build_cases(robot, int(samples), int(seed), solve=solve)
+    reference = solve(robot, cases.T)  # the same for every IK
     rows, reports = [], []
     for label, target in targets:
         tick = (
@@ -78,7 +79,14 @@ def compare(robot, targets, *, samples: int = 10, seed: int = 0, progress=None, 
         )
         try:
             report = verify(
-                robot, target, samples=samples, seed=seed, cases=cases, progress=tick, **options
+                robot,
+                target,
+                samples=samples,
+                seed=seed,
+                cases=cases,
+                reference=reference,
+                progress=tick,
+                **options,
             )
         except TargetLoadError as exc:  # this one's row says why; the others run
             rows.append(summary_row(label, None, str(exc)))

@@ -52,6 +52,7 @@ def verify(
     start="random",
     min_success: float = 100.0,
     cases=None,
+    reference=None,
     give_up: bool = True,
 ) -> VerifyReport:
     """Verify an IK implementation on ``robot`` (docs/verify.md).
@@ -105,6 +106,9 @@ def verify(
         run needs to pass, 0-100.
     cases : Cases, optional
         Use these cases instead of sampling (``compare`` runs several IKs on the same).
+    reference : Solutions, optional
+        With ``cases``: ``solver.reference.solve(robot, cases.T)``, when the caller has it
+        (grade and compare solve once for all the IKs they verify on the same cases).
     give_up : bool
         Stop calling an IK that only times out (5 timeouts in a row, or 11 of its first
         20 calls: ``sandbox.target.GiveUp``) and count the calls not made as timeouts;
@@ -137,6 +141,8 @@ def verify(
     number = not isinstance(min_success, bool) and isinstance(min_success, (int, float))
     if not number or not 0 <= min_success <= 100:
         raise IkcheckError(f"min_success must be a percentage in [0, 100], got {min_success!r}")
+    if reference is not None and (cases is None or len(reference.q) != len(cases)):
+        raise IkcheckError("reference needs the cases it solves (one row per case)")
     start = parse_start(start)
     near_radius = start.radius if solutions == "one" and start.mode == "near" else 0.0
     check_verifiable(robot)
@@ -161,7 +167,7 @@ def verify(
             cases = build_cases(robot, int(samples), int(seed), solve=solve)
         starts = start_configurations(robot, cases.q, start, int(seed))
         t1 = time.perf_counter()
-        ref = solve(robot, cases.T)
+        ref = solve(robot, cases.T) if reference is None else reference
         t2 = time.perf_counter()
         streaming = _StreamingChecks(
             robot,
