@@ -70,8 +70,8 @@ class _Answers:
     """The R_OK answers of one ``take``, decoded together: their outcomes are resolved
     "ok" in order as the frames come (so ``_current`` sees each next index), and ``decode``
     then gives each its solutions (k, n), a view of one array built by one ``frombuffer``
-    for all, or makes it "invalid" when a row holds a NaN or an inf (the worker leaves that
-    check to ikcheck). Per answer that saves numpy's per-call overhead (a few µs), the
+    for all; an answer with a NaN or an inf (the worker leaves that check to ikcheck) is
+    judged alone (``_one``). Per answer that saves numpy's per-call overhead (a few µs), the
     largest part of the parent's work per call; nothing reads the outcomes in between."""
 
     def __init__(self, n: int) -> None:
@@ -107,9 +107,13 @@ class _Answers:
 
     @staticmethod
     def _one(outcome, sol: np.ndarray) -> None:
-        """Give ``outcome`` its solutions ``sol`` (k, n), or make it "invalid" (NaN, inf)."""
+        """Give ``outcome`` its solutions ``sol`` (k, n): all of them when finite, those
+        left when only whole rows are NaN (empty slots, ``nan_rows``), else make it
+        "invalid" (a NaN or an inf elsewhere)."""
         if np.isfinite(sol).all():
             outcome.solutions = sol
+        elif (kept := _w.drop_empty_slots(np, sol)) is not None:
+            outcome.solutions, outcome.nan_rows = kept
         else:
             outcome.status = "invalid"
             outcome.message = _w.nonfinite_message(np, sol)
