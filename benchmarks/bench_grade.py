@@ -4,11 +4,12 @@ Usage::
 
     python benchmarks/bench_grade.py [--copies 20] [--samples 10] [--robot puma560] [--repeat 1]
 
-Prints the wall time of each run, the sum of the per-submission wall times, and the
-ratio jobs-1 / jobs-2 (ideal: 2 when two cores are free). The cache is not used, so
-every run grades every copy; all runs must give the same JSON. With ``--repeat N`` the
-two settings alternate N times (a shared machine's load then hits both alike) and the
-medians are compared.
+Prints the wall time of each run, the sum of the per-submission wall times, the
+ratio jobs-1 / jobs-2 (ideal: 2 when two cores are free), and the CPU time of the runs
+(the grader, its workers and the tested code: what a loaded machine does not inflate).
+The cache is not used, so every run grades every copy; all runs must give the same
+JSON. With ``--repeat N`` the two settings alternate N times (a shared machine's load
+then hits both alike) and the medians are compared.
 
 ``--confinement``: instead, confined (the default) against ``--no-confine`` grading,
 both at --jobs 2, alternating ``--repeat`` times; prints the median ratio (issue 14: the
@@ -20,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import shutil
 import statistics
 import sys
@@ -33,15 +35,28 @@ from ikcheck.grading.run import GradeOptions, grade
 SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "puma560_ik.py"
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and of every finished descendant it waited for (the
+    grading workers, and through them the tested code's workers)."""
+    me, kids = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def run(
     robot, folder: Path, jobs: int, samples: int, confine: bool = True
 ) -> tuple[float, float, list[dict]]:
-    """(wall time, sum of per-submission times, JSON objects) of one uncached grade run."""
-    start = time.perf_counter()
+    """(wall time, sum of per-submission times, JSON objects) of one uncached grade run;
+    the CPU seconds it took are added to ``CPU[jobs]``."""
+    start, cpu = time.perf_counter(), _cpu()
     options = GradeOptions(samples=samples, confine=confine)
     results = grade(robot, folder, options=options, jobs=jobs, use_cache=False)
     wall = time.perf_counter() - start
+    CPU.setdefault(jobs, []).append(_cpu() - cpu)
     return wall, sum(r.seconds for r in results), [r.obj for r in results]
+
+
+#: CPU seconds of each run, by --jobs (``run``).
+CPU: dict[int, list[float]] = {}
 
 
 def main() -> int:
@@ -78,6 +93,11 @@ def main() -> int:
     print(f"cases per submission: {objs[0]['totals']['cases']}; passed: {passed}/{args.copies}")
     w1, w2 = statistics.median(walls[1]), statistics.median(walls[2])
     print(f"median wall: --jobs 1 {w1:.2f} s, --jobs 2 {w2:.2f} s; ratio jobs1/jobs2 {w1 / w2:.2f}")
+    c1, c2 = statistics.median(CPU[1]), statistics.median(CPU[2])
+    print(
+        f"median CPU (grader + workers + tested code): --jobs 1 {c1:.2f} s"
+        f" ({c1 / args.copies:.2f} s per submission), --jobs 2 {c2:.2f} s"
+    )
     same = len(set(outputs)) == 1
     print(f"JSON identical across all runs and --jobs: {same}")
     return 0 if same and passed == args.copies else 1

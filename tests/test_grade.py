@@ -695,3 +695,56 @@ def test_confinement_words_read_right():
     lines = confinement_lines(rows)
     assert lines[0].startswith("confinement of a: confined") and "confinement of b: " in lines[1]
     assert confinement_lines(rows[:1]) == [f"confinement: {confinement_words(full)[1]}"]
+
+
+# ------------------------------------------------------------ shared cases, workers started ahead
+
+
+def test_shared_cases_are_those_each_worker_would_sample_and_give_the_same_report():
+    """grade samples and solves once (``shared_cases``); a report on those cases equals the
+    one verify makes when it samples and solves itself, to the last number."""
+    import pickle
+
+    from ikcheck.grading.run import shared_cases
+    from ikcheck.verification.report import deterministic
+    from ikcheck.verification.run import verify
+
+    options = GradeOptions(samples=1)
+    cases, reference = pickle.loads(shared_cases(PUMA, options))
+    alone = verify(PUMA, f"{CORRECT}:ik", samples=1)
+    shared = verify(PUMA, f"{CORRECT}:ik", samples=1, cases=cases, reference=reference)
+    assert json.dumps(deterministic(shared)) == json.dumps(deterministic(alone))
+    with pytest.raises(IkcheckError, match="reference needs the cases"):
+        verify(PUMA, f"{CORRECT}:ik", samples=1, reference=reference)
+
+
+def test_workers_started_ahead_are_all_gone_after_the_run(tmp_path, monkeypatch):
+    """grade starts the next grading workers while others run (they import, then wait for
+    a submission on their stdin); after a run none is left, nor its folder, and each row
+    is right; an interrupted run kills the one waiting for a submission too."""
+    import tempfile
+
+    from ikcheck.grading.run import grade
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # the workers' folders
+    folder = tmp_path / "class"
+    folder.mkdir()
+    for name in ("a", "b", "c"):
+        shutil.copy(CORRECT, folder / f"{name}.py")
+    options = GradeOptions(samples=1)
+
+    def left() -> list[str]:
+        mine = [p for p in os.listdir("/proc") if p.isdigit() and str(tmp_path) in _cmdline(int(p))]
+        return mine + [str(p) for p in tmp_path.glob("ikcheck-grade-*")]
+
+    for jobs in (1, 2):
+        results = grade(PUMA, folder, options=options, jobs=jobs, use_cache=False)
+        assert [(r.name, r.obj["passed"]) for r in results] == [(n, True) for n in "abc"]
+        assert left() == []
+
+    def interrupt(result, done, total):
+        raise KeyboardInterrupt  # after the first: b is running, c's worker waits
+
+    with pytest.raises(KeyboardInterrupt):
+        grade(PUMA, folder, options=options, jobs=1, use_cache=False, progress=interrupt)
+    assert left() == []

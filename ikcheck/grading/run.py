@@ -9,8 +9,10 @@ Isolation between submissions
 Each submission is verified in its own *grading worker*: a fresh Python process in its
 own session (process group), started in its own empty temporary working directory
 (also its ``TMPDIR`` and ``HOME``, removed afterwards), with ``PYTHONHASHSEED=0`` and
-one BLAS thread. Inside it, ``verify`` runs the tested code in the target worker of
-``ikcheck.target`` (per-call time limit, restarts, ``RLIMIT_AS = memory_mb``, output
+one BLAS thread; it is started ahead, importing while earlier submissions are graded,
+and then given its one submission (``_Spare``), and gets the cases and reference
+solutions the grader computed once for all (``shared_cases``). Inside it, ``verify``
+runs the tested code in the target worker of ``ikcheck.target`` (per-call time limit, restarts, ``RLIMIT_AS = memory_mb``, output
 drained and summarised). From outside, the grading process bounds the whole
 submission's wall time (``submission_timeout``) and then kills the worker's whole
 process tree, found through /proc even where processes moved to other sessions; it
@@ -340,15 +342,25 @@ def _limit_self(memory_mb: int) -> None:
 def worker_main() -> None:
     """Entry point of a grading worker: ``python -c '...worker_main()' CONTROL_DIR``.
 
-    Reads ``CONTROL_DIR/request.pkl`` (robot, target, options), runs ``verify`` and writes
+    Imports what verifying needs, waits until the grader writes ``go`` on its stdin and
+    closes it (`_Spare`; it exits at once on an end of file without it), then reads
+    ``CONTROL_DIR/request.pkl`` (robot, target, options), runs ``verify`` and writes
     ``CONTROL_DIR/result.json``: ``{"report": {...}}`` or ``{"error": "..."}``.
     """
     control = Path(sys.argv[1])
+    from ..sandbox import target  # noqa: F401 - imported before the wait, see _Spare
+    from ..solver import reference  # noqa: F401
+    from ..verification.run import verify
+
+    if sys.stdin.buffer.read() != b"go":  # the grader never gave it a submission
+        os._exit(0)
+    devnull = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(devnull, 0)  # nothing it starts inherits the grader's pipe
+    os.close(devnull)
     with open(control / "request.pkl", "rb") as fh:
         request = pickle.load(fh)
     _limit_self(request["verify"]["memory_mb"])
     isolated = False if request["allow_network"] else isolate_network()
-    from ..verification.run import verify
 
     result: dict[str, Any]
     confine = {
@@ -449,6 +461,54 @@ def shared_cases(robot: Robot, options: GradeOptions) -> bytes:
     return pickle.dumps((cases, solve(robot, cases.T)), protocol=pickle.HIGHEST_PROTOCOL)
 
 
+@dataclass
+class _Spare:
+    """A grading worker started before its submission is known: its interpreter starts
+    and imports ikcheck and numpy (most of a worker's fixed cost) while other submissions
+    are graded, then it waits on its stdin (``worker_main``) for ``_start`` to hand it a
+    request. ``tmp`` holds its ``control`` and ``work`` folders."""
+
+    proc: subprocess.Popen
+    tmp: Path
+    stderr: IO[bytes]
+
+    def discard(self) -> None:
+        """Kill it and remove its folder."""
+        kill_tree(self.proc.pid)
+        self.proc.wait()
+        try:
+            self.proc.stdin.close()
+        except OSError:  # it died with bytes unread in the pipe
+            pass
+        self.stderr.close()
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+def _spawn() -> _Spare:
+    """A new `_Spare`. Raises `NotStarted` (nothing left behind) when it cannot start."""
+    tmp = Path(tempfile.mkdtemp(prefix="ikcheck-grade-"))
+    control, work = tmp / "control", tmp / "work"
+    control.mkdir()
+    work.mkdir()
+    stderr = open(control / "stderr.txt", "wb")
+    code = "from ikcheck.grading.run import worker_main; worker_main()"
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", code, str(control)],
+            cwd=work,
+            env=_worker_env(work),
+            stdin=subprocess.PIPE,  # the go of `_start`; then /dev/null (worker_main)
+            stdout=subprocess.DEVNULL,
+            stderr=stderr,
+            start_new_session=True,
+        )
+    except OSError as exc:
+        stderr.close()
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise NotStarted(f"cannot start the grading worker: {exc}") from None
+    return _Spare(proc, tmp, stderr)
+
+
 def _start(
     sub: Submission,
     key: str,
@@ -457,54 +517,47 @@ def _start(
     folder: Path,
     helpers=(),
     cases: bytes = b"",
+    spare: _Spare | None = None,
 ) -> _Job:
-    """Start the grading worker of ``sub`` (``cases``: ``shared_cases``, or b"" for the
-    worker to sample). Raises `NotStarted` (nothing is left behind then) when its files
-    cannot be copied or the worker cannot start."""
-    tmp = Path(tempfile.mkdtemp(prefix="ikcheck-grade-"))
+    """Start grading ``sub`` in ``spare`` (a live `_Spare`; None: a new one) (``cases``:
+    ``shared_cases``, or b"" for the worker to sample). Raises `NotStarted` (nothing is
+    left behind then) when its files cannot be copied or the worker cannot start."""
+    spare = spare if spare is not None else _spawn()
     try:
-        return _start_in(tmp, sub, key, robot, options, folder, helpers, cases)
+        entry = _private_copy(sub, folder, spare.tmp / "src", helpers)
+        request = {
+            "robot": robot,
+            "target": f"{entry}:{options.function}",
+            "verify": options.verify_kwargs(),
+            "allow_network": options.allow_network,
+            "confine": options.confine,
+            "forbid": list(options.forbid),
+            "cases": cases,
+        }
+        with open(spare.tmp / "control" / "request.pkl", "wb") as fh:
+            pickle.dump(request, fh)
+        spare.proc.stdin.write(b"go")
+        spare.proc.stdin.close()
+    except OSError as exc:  # its files changed since they were hashed, or the worker died
+        spare.discard()
+        why = exc.strerror or exc
+        if isinstance(exc, BrokenPipeError):
+            raise NotStarted(f"the grading worker died before it started: {why}") from None
+        raise NotStarted(f"not graded: cannot copy its files: {why}") from None
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        spare.discard()
         raise
+    return _Job(sub, key, spare.proc, spare.tmp, time.monotonic(), spare.stderr)
 
 
-def _start_in(tmp: Path, sub, key, robot, options, folder, helpers, cases) -> _Job:
-    """`_start` in the fresh temporary folder ``tmp``."""
-    control, work = tmp / "control", tmp / "work"
-    control.mkdir()
-    work.mkdir()
-    try:
-        entry = _private_copy(sub, folder, tmp / "src", helpers)
-    except OSError as exc:  # its files changed since they were hashed
-        raise NotStarted(f"not graded: cannot copy its files: {exc.strerror or exc}") from None
-    request = {
-        "robot": robot,
-        "target": f"{entry}:{options.function}",
-        "verify": options.verify_kwargs(),
-        "allow_network": options.allow_network,
-        "confine": options.confine,
-        "forbid": list(options.forbid),
-        "cases": cases,
-    }
-    with open(control / "request.pkl", "wb") as fh:
-        pickle.dump(request, fh)
-    stderr = open(control / "stderr.txt", "wb")
-    code = "from ikcheck.grading.run import worker_main; worker_main()"
-    try:
-        proc = subprocess.Popen(
-            [sys.executable, "-c", code, str(control)],
-            cwd=work,
-            env=_worker_env(work),
-            stdin=subprocess.DEVNULL,
-            stdout=subprocess.DEVNULL,
-            stderr=stderr,
-            start_new_session=True,
-        )
-    except OSError as exc:
-        stderr.close()
-        raise NotStarted(f"cannot start the grading worker: {exc}") from None
-    return _Job(sub, key, proc, tmp, time.monotonic(), stderr)
+def _live_spare(spares: list[_Spare]) -> _Spare | None:
+    """The oldest spare that is still alive (dead ones are discarded), or None."""
+    while spares:
+        spare = spares.pop(0)
+        if not _exited(spare.proc):  # (not reaped: its pid stays its own until discard)
+            return spare
+        spare.discard()
+    return None
 
 
 def _stderr_tail(job: _Job) -> str:
@@ -715,8 +768,12 @@ def grade(
             progress(result, len(results), total)
 
     running: list[_Job] = []
+    spares: list[_Spare] = []  # the next workers, importing while these run
     try:
+        spares.extend(_spawn() for _ in range(min(jobs, len(todo))))
         cases = shared_cases(robot, options) if todo else b""
+    except NotStarted:
+        cases = b""  # `_start` tries again, and the row says why
     except Exception:  # each worker samples, and its row says what went wrong, as before
         cases = b""
     try:
@@ -724,13 +781,19 @@ def grade(
             while todo and len(running) < jobs:
                 sub, key = todo.pop(0)
                 try:
-                    running.append(_start(sub, key, robot, options, root, helpers, cases))
+                    spare = _live_spare(spares)
+                    running.append(_start(sub, key, robot, options, root, helpers, cases, spare))
                 except NotStarted as exc:
                     obj = error_object(sub.name, robot, options, exc.args[0])
                     done(GradeResult(sub.name, obj, cacheable=False), key)
                     continue
                 if on_start:
                     on_start(sub.name)
+            try:
+                while len(spares) < min(jobs, len(todo)):
+                    spares.append(_spawn())
+            except NotStarted:
+                pass  # `_start` tries again, and the row says why
             time.sleep(POLL_SECONDS)
             for job in list(running):
                 if _exited(job.proc):
@@ -754,4 +817,6 @@ def grade(
             kill_tree(job.proc.pid)
             job.proc.wait()
             _cleanup(job)
+        for spare in spares:
+            spare.discard()
     return [results[s.name] for s in subs]
