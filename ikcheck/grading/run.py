@@ -6,18 +6,18 @@ samples, and returns one result per submission, sorted by name.
 
 Isolation between submissions
 -----------------------------
-Each submission is verified in its own *grading worker*: a fresh Python process in its
-own session (process group), started in its own empty temporary working directory
-(also its ``TMPDIR`` and ``HOME``, removed afterwards), with ``PYTHONHASHSEED=0`` and
-one BLAS thread; it is started ahead, importing while earlier submissions are graded,
-and then given its one submission (``_Spare``), and gets the cases and reference
-solutions the grader computed once for all (``shared_cases``). Inside it, ``verify``
-runs the tested code in the target worker of ``ikcheck.target`` (per-call time limit, restarts, ``RLIMIT_AS = memory_mb``, output
-drained and summarised). From outside, the grading process bounds the whole
-submission's wall time (``submission_timeout``) and then kills the worker's whole
-process tree, found through /proc even where processes moved to other sessions; it
-also kills it when the worker's own error output passes `MAX_WORKER_STDERR_BYTES`. On
-Linux the grading worker also
+Each submission is verified in its own *grading worker*: a fresh Python process in its own
+session (process group), started in its own empty temporary working directory (also its
+``TMPDIR`` and ``HOME``, removed afterwards), with ``PYTHONHASHSEED=0`` and one BLAS
+thread; it is started ahead, importing while earlier submissions are graded, and then
+given its one submission (``_Spare``), and gets the cases and reference solutions the
+grader computed once for all (``shared_cases``). Inside it, ``verify`` runs the tested
+code in the target worker of ``ikcheck.target`` (per-call time limit, restarts,
+``RLIMIT_AS = memory_mb``, output drained and summarised). From outside, the grading
+process bounds the whole submission's wall time (``submission_timeout``) and then kills
+the worker's whole process tree, found through /proc even where processes moved to other
+sessions; it also kills it when the worker's own error output passes
+`MAX_WORKER_STDERR_BYTES`. On Linux the grading worker also
 
 - is a child subreaper, so processes the tested code detaches stay in its tree and are
   killed with it, and dies with the grader (``PR_SET_PDEATHSIG``);
@@ -72,10 +72,19 @@ from ..sandbox.confine import set_undumpable
 from ..sandbox.proctree import kill_tree
 from ..sandbox.target import worker_env
 from ..sandbox.worker import become_subreaper, cap_limit, die_with_parent, isolate_network
+from ..texts import from_file_name
 from ..verification.options import DEFAULTS, OPTIONS, check_options
 from ..verification.run import check_verifiable
 from .cache import GradeCache, atomic_write, code_fingerprint, grade_key, key_file
-from .files import Refused, copy_into, entry_kind, files_digest, refusal_message, scan
+from .files import (
+    NOT_GRADED,
+    Refused,
+    copy_into,
+    entry_kind,
+    files_digest,
+    refusal_message,
+    scan,
+)
 from .results import error_object, report_object, scrub_text
 
 __all__ = ["GradeOptions", "GradeResult", "Submission", "discover", "grade"]
@@ -117,7 +126,8 @@ class Submission:
         if not (self.refused or self.problem):
             return ""
         if self.refused and self.refused[0].path == ".":
-            return f"not graded: {self.entry.name} is a {self.refused[0].kind}, not a submission"
+            entry = from_file_name(self.entry.name)
+            return f"{NOT_GRADED}{entry} is a {self.refused[0].kind}, not a submission"
         return refusal_message(list(self.refused), self.problem)
 
     def describe(self) -> dict:
@@ -220,7 +230,10 @@ class GradeResult:
     cached: bool = False
     notes: list[str] = field(default_factory=list)
     #: False for failures of the grading machinery rather than of the submission (a
-    #: worker that died, an internal error): such results are not cached.
+    #: worker that died, an internal error) and for results a clock decided (the
+    #: submission cut at ``submission_timeout``, a load timeout, any call timed out): on a
+    #: loaded machine a slow but correct submission can end that way, so such results
+    #: are not cached and the next run decides again.
     cacheable: bool = True
     #: verify's ``call_time_us`` of this run (None when cached or not verified): run-dependent,
     #: never in ``obj``.
@@ -242,13 +255,13 @@ def _top_level(root: Path, path: Path, entry: str) -> Submission | str | None:
     Read with ``lstat``: a link at the top (``carol -> /home/teacher``, ``eve.py ->
     ~/.ssh/id_rsa``), a FIFO or a device is a refused submission, never followed.
     """
-    name = path.name
+    name = from_file_name(path.name)  # the name in every output: valid UTF-8
     try:
         mode = path.lstat().st_mode
     except OSError as exc:
         return Submission(name, path, root, (), (Refused(".", exc.strerror or "unreadable"),))
     kind = entry_kind(mode)
-    stem = path.stem if name.endswith(".py") else name
+    stem = name[:-3] if name.endswith(".py") else name
     if kind is not None:
         return Submission(stem, path, root, (), (Refused(".", kind),))
     if stat.S_ISREG(mode):
@@ -376,9 +389,10 @@ def worker_main() -> None:
         report = verify(
             request["robot"], request["target"], **request["verify"], **confine, **shared
         )
-        result = {"report": report}
+        timeouts = report.get("totals", {}).get("timeouts", 0)
+        result = {"report": report, "clocked": timeouts > 0}
     except IkcheckError as exc:
-        result = {"error": str(exc)}
+        result = {"error": str(exc), "clocked": bool(getattr(exc, "timed_out", False))}
         if getattr(exc, "confinement", None) is not None:
             result["confinement"] = exc.confinement
     except MemoryError:
@@ -543,11 +557,21 @@ def _start(
         why = exc.strerror or exc
         if isinstance(exc, BrokenPipeError):
             raise NotStarted(f"the grading worker died before it started: {why}") from None
-        raise NotStarted(f"not graded: cannot copy its files: {why}") from None
+        raise NotStarted(f"{NOT_GRADED}cannot copy its files: {why}") from None
     except BaseException:
         spare.discard()
         raise
     return _Job(sub, key, spare.proc, spare.tmp, time.monotonic(), spare.stderr)
+
+
+def _spawn_spares(spares: list[_Spare], count: int) -> None:
+    """Start spares until there are ``count``; quietly fewer when one cannot start
+    (`_start` then tries again, and the row says why)."""
+    try:
+        while len(spares) < count:
+            spares.append(_spawn())
+    except NotStarted:
+        pass
 
 
 def _live_spare(spares: list[_Spare]) -> _Spare | None:
@@ -623,7 +647,7 @@ def _collect(job: _Job, robot: Robot, options: GradeOptions, folder: Path) -> Gr
         obj,
         seconds,
         notes=notes,
-        cacheable=not result.get("internal"),
+        cacheable=not result.get("internal") and not result.get("clocked"),
         call_time_us=call_time if isinstance(call_time, dict) else None,
     )
 
@@ -680,7 +704,7 @@ def _keys(subs: list[Submission], robot: Robot, options: GradeOptions, helpers):
         try:
             described = sub.describe()
         except OSError as exc:
-            yield sub, "", f"not graded: cannot read its files: {exc.strerror or exc}"
+            yield sub, "", f"{NOT_GRADED}cannot read its files: {exc.strerror or exc}"
             continue
         yield sub, grade_key(described, robot_dict, opt_key, code), ""
 
@@ -770,13 +794,11 @@ def grade(
     running: list[_Job] = []
     spares: list[_Spare] = []  # the next workers, importing while these run
     try:
-        spares.extend(_spawn() for _ in range(min(jobs, len(todo))))
-        cases = shared_cases(robot, options) if todo else b""
-    except NotStarted:
-        cases = b""  # `_start` tries again, and the row says why
-    except Exception:  # each worker samples, and its row says what went wrong, as before
-        cases = b""
-    try:
+        _spawn_spares(spares, min(jobs, len(todo)))
+        try:  # (while the first workers import)
+            cases = shared_cases(robot, options) if todo else b""
+        except Exception:  # each worker samples, its row says what went wrong, as before
+            cases = b""
         while todo or running:
             while todo and len(running) < jobs:
                 sub, key = todo.pop(0)
@@ -789,11 +811,7 @@ def grade(
                     continue
                 if on_start:
                     on_start(sub.name)
-            try:
-                while len(spares) < min(jobs, len(todo)):
-                    spares.append(_spawn())
-            except NotStarted:
-                pass  # `_start` tries again, and the row says why
+            _spawn_spares(spares, min(jobs, len(todo)))
             time.sleep(POLL_SECONDS)
             for job in list(running):
                 if _exited(job.proc):
@@ -802,7 +820,7 @@ def grade(
                     result = _collect(job, robot, options, root)
                 elif time.monotonic() - job.started > options.submission_timeout:
                     msg = f"timed out after {_fmt_seconds(options.submission_timeout)} s"
-                    result = _stopped(job, robot, options, msg, cacheable=True)
+                    result = _stopped(job, robot, options, msg, cacheable=False)
                 elif os.fstat(job.stderr.fileno()).st_size > MAX_WORKER_STDERR_BYTES:
                     mb = MAX_WORKER_STDERR_BYTES >> 20
                     msg = f"grading worker wrote more than {mb} MB of errors"
