@@ -13,7 +13,7 @@ then hits both alike) and the medians are compared.
 
 ``--confinement``: instead, confined (the default) against ``--no-confine`` grading,
 both at --jobs 2, alternating ``--repeat`` times; prints the median ratios of wall time
-and of CPU time (user + system of every process the run started: on a loaded machine
+and of CPU time (user + system of the grader and every process the run started: on a loaded machine
 the wall time mostly measures the other jobs; issue 18: the confined run within 15 % of
 the unconfined one). The JSON must agree but for each row's ``confinement`` field.
 """
@@ -104,12 +104,6 @@ def main() -> int:
     return 0 if same and passed == args.copies else 1
 
 
-def _children_cpu() -> float:
-    """User + system CPU seconds of every finished descendant so far."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
 def confinement(robot, args) -> int:
     """Confined against unconfined grading of the same folder, alternating, --jobs 2."""
     walls: dict[bool, list[float]] = {True: [], False: []}
@@ -122,9 +116,9 @@ def confinement(robot, args) -> int:
         print(f"{args.copies} copies of {SAMPLE.name}, --samples {args.samples}, --jobs 2")
         for _ in range(args.repeat):
             for confine in (True, False):
-                cpu = _children_cpu()
+                cpu = _cpu()
                 wall, _, objs = run(robot, folder, 2, args.samples, confine)
-                cpus[confine].append(_children_cpu() - cpu)
+                cpus[confine].append(_cpu() - cpu)
                 walls[confine].append(wall)
                 passed = sum(o["passed"] for o in objs)
                 rows = [{k: v for k, v in o.items() if k != "confinement"} for o in objs]

@@ -733,7 +733,8 @@ def test_an_always_hanging_submission_is_judged_and_its_row_says_confined(tmp_pa
     from ikcheck.cli.grade import confinement_words
 
     word = confinement_words(correct["confinement"])[0]
-    rows = [ln for ln in result.output.splitlines() if "always_hangs" in ln or "correct" in ln]
+    table = [ln for ln in result.output.splitlines() if ln.startswith("│")]
+    rows = [ln for ln in table if "always_hangs" in ln or "correct" in ln]
     assert len(rows) == 2 and all(f" {word} " in ln for ln in rows)
     assert "not confined" not in result.output
 
