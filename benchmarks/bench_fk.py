@@ -18,14 +18,19 @@ batch poses (they must agree to rounding).
 
 from __future__ import annotations
 
-import argparse
-import statistics
-import time
+import os
 
-import numpy as np
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"  # one thread, as the other benchmarks (set before numpy)
 
-import ikcheck
-from ikcheck.model.kinematics import fk
+import argparse  # noqa: E402
+import statistics  # noqa: E402
+import time  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+import ikcheck  # noqa: E402
+from ikcheck.model.kinematics import fk  # noqa: E402
 
 
 def dh_matrix(theta: float, d: float, a: float, alpha: float) -> np.ndarray:

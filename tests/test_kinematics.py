@@ -258,3 +258,39 @@ def test_rpy_round_trip_near_gimbal_lock_regression():
     # inconsistent with yaw and rebuilt the matrix 1.8e-8 off.
     R = _rotation(np.array([1.39828354e-08, 1.0, 0.0, 1.0]))
     np.testing.assert_allclose(rpy_to_matrix(matrix_to_rpy(R)), R, atol=ROUND_TOL)
+
+
+_STACKED_VS_ONE_GEMM = """
+import numpy as np, ikcheck
+from ikcheck.model.kinematics import fk, fk_frames, times_constant
+rng = np.random.default_rng(0)
+links = [rng.normal(size=(4, 4))] + [L for n in ikcheck.bundled_robots()
+                                      for L in ikcheck.load_robot(n).chain[1]]
+for N in [*range(1, 20), 127, 4097]:
+    M = rng.normal(size=(N, 4, 4)) * rng.choice([1e-3, 1.0, 1e3], size=(N, 1, 1))
+    for L in links:
+        assert (M @ L).tobytes() == times_constant(M, L).tobytes(), N
+robot = ikcheck.load_robot("general6r_16")
+q = rng.uniform(-3, 3, (2100, 6))
+F = fk_frames(robot, q)
+assert F[:, -1].tobytes() == fk(robot, q).tobytes()
+assert (F[:, :, 3] == (0.0, 0.0, 0.0, 1.0)).all() and not np.signbit(F[:, :, 3]).any()
+print("ok")
+"""
+
+
+@pytest.mark.parametrize("kernel", ["Haswell", "SkylakeX", "Sandybridge", "Prescott"])
+def test_one_gemm_of_the_stack_has_the_bits_of_the_stacked_products(kernel):
+    # times_constant multiplies (4N, 4) x (4, 4) at once: each row must get the bits
+    # of its own 4x4 product, on every OpenBLAS kernel (FMA or not), and one or two
+    # threads; a kernel the machine cannot run falls back to one it can.
+    import os
+    import subprocess
+    import sys
+
+    for threads in ("1", "2"):
+        env = {**os.environ, "OPENBLAS_CORETYPE": kernel, "OPENBLAS_NUM_THREADS": threads}
+        done = subprocess.run(
+            [sys.executable, "-c", _STACKED_VS_ONE_GEMM], env=env, capture_output=True, text=True
+        )
+        assert done.stdout.strip() == "ok", done.stderr[-2000:]

@@ -22,10 +22,14 @@ Conventions, stated once for the whole package:
 * Arrays are batch-first: a leading ``...`` or ``N`` axis, no Python loop over samples.
 * Batch independence: a row's result never depends on the batch it is in (its
   size, its other rows, where the row falls). Every product here is a stack of
-  per-row 4x4 (or 3x3) products or an elementwise expression; none is one BLAS
-  gemm over N rows (reshaping ``(N, 4, 4)`` to ``(4N, 4)`` and multiplying once
-  would round a row differently depending on where it falls in the kernel's
-  blocking, ~1e-16, enough to move a root across a threshold downstream).
+  per-row 4x4 (or 3x3) products or an elementwise expression. The one gemm over N
+  rows, ``times_constant`` ((4N, 4) x (4, 4): inner dimension 4, so every entry is one
+  4-term dot product), gives each row the bits of its own 4x4 product on every
+  OpenBLAS kernel (tested); a longer inner dimension or a gemm with the batch on the
+  inner side would round a row differently depending on where it falls in the
+  kernel's blocking, ~1e-16, enough to move a root across a threshold downstream.
+  The bits of a 4x4 product do depend on the kernel (FMA or not), as every BLAS
+  product's do.
 * ``chain_walk`` is the one FK kernel: ``fk``, ``fk_frames`` and the solver's and
   sampling's partial chains all walk the chain through it, so they agree bit
   for bit. (The solver's lean FK error check, ``solver.reference.fk_errors``,
@@ -56,6 +60,7 @@ __all__ = [
     "rotation_angle",
     "rpy_to_matrix",
     "transform_inverse",
+    "times_constant",
     "trans",
 ]
 
@@ -147,14 +152,40 @@ def rigid_defects(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _apply_joint(M: np.ndarray, q: np.ndarray, prismatic: bool) -> np.ndarray:
     """``M @ J(q)`` for a batch: ``M`` (N, 4, 4), ``q`` (N,). Returns a new array."""
-    out = M.copy()
+    out = np.empty((len(q), 4, 4))
     if prismatic:  # M @ Tz(q): the origin moves along the frame's z column
-        out[:, :, 3] += M[:, :, 2] * q[:, None]
-    else:  # M @ Rz(q): columns x and y turn
+        out[:, :, :3] = M[:, :, :3]
+        np.multiply(M[:, :, 2], q[:, None], out=out[:, :, 3])
+        out[:, :, 3] += M[:, :, 3]
+    else:  # M @ Rz(q): columns x and y turn (in place: the same roundings, no temporaries)
         c, s = np.cos(q)[:, None], np.sin(q)[:, None]
-        out[:, :, 0] = c * M[:, :, 0] + s * M[:, :, 1]
-        out[:, :, 1] = c * M[:, :, 1] - s * M[:, :, 0]
+        out[:, :, 2:] = M[:, :, 2:]
+        x, y = out[:, :, 0], out[:, :, 1]
+        np.multiply(c, M[:, :, 0], out=x)
+        x += s * M[:, :, 1]
+        np.multiply(c, M[:, :, 1], out=y)
+        y -= s * M[:, :, 0]
     return out
+
+
+def times_constant(M: np.ndarray, C: np.ndarray) -> np.ndarray:
+    """``M @ C`` for a stack ``M`` (N, 4, 4) and a constant ``C`` (4, 4), as one
+    (4N, 4) x (4, 4) product instead of N small ones (~10x faster). Every entry is one
+    dot product of 4 terms, computed as the stacked product computes it: the bits are
+    the same row by row, whatever N and the row's place (``tests/test_kinematics.py``
+    checks it on every OpenBLAS kernel it can select)."""
+    M = np.ascontiguousarray(M)
+    out = np.empty_like(M)
+    flat, dest = M.reshape(-1, 4), out.reshape(-1, 4)
+    for start in range(0, len(flat), _GEMM_ROWS):  # chunks, not a loop over poses
+        rows = slice(start, start + _GEMM_ROWS)
+        np.matmul(flat[rows], C, out=dest[rows])
+    return out
+
+
+#: Rows per gemm of ``times_constant``: small enough to stay in cache and below
+#: OpenBLAS's threading threshold (a multi-threaded gemm this thin only adds overhead).
+_GEMM_ROWS = 4 * 4096
 
 
 def _as_batch(robot, q) -> tuple[np.ndarray, bool]:
@@ -183,7 +214,7 @@ def chain_walk(robot, q, count: int | None = None, *, last_link: bool = True):
     for i in range(count):
         M = _apply_joint(M, q[:, i], bool(prismatic[i]))
         if last_link or i + 1 < count:
-            M = M @ links[i]
+            M = times_constant(M, links[i])
         yield M
 
 
@@ -210,7 +241,10 @@ def fk(robot, q) -> np.ndarray:
     Example: ``fk(load_robot("puma560"), np.zeros(6))`` is the zero pose.
     """
     q2, single = _as_batch(robot, q)
-    M = chain_end(robot, q2)
+    M = np.empty((len(q2), 4, 4))
+    for start in range(0, len(q2), FK_CHUNK):  # cache-sized chunks, not a loop over poses
+        rows = slice(start, start + FK_CHUNK)
+        M[rows] = chain_end(robot, q2[rows])
     return M[0] if single else M
 
 
@@ -223,9 +257,16 @@ def fk_frames(robot, q) -> np.ndarray:
     """
     q2, _ = _as_batch(robot, q)
     out = np.empty((q2.shape[0], robot.n + 1, 4, 4))
-    for i, M in enumerate(chain_walk(robot, q2)):
-        out[:, i] = M
+    for start in range(0, len(q2), FK_CHUNK):  # cache-sized chunks, not a loop over poses
+        rows = slice(start, start + FK_CHUNK)
+        for i, M in enumerate(chain_walk(robot, q2[rows])):
+            out[rows, i] = M
     return out
+
+
+#: Joint vectors per pass of ``fk`` / ``fk_frames``: the (N, 4, 4) frames of a chunk
+#: stay in cache while the chain is walked.
+FK_CHUNK = 2048
 
 
 # ---------------------------------------------------------------- rotations
