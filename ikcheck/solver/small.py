@@ -33,10 +33,13 @@ from .reference import (
     SHOULDER_FAMILY_TOL,
     SINGULAR_FLAG_TOL,
     Solutions,
+    _chunked,
     _compact,
     _model,
     _parallel_fast_model,
     _solve_fast_path,
+    _solve_general,
+    _solve_parallel,
     _solve_parallel_fast_path,
 )
 from .solutions import Unreachable
@@ -121,23 +124,34 @@ def solve_small(robot, geo_parallel: bool, T) -> Solutions | None:
     f, spans = _compiled(robot, geo_parallel)
     scale = 0.0 if geo_parallel else _model(robot).arm.scale
     finish = _finish_parallel if geo_parallel else _finish_spherical
-    rows, batch = [], []
+    rows, handed, batch = [], [], []
     for i, p in enumerate(poses):  # a few poses, one at a time
         try:
             row = finish(f(*p[0], *p[1], *p[2]), spans, scale)
         except (ArithmeticError, ValueError):  # where numpy would have warned
-            row = None
-        if row is None:  # the batch path's pose
             batch.append(i)
+            row = _PLACEHOLDER
+        if row is None:  # the fast path hands the pose to the slower solver
+            handed.append(i)
             row = _PLACEHOLDER
         rows.append(row)
     sol = _assemble(rows)
-    if batch:  # solved by the batch path (a pose's rows do not depend on the others)
-        sub = _batch_path(robot, geo_parallel, T[batch])
-        for name in Solutions.__dataclass_fields__.keys() - {"method"}:
-            getattr(sol, name)[batch] = getattr(sub, name)
-        sol = _compact(sol)
-    return sol
+    # Those poses' rows as the batch path makes them (a pose's rows do not depend on
+    # the others): the slower solver for the handed ones, the whole batch path otherwise.
+    for idx, solver in ((handed, _slower), (batch, _batch_path)):
+        if idx:
+            sub = solver(robot, geo_parallel, T[idx])
+            for name in Solutions.__dataclass_fields__.keys() - {"method"}:
+                getattr(sol, name)[idx] = getattr(sub, name)
+    return _compact(sol) if handed or batch else sol
+
+
+def _slower(robot, parallel: bool, T: np.ndarray) -> Solutions:
+    """What the batch fast path puts in the rows it hands over (``reference._fast_solutions``
+    with ``slow``): the candidate path (UR) or the general path, not compacted."""
+    if parallel:
+        return _chunked(lambda rows: _solve_parallel(robot, robot_geometry(robot), rows), T)
+    return _solve_general(robot, _model(robot), T)
 
 
 def _batch_path(robot, parallel: bool, T: np.ndarray) -> Solutions:
