@@ -34,7 +34,6 @@ marked ``fallback``; ``reference.solve`` redoes them with the general path.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -265,8 +264,9 @@ def solve_fast(fm: FastModel, T: np.ndarray):
         "axis1": np.empty(N),
         "fallback": np.empty(N, bool),
     }
+    bufs = SlotBuffers(min(N, CHUNK), out)  # one set for all chunks: allocated once
     for start in range(0, N, CHUNK):  # chunks of poses for the cache, not a loop over poses
-        _solve_chunk(fm, T[start : start + CHUNK], out, slice(start, start + CHUNK))
+        _solve_chunk(fm, T[start : start + CHUNK], out, slice(start, start + CHUNK), bufs)
     return out
 
 
@@ -274,41 +274,75 @@ def solve_fast(fm: FastModel, T: np.ndarray):
 POSE_ENTRIES = [f"T{i}{j}" for i in range(3) for j in range(4)]
 
 
-def _solve_chunk(fm: FastModel, T: np.ndarray, out: dict, rows: slice) -> None:
+def _solve_chunk(fm: FastModel, T: np.ndarray, out: dict, rows: slice, bufs) -> None:
     Tc = np.ascontiguousarray(T[:, :3].transpose(1, 2, 0))  # (3, 4, n): entries as 1-D arrays
-    res = formulas(fm, *(Tc[i, j] for i in range(3) for j in range(4)))
-    for name in ("q", "ok", "t_err", "r_err", "code", "within", "sin_t"):
-        out[name][rows] = slot_major(res[name], out[name].dtype, T.shape[0]).T
-    for name in ("boundary", "axis1", "fallback"):
-        out[name][rows] = res[name]
+    part = bufs.first(T.shape[0])
+    formulas(fm, part, *(Tc[i, j] for i in range(3) for j in range(4)))
+    part.copy_to(out, rows)
 
 
-def slot_major(values: list, dtype, C: int) -> np.ndarray:
-    """Nested lists (slots, joints) of (C,) arrays or constants -> one array (joints,
-    slots, C): written row by row into contiguous memory (``.T`` is (C, slots, joints))."""
-    inner = values[0] if isinstance(values[0], list) else None
-    if inner is None:
-        buf = np.empty((len(values), C), dtype)
-        for k, v in enumerate(values):  # the slots of one chunk, not poses
-            buf[k] = v
-        return buf
-    buf = np.empty((len(inner), len(values), C), dtype)
-    for k, slot in enumerate(values):
-        for j, v in enumerate(slot):
-            buf[j, k] = v
-    return buf
+class SlotBuffers:
+    """Where a fast path's ``formulas`` put their results for a chunk of C poses:
+    ``bufs[name, slot] = value`` (or ``name, slot, joint``, or just ``name``), written
+    at once into slot-major buffers (contiguous rows, and the chunk's temporaries are
+    freed and reused while in cache), transposed into the output (``like``: arrays
+    (N, ...) by name) at the end. Allocated once per call: fresh buffers for every chunk
+    would be fresh pages for every chunk (~2,000 page faults each)."""
+
+    def __init__(self, C: int, like: dict):
+        self.bufs = {k: np.empty((*a.shape[1:], C), a.dtype) for k, a in like.items()}
+
+    def first(self, C: int) -> SlotBuffers:
+        """The same buffers for the first C poses (a shorter last chunk)."""
+        if all(buf.shape[-1] == C for buf in self.bufs.values()):
+            return self
+        part = object.__new__(SlotBuffers)
+        part.bufs = {k: buf[..., :C] for k, buf in self.bufs.items()}
+        return part
+
+    def __setitem__(self, key, value) -> None:
+        if isinstance(key, tuple):
+            self.bufs[key[0]][key[1:]] = value
+        else:
+            self.bufs[key][...] = value
+
+    def copy_to(self, out: dict, rows: slice) -> None:
+        for k, buf in self.bufs.items():
+            out[k][rows] = np.moveaxis(buf, -1, 0)
 
 
-def _slots(n: int) -> list[Any]:
-    """n slots of results, filled by ``formulas``."""
-    return [None] * n
+def traced_results(formulas, model, *entries) -> dict:
+    """``formulas(model, put, *entries)`` with the results it puts collected as nested
+    lists ([slot][joint]), for ``trace.compile_formulas``."""
+    got: dict = {}
+
+    class Put:
+        def __setitem__(self, key, value):
+            got[key] = value
+
+    formulas(model, Put(), *entries)
+    cells: dict = {}
+    for key, value in got.items():
+        name, idx = (key[0], key[1:]) if isinstance(key, tuple) else (key, ())
+        cells.setdefault(name, {})[idx] = value
+    out: dict = {}
+    for name, c in cells.items():
+        if () in c:
+            out[name] = c[()]
+        elif len(next(iter(c))) == 1:
+            out[name] = [c[(i,)] for i in range(len(c))]
+        else:
+            n0, n1 = (1 + max(i[d] for i in c) for d in (0, 1))
+            out[name] = [[c[(i, j)] for j in range(n1)] for i in range(n0)]
+    return out
 
 
-def formulas(fm: FastModel, *entries):
+def formulas(fm: FastModel, out, *entries) -> None:
     """The closed forms for poses given by their entries (``POSE_ENTRIES``, each a 1-D
-    array over poses, or one ``trace.Sym``): a dict of ``q`` (8 x 6 nested lists),
-    ``ok``, ``t_err``, ``r_err``, ``code``, ``within`` (8 each), ``sin_t`` (4),
-    ``boundary``, ``axis1``, ``fallback``. Element-wise only: no branch on a value."""
+    array over poses, or one ``trace.Sym``), put into ``out`` (``SlotBuffers``): ``q``
+    (slot, joint), ``ok``, ``t_err``, ``r_err``, ``code``, ``within`` (8 slots each),
+    ``sin_t`` (4), ``boundary``, ``axis1``, ``fallback``. Element-wise only: no branch
+    on a value."""
     Tc = [entries[4 * i : 4 * i + 4] for i in range(3)]
     R = [[Tc[i][j] for j in range(3)] for i in range(3)]
     w = fm.w_tcp
@@ -352,10 +386,7 @@ def formulas(fm: FastModel, *entries):
         q1s[i], ins = _limit(fm, 0, q1s[i], True)
         inside1.append(ins)
     t1 = fm.t1
-    qs = [_slots(6) for _ in range(8)]
-    oks, t_err, r_err, code, within = (_slots(8) for _ in range(5))
-    sin_all = _slots(4)
-    tie_any = False
+    tie_any = bad = False
     for i in range(2):
         c1, s1 = c1s[i], s1s[i]
         ok_i = ok1 & ~(merge1 & (i == 1))  # a merged q1 root is listed once
@@ -432,7 +463,7 @@ def formulas(fm: FastModel, *entries):
                 M = _cmul_cols(fm.R3t, [_rzt(c3, s3, col) for col in M2])
             m = M[2]
             sin_t = np.sqrt(m[0] * m[0] + m[1] * m[1])
-            sin_all[a] = sin_t
+            out["sin_t", a] = sin_t
             cos_t = m[2]
             family = sin_t < WRIST_FAMILY_TOL
             for k in range(2):
@@ -461,7 +492,7 @@ def formulas(fm: FastModel, *entries):
                 vz = E[0][1] - E[1][0]
                 tr = E[0][0] + E[1][1] + E[2][2]
                 # atan2(|vee| / 2, (tr - 1) / 2), the common factor 1/2 dropped
-                r_err[slot] = np.arctan2(np.sqrt(vx * vx + vy * vy + vz * vz), tr - 1.0)
+                r_e = np.arctan2(np.sqrt(vx * vx + vy * vy + vz * vz), tr - 1.0)
                 # TCP error: dW - N0 (E^T - I) c (just |dW| when W is the TCP, c = 0).
                 c = fm.c_tool
                 if np.any(c != 0):
@@ -470,35 +501,27 @@ def formulas(fm: FastModel, *entries):
                         dW[r] - (N0[0][r] * d[0] + N0[1][r] * d[1] + N0[2][r] * d[2])
                         for r in range(3)
                     ]
-                    t_err[slot] = np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+                    t_e = np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
                 else:
-                    t_err[slot] = dW_norm
+                    t_e = dW_norm
                 inside = inside_a
                 for jj, val in ((3, _angle(s4, c4)), (4, _angle(s5, c5)), (5, _angle(s6, c6))):
                     val, inside = _limit(fm, jj, val, inside)
-                    qs[slot][jj] = val
-                qs[slot][:3] = q1s[i], q2, q3
-                within[slot] = inside
-                oks[slot] = ok_s
+                    out["q", slot, jj] = val
+                for jj, val in enumerate((q1s[i], q2, q3)):
+                    out["q", slot, jj] = val
+                out["within", slot] = inside
+                out["ok", slot] = ok_s
+                out["t_err", slot] = t_e
+                out["r_err", slot] = r_e
+                bad = bad | off_by_more(ok_s, t_e, r_e)
                 flip = (fm.flip0 if k == 0 else not fm.flip0) & ~family & (sin_t > 0)
-                code[slot] = 4 * ~front + 2 * down + flip
-    return {
-        "q": qs,
-        "ok": oks,
-        "t_err": t_err,
-        "r_err": r_err,
-        "code": code,
-        "within": within,
-        "sin_t": sin_all,
-        "boundary": boundary,
-        "axis1": axis1,
-        "fallback": off_by_more(oks, t_err, r_err) | tie_any,
-    }
+                out["code", slot] = 4 * ~front + 2 * down + flip
+    out["boundary"] = boundary
+    out["axis1"] = axis1
+    out["fallback"] = bad | tie_any
 
 
-def off_by_more(oks: list, t_err: list, r_err: list):
-    """Whether some computed slot's FK error exceeds ``POLISH_TRIGGER`` (element-wise)."""
-    bad = False
-    for ok, t, r in zip(oks, t_err, r_err):
-        bad = bad | (ok & ((t > POLISH_TRIGGER) | (r > POLISH_TRIGGER)))
-    return bad
+def off_by_more(ok, t_err, r_err):
+    """Whether a computed slot's FK error exceeds ``POLISH_TRIGGER`` (element-wise)."""
+    return ok & ((t_err > POLISH_TRIGGER) | (r_err > POLISH_TRIGGER))

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fast import _angle, _cmul, _slots, off_by_more, slot_major, snap
+from .fast import SlotBuffers, _angle, _cmul, off_by_more, snap
 from .geometry import ParallelAxes
 from .limits import limit_kinds, representative
 from .parallel import CLAMP_TOL
@@ -161,8 +161,9 @@ def solve_parallel_fast(fm: ParallelFastModel, T: np.ndarray) -> dict:
         "within": np.empty((N, 8), bool),
         "fallback": np.empty(N, bool),
     }
+    bufs = SlotBuffers(min(N, CHUNK), out)  # one set for all chunks: allocated once
     for start in range(0, N, CHUNK):  # chunks of poses for the cache, not a loop over poses
-        _solve_chunk(fm, T[start : start + CHUNK], out, slice(start, start + CHUNK))
+        _solve_chunk(fm, T[start : start + CHUNK], out, slice(start, start + CHUNK), bufs)
     return out
 
 
@@ -193,19 +194,18 @@ def _limit(fm, j: int, val, inside):
     return representative(fm.limit_kind[j], fm.lower[j], fm.upper[j], val, inside)
 
 
-def _solve_chunk(fm: ParallelFastModel, T: np.ndarray, out: dict, rows: slice) -> None:
+def _solve_chunk(fm: ParallelFastModel, T: np.ndarray, out: dict, rows: slice, bufs) -> None:
     Tc = np.ascontiguousarray(T[:, :3].transpose(1, 2, 0))  # (3, 4, C): entries as 1-D arrays
-    res = formulas(fm, *(Tc[i, j] for i in range(3) for j in range(4)))
-    for name in ("q", "ok", "t_err", "r_err", "code", "within"):
-        out[name][rows] = slot_major(res[name], out[name].dtype, T.shape[0]).T
-    out["fallback"][rows] = res["fallback"]
+    part = bufs.first(T.shape[0])
+    formulas(fm, part, *(Tc[i, j] for i in range(3) for j in range(4)))
+    part.copy_to(out, rows)
 
 
-def formulas(fm: ParallelFastModel, *entries):
+def formulas(fm: ParallelFastModel, out, *entries) -> None:
     """The closed forms for poses given by their entries (``fast.POSE_ENTRIES``, each a
-    1-D array over poses, or one ``trace.Sym``): a dict of ``q`` (8 x 6 nested lists),
-    ``ok``, ``t_err``, ``r_err``, ``code``, ``within`` (8 each) and ``fallback``.
-    Element-wise only: no branch on a value."""
+    1-D array over poses, or one ``trace.Sym``), put into ``out`` (``fast.SlotBuffers``):
+    ``q`` (slot, joint), ``ok``, ``t_err``, ``r_err``, ``code``, ``within`` (8 slots
+    each) and ``fallback``. Element-wise only: no branch on a value."""
     Tc = [entries[4 * i : 4 * i + 4] for i in range(3)]
     cols = [[Tc[i][j] for i in range(3)] for j in range(3)]  # cols[j][i] = R_ij
     tt = [Tc[i][3] - fm.tB[i] for i in range(3)]
@@ -232,8 +232,7 @@ def formulas(fm: ParallelFastModel, *entries):
     t6 = fm.t6
     Mt = [tt[i] - sum(MR[i][k] * t6[k] for k in range(3) if t6[k] != 0) for i in range(3)]
     w = fm.w
-    qs = [_slots(6) for _ in range(8)]
-    oks, t_err, r_err, code, within = (_slots(8) for _ in range(5))
+    bad = False  # an FK error above POLISH_TRIGGER, or a joint not finite
     for i1 in range(2):  # the two q1 roots
         c1, s1 = q1cs[i1]
         q1, in1 = _limit(fm, 0, _angle(s1, c1), True)
@@ -345,8 +344,9 @@ def formulas(fm: ParallelFastModel, *entries):
                 Gy = Ey + s23 * t3[0] + c23 * t3[1]
                 ex = Wx - Gx
                 ey = Wy - Gy
-                t_err[slot] = np.sqrt(ex * ex + ey * ey + ez2)
-                r_err[slot] = rot_err
+                t_e = np.sqrt(ex * ex + ey * ey + ez2)
+                out["t_err", slot] = t_e
+                out["r_err", slot] = rot_err
                 # elbow name, in the xy plane of frame S: the height of E above the line
                 # from axis 2 to G, times |G|^2 (> 0: same sign, tie scaled)
                 G2 = Gx * Gx + Gy * Gy
@@ -357,22 +357,15 @@ def formulas(fm: ParallelFastModel, *entries):
                 q2, ins = _limit(fm, 1, _angle(s2, c2), in6)
                 q3, ins = _limit(fm, 2, _angle(s3, c3), ins)
                 q4, ins = _limit(fm, 3, _angle(s4, c4), ins)
-                qs[slot] = [q1, q2, q3, q4, q5, q6]
-                within[slot] = ins
-                oks[slot] = ok
-                code[slot] = code_w + 2 * (hgt <= 0)
-    bad = off_by_more(oks, t_err, r_err)
-    for x in qs:  # a sum of joint values (each within a few turns) is finite iff all are
-        bad = bad | ~np.isfinite(x[0] + x[1] + x[2] + x[3] + x[4] + x[5])
-    return {
-        "q": qs,
-        "ok": oks,
-        "t_err": t_err,
-        "r_err": r_err,
-        "code": code,
-        "within": within,
-        "fallback": fallback | bad,
-    }
+                for jj, val in enumerate((q1, q2, q3, q4, q5, q6)):
+                    out["q", slot, jj] = val
+                out["within", slot] = ins
+                out["ok", slot] = ok
+                out["code", slot] = code_w + 2 * (hgt <= 0)
+                bad = bad | off_by_more(ok, t_e, rot_err)
+                # a sum of joint values (each within a few turns) is finite iff all are
+                bad = bad | ~np.isfinite(q1 + q2 + q3 + q4 + q5 + q6)
+    out["fallback"] = fallback | bad
 
 
 def _rz(c, s, v):

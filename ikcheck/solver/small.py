@@ -62,11 +62,15 @@ def _compiled(robot, parallel: bool):
     if parallel:
         pfm = _parallel_fast_model(robot)
         assert pfm is not None  # solve() checked
-        c = trace.compile_formulas(lambda *e: parallel_fast.formulas(pfm, *e), fast.POSE_ENTRIES)
+        c = trace.compile_formulas(
+            lambda *e: fast.traced_results(parallel_fast.formulas, pfm, *e), fast.POSE_ENTRIES
+        )
     else:
         fm = _model(robot).fast
         assert fm is not None
-        c = trace.compile_formulas(lambda *e: fast.formulas(fm, *e), fast.POSE_ENTRIES)
+        c = trace.compile_formulas(
+            lambda *e: fast.traced_results(fast.formulas, fm, *e), fast.POSE_ENTRIES
+        )
     assert isinstance(c.layout, dict)
     return c.function, {name: _span(idx) for name, idx in c.layout.items()}
 
