@@ -12,6 +12,7 @@ from rich.text import Text
 
 from ..errors import IkcheckError
 from ..solver.geometry import unsupported_reason
+from ..texts import printable
 from .common import (
     UsageError,
     check_options,
@@ -34,6 +35,9 @@ counters, notes, success rate (--solutions one), max pose errors and the time
 per call of the tested code (median and 95th percentile, µs, measured in the
 worker; for --ik-cmd from request to answer line). The --ik rows come first,
 then the --ik-cmd ones, each in the order given.
+
+Units as in verify: each IK gets T in metres and returns radians (metres for
+prismatic joints); pose errors in m and rad, times in µs; JSON and CSV in m and rad.
 
 The table is the result: exit status 0 (2 for bad usage); an IK that cannot be
 loaded gets a row saying why.
@@ -85,13 +89,14 @@ def _table(robot, rows: list[dict], options: dict) -> Table:
     for r in rows:
         one = options["solutions"] == "one"
         if r.get("error"):
-            table.add_row(Text(r["label"]), "[red]error[/]", Text(r["error"]), *["-"] * (5 + one))
+            label, error = Text(printable(r["label"])), Text(printable(r["error"]))
+            table.add_row(label, "[red]error[/]", error, *["-"] * (5 + one))
             continue
         counters = ", ".join(f"{SHORT.get(k, k)} {v}" for k, v in r["counters"].items())
         call = r["call_time_us"]
         rate = r["success_rate"]
         table.add_row(
-            Text(r["label"]),
+            Text(printable(r["label"])),
             "[green]pass[/]" if r["passed"] else "[red]FAIL[/]",
             Text(counters or "-"),
             str(r["notes"]),

@@ -21,7 +21,7 @@ from .common import (
     write_text,
     xacro_option,
 )
-from .verify_tables import verify_renderables
+from .verify_tables import case_renderables, verify_renderables
 
 #: The options a reproduce line of the HTML page repeats, in its order.
 REPRODUCED = (
@@ -46,6 +46,12 @@ f(T, robot) with T the 4x4 TCP pose in metres, returning every solution as a
 (k, n) array; or a program in any language (--ik-cmd "COMMAND") speaking the
 JSON-lines protocol. It runs in a separate worker process with a time limit per
 call and a memory limit; crashes, hangs and bad output are counted, not fatal.
+
+Units: the tested IK gets T in metres and returns joint values in radians
+(metres for prismatic joints), whatever ROBOT's file says. The tables show joint
+values in the robot file's units (a URDF: rad) and pose errors in m and rad, the
+failing cases say which; --tol-translation is in m, --tol-rotation and
+--start near:RAD in rad (m for prismatic joints); the JSON is in m and rad.
 
 \b
 Checks (the course notes' methodology), on joint vectors sampled in every sign
@@ -144,6 +150,15 @@ def _save_failures(path: str, robot, report) -> int:
     " same bytes).",
 )
 @click.option(
+    "--case",
+    "case",
+    type=click.IntRange(min=0),
+    default=None,
+    metavar="N",
+    help="Rerun case N only (the failing cases are listed by their N) and show its pose, the"
+    " original, the reference configurations and what the IK returned, side by side.",
+)
+@click.option(
     "--html-timing",
     is_flag=True,
     help="Show the wall times in the HTML page; such a page differs between runs.",
@@ -159,6 +174,7 @@ def verify_command(
     timings,
     html_path,
     html_timing,
+    case,
     **options,
 ) -> None:
     """``options``: the shared options and --total-timeout, as ``verify()`` names them."""
@@ -187,11 +203,12 @@ def verify_command(
                 confine=confine,
                 forbid=[m.strip() for m in forbid.split(",") if m.strip()],
                 confine_context="run",
+                case=case,
                 **options,
             )
     except IkcheckError as exc:
         raise UsageError(str(exc)) from None
-    out.print(verify_renderables(report, model))
+    out.print(case_renderables(report, model) if case is not None else verify_renderables(report, model))
     if confine:
         from .grade import confinement_lines
 

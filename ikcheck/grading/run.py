@@ -36,16 +36,25 @@ only its temporary folder, cannot import ikcheck nor ``forbid``-den modules, sig
 trace anything outside, open sockets or use the network. Each row's ``confinement``
 says which of these were in force on this machine; the grading worker (ikcheck's own
 code, the reference) stays unconfined and undumpable.
+
+Submissions are data (``files.py``): the grader hashes and copies them without following
+a link or opening anything but a regular file; a submission holding a link, a FIFO, a
+socket or a device is an error row naming each such entry, never run, and the others are
+graded as usual. A flat ``NAME.py`` is copied alone: no other file of the folder reaches
+it, whatever it imports, and it reaches no one else's copy (a ``copy.py`` can shadow
+``copy`` in its own process only, as it would when run alone). Helper files that every
+submission may import are given explicitly (``GradeOptions.helpers``, ``--helper``).
 """
 
 from __future__ import annotations
 
-import ast
+import errno
 import json
 import os
 import pickle
 import resource
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
@@ -61,16 +70,18 @@ from ..sandbox.confine import set_undumpable
 from ..sandbox.proctree import kill_tree
 from ..sandbox.target import worker_env
 from ..sandbox.worker import become_subreaper, cap_limit, die_with_parent, isolate_network
+from ..texts import from_file_name
 from ..verification.options import DEFAULTS, OPTIONS, check_options
 from ..verification.run import check_verifiable
-from .cache import (
-    GradeCache,
-    atomic_write,
-    code_fingerprint,
+from .cache import GradeCache, atomic_write, code_fingerprint, grade_key, key_file
+from .files import (
+    NOT_GRADED,
+    Refused,
+    copy_into,
+    entry_kind,
     files_digest,
-    grade_key,
-    key_file,
-    submission_files,
+    refusal_message,
+    scan,
 )
 from .results import error_object, report_object, scrub_text
 
@@ -89,24 +100,37 @@ WORKER_MEMORY_HEADROOM_MB = 1024
 POLL_SECONDS = 0.02
 #: The tail of a dead worker's stderr quoted in its row (characters).
 STDERR_TAIL = 300
-#: A flat submission larger than this is not scanned for sibling imports (real ones are
-#: a few kB; parsing a huge file would cost more than grading it).
-MAX_SCANNED_BYTES = 1 << 20
 #: Folder of the cache inside the submissions folder (skipped by discovery: starts with '.').
 CACHE_DIR_NAME = ".ikcheck-cache"
 
 
 @dataclass(frozen=True)
 class Submission:
-    """One submission: ``name``, the ``entry`` file to import, and every file it consists of."""
+    """One submission: ``name``, the ``entry`` file to import, and every file it consists
+    of (regular files only); ``refused`` the entries that are not (links, FIFOs, sockets,
+    devices; ``"."`` when the submission itself is one) and ``problem`` what else keeps it
+    from being read (too large): either makes it an error row, never run."""
 
     name: str
     entry: Path
     root: Path  # the submission folder, or the submissions folder for NAME.py
     files: tuple[Path, ...]
+    refused: tuple[Refused, ...] = ()
+    problem: str = ""
+
+    @property
+    def refusal(self) -> str:
+        """Why it is not graded ("" when it is)."""
+        if not (self.refused or self.problem):
+            return ""
+        if self.refused and self.refused[0].path == ".":
+            entry = from_file_name(self.entry.name)
+            return f"{NOT_GRADED}{entry} is a {self.refused[0].kind}, not a submission"
+        return refusal_message(list(self.refused), self.problem)
 
     def describe(self) -> dict:
-        """JSON-ready identity of the submission's content (for the cache key)."""
+        """JSON-ready identity of the submission's content (for the cache key); reads
+        every file (no link followed). Raises OSError."""
         return {
             "name": self.name,
             "entry": self.entry.relative_to(self.root).as_posix(),
@@ -140,6 +164,9 @@ class GradeOptions:
     allow_network: bool = False
     confine: bool = True
     forbid: tuple[str, ...] = ()
+    #: Course helper files or package folders given to every submission (`helper_files`);
+    #: their contents (not their paths) enter the cache key.
+    helpers: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         shared = {k: v for k, v in self.verify_kwargs().items() if k in OPTIONS}
@@ -157,6 +184,8 @@ class GradeOptions:
             isinstance(m, str) and m.isidentifier() for m in self.forbid
         ):
             raise IkcheckError(f"forbid must be top-level module names, got {self.forbid!r}")
+        if isinstance(self.helpers, str) or not all(isinstance(h, str) for h in self.helpers):
+            raise IkcheckError(f"helpers must be paths, got {self.helpers!r}")
 
     def verify_kwargs(self) -> dict:
         return {
@@ -199,7 +228,10 @@ class GradeResult:
     cached: bool = False
     notes: list[str] = field(default_factory=list)
     #: False for failures of the grading machinery rather than of the submission (a
-    #: worker that died, an internal error): such results are not cached.
+    #: worker that died, an internal error) and for results a clock decided (the
+    #: submission cut at ``submission_timeout``, a load timeout, any call timed out): on a
+    #: loaded machine a slow but correct submission can end that way, so such results
+    #: are not cached and the next run decides again.
     cacheable: bool = True
     #: verify's ``call_time_us`` of this run (None when cached or not verified): run-dependent,
     #: never in ``obj``.
@@ -209,51 +241,44 @@ class GradeResult:
 # ------------------------------------------------------------------ discovery
 
 
-def _imported_names(path: Path) -> set[str]:
-    """Top-level names of the absolute imports in a Python file (empty if it does not
-    parse, or is larger than `MAX_SCANNED_BYTES`)."""
-    try:
-        if path.stat().st_size > MAX_SCANNED_BYTES:
-            return set()
-        tree = ast.parse(path.read_bytes(), filename=str(path))
-    except (SyntaxError, ValueError, OSError):
-        return set()
-    names: set[str] = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names.update(alias.name.split(".")[0] for alias in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
-            names.add(node.module.split(".")[0])
-    return names
-
-
-def _sibling_closure(entry: Path, siblings: dict[str, Path]) -> tuple[Path, ...]:
-    """``entry`` and the ``*.py`` files next to it that it imports, directly or not.
-
-    A flat submission ``NAME.py`` may import a helper module from the same folder (the
-    course samples import the correct one); those files are part of what it runs, so
-    they enter its cache key.
-    """
-    found, todo = {entry}, [entry]
-    while todo:
-        for name in sorted(_imported_names(todo.pop())):
-            path = siblings.get(name)
-            if path is not None and path not in found:
-                found.add(path)
-                todo.append(path)
-    return (entry, *sorted(found - {entry}))
-
-
 def _check_entry_name(entry: str) -> None:
     if not entry.endswith(".py") or "/" in entry or os.sep in entry or entry.startswith("."):
         raise IkcheckError(f"--file {entry}: expected a file name like ik.py (no folder)")
+
+
+def _top_level(root: Path, path: Path, entry: str) -> Submission | str | None:
+    """The submission at ``path`` (an entry of the submissions folder ``root``), the
+    name of a folder skipped (no ``entry`` in it), or None (not a submission).
+
+    Read with ``lstat``: a link at the top (``carol -> /home/teacher``, ``eve.py ->
+    ~/.ssh/id_rsa``), a FIFO or a device is a refused submission, never followed.
+    """
+    name = from_file_name(path.name)  # the name in every output: valid UTF-8
+    try:
+        mode = path.lstat().st_mode
+    except OSError as exc:
+        return Submission(name, path, root, (), (Refused(".", exc.strerror or "unreadable"),))
+    kind = entry_kind(mode)
+    stem = name[:-3] if name.endswith(".py") else name
+    if kind is not None:
+        return Submission(stem, path, root, (), (Refused(".", kind),))
+    if stat.S_ISREG(mode):
+        # flat layout: the file alone, never a classmate's file (whatever it imports)
+        return Submission(stem, path, root, (path,)) if name.endswith(".py") else None
+    files, refused, problem = scan(path)
+    at_entry = [r for r in refused if r.path == entry]
+    if not at_entry and path / entry not in files and not problem:
+        return name
+    return Submission(name, path / entry, path, tuple(files), tuple(refused), problem)
 
 
 def discover(folder, *, entry: str = "ik.py") -> tuple[list[Submission], list[str]]:
     """The submissions in ``folder``, sorted by name, and the folders skipped (no entry file).
 
     Every ``NAME.py`` directly in ``folder`` and every folder ``NAME/`` holding ``entry``
-    is a submission; names starting with ``.`` or ``_`` are skipped.
+    is a submission; names starting with ``.`` or ``_`` are skipped. Nothing is followed:
+    a link, FIFO, socket or device at the top or inside a folder submission makes that
+    submission a refused one (`Submission.refusal`), graded as an error row.
 
     Raises
     ------
@@ -267,28 +292,46 @@ def discover(folder, *, entry: str = "ik.py") -> tuple[list[Submission], list[st
         raise IkcheckError(f"{folder}: no such folder")
     root = root.resolve()
     found: dict[str, Submission] = {}
+    where: dict[str, str] = {}  # name -> the entry of the folder it comes from
     skipped = []
-    entries = sorted(root.iterdir())
-    siblings = {p.stem: p for p in entries if p.suffix == ".py" and p.is_file()}
-    for path in entries:
-        name = path.name
-        if name.startswith((".", "_")):
+    for path in sorted(root.iterdir()):
+        if path.name.startswith((".", "_")):
             continue
-        if path.is_file() and name.endswith(".py"):
-            sub = Submission(path.stem, path, root, _sibling_closure(path, siblings))
-        elif path.is_dir():
-            if not (path / entry).is_file():
-                skipped.append(name)
-                continue
-            sub = Submission(name, path / entry, path, tuple(submission_files(path)))
-        else:
+        sub = _top_level(root, path, entry)
+        if sub is None:
             continue
+        if isinstance(sub, str):
+            skipped.append(sub)
+            continue
+        shown = from_file_name(path.name) + ("/" if path.is_dir() and not path.is_symlink() else "")
         if sub.name in found:
             raise IkcheckError(
-                f"{folder}: two submissions named {sub.name}: {sub.name}.py and {sub.name}/"
+                f"{folder}: two submissions named {sub.name}: {where[sub.name]} and {shown}"
             )
-        found[sub.name] = sub
+        found[sub.name], where[sub.name] = sub, shown
     return [found[k] for k in sorted(found)], skipped
+
+
+def helper_files(paths) -> tuple[tuple[Path, Path], ...]:
+    """The course helpers given to every submission (``--helper``): ``(root, file)``
+    pairs, a ``*.py`` file or a whole package folder each (its name kept next to the
+    entry file). Each is read like a submission (no link inside, regular files only).
+
+    Raises IkcheckError for a path that is not such a file or folder.
+    """
+    out = []
+    for given in paths:
+        path = Path(given).resolve()
+        if path.is_file() and path.suffix == ".py":
+            out.append((path.parent, path))
+            continue
+        if not path.is_dir():
+            raise IkcheckError(f"--helper {given}: expected a .py file or a package folder")
+        files, refused, problem = scan(path)
+        if refused or problem:
+            raise IkcheckError(f"--helper {given}: {refusal_message(refused, problem)}")
+        out.extend((path.parent, f) for f in files)
+    return tuple(out)
 
 
 # ------------------------------------------------------------------ the grading worker
@@ -330,9 +373,10 @@ def worker_main() -> None:
     }
     try:
         report = verify(request["robot"], request["target"], **request["verify"], **confine)
-        result = {"report": report}
+        timeouts = report.get("totals", {}).get("timeouts", 0)
+        result = {"report": report, "clocked": timeouts > 0}
     except IkcheckError as exc:
-        result = {"error": str(exc)}
+        result = {"error": str(exc), "clocked": bool(getattr(exc, "timed_out", False))}
         if getattr(exc, "confinement", None) is not None:
             result["confinement"] = exc.confinement
     except MemoryError:
@@ -382,23 +426,65 @@ def _worker_env(work: Path) -> dict:
     return env
 
 
-def _private_copy(sub: Submission, folder: Path, dest: Path) -> Path:
-    """Copy the submission's files to ``dest`` (same paths relative to ``folder``); the
-    copy's entry file. The tested code runs from the copy: it can neither edit the
-    original nor see the other submissions."""
+def _private_copy(
+    sub: Submission, folder: Path, dest: Path, helpers=(), expected: list | None = None
+) -> Path:
+    """Copy the submission's files to ``dest`` (same paths relative to ``folder``), then
+    the course ``helpers`` (`helper_files`) next to its entry file where the submission
+    has no file of that name; the copy's entry file. The tested code runs from the copy:
+    it can neither edit the original nor see the other submissions. Every file is read
+    without following a link (`files.copy_into`).
+
+    Raises OSError, also when ``expected`` (the `files_digest` rows its cache key was made
+    of) differs from what was copied: a result is never stored under another content's key.
+    """
+    rows = []
     for path in sub.files:
-        target = dest / path.relative_to(folder)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(path, target)
-    return dest / sub.entry.relative_to(folder)
+        rel = path.relative_to(sub.root)
+        rows.append([rel.as_posix(), copy_into(sub.root, rel, dest / path.relative_to(folder))])
+    if expected is not None and sorted(rows) != expected:
+        raise OSError(errno.ESTALE, "they changed after they were hashed")
+    entry = dest / sub.entry.relative_to(folder)
+    for root, path in helpers:
+        target = entry.parent / path.relative_to(root)
+        if not target.exists():
+            copy_into(root, path.relative_to(root), target)
+    return entry
 
 
-def _start(sub: Submission, key: str, robot: Robot, options: GradeOptions, folder: Path) -> _Job:
+class NotStarted(Exception):
+    """A submission's worker was not started; ``args[0]`` says why (its row's error)."""
+
+
+def _start(
+    sub: Submission,
+    key: str,
+    robot: Robot,
+    options: GradeOptions,
+    folder: Path,
+    helpers=(),
+    expected: list | None = None,
+) -> _Job:
+    """Start the grading worker of ``sub`` (``expected``: see `_private_copy`). Raises
+    `NotStarted` (nothing is left behind then) when its files cannot be copied or the
+    worker cannot start."""
     tmp = Path(tempfile.mkdtemp(prefix="ikcheck-grade-"))
+    try:
+        return _start_in(tmp, sub, key, robot, options, folder, helpers, expected)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def _start_in(tmp: Path, sub, key, robot, options, folder, helpers, expected) -> _Job:
+    """`_start` in the fresh temporary folder ``tmp``."""
     control, work = tmp / "control", tmp / "work"
     control.mkdir()
     work.mkdir()
-    entry = _private_copy(sub, folder, tmp / "src")
+    try:
+        entry = _private_copy(sub, folder, tmp / "src", helpers, expected)
+    except OSError as exc:  # e.g. its files changed since they were hashed
+        raise NotStarted(f"{NOT_GRADED}cannot copy its files: {exc.strerror or exc}") from None
     request = {
         "robot": robot,
         "target": f"{entry}:{options.function}",
@@ -411,15 +497,19 @@ def _start(sub: Submission, key: str, robot: Robot, options: GradeOptions, folde
         pickle.dump(request, fh)
     stderr = open(control / "stderr.txt", "wb")
     code = "from ikcheck.grading.run import worker_main; worker_main()"
-    proc = subprocess.Popen(
-        [sys.executable, "-c", code, str(control)],
-        cwd=work,
-        env=_worker_env(work),
-        stdin=subprocess.DEVNULL,
-        stdout=subprocess.DEVNULL,
-        stderr=stderr,
-        start_new_session=True,
-    )
+    try:
+        proc = subprocess.Popen(
+            [sys.executable, "-c", code, str(control)],
+            cwd=work,
+            env=_worker_env(work),
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=stderr,
+            start_new_session=True,
+        )
+    except OSError as exc:
+        stderr.close()
+        raise NotStarted(f"cannot start the grading worker: {exc}") from None
     return _Job(sub, key, proc, tmp, time.monotonic(), stderr)
 
 
@@ -486,7 +576,7 @@ def _collect(job: _Job, robot: Robot, options: GradeOptions, folder: Path) -> Gr
         obj,
         seconds,
         notes=notes,
-        cacheable=not result.get("internal"),
+        cacheable=not result.get("internal") and not result.get("clocked"),
         call_time_us=call_time if isinstance(call_time, dict) else None,
     )
 
@@ -513,6 +603,40 @@ def _exited(proc: subprocess.Popen) -> bool:
 def _cleanup(job: _Job) -> None:
     job.stderr.close()
     shutil.rmtree(job.tmp, ignore_errors=True)
+
+
+def _open_cache(folder: Path, root: Path, notes: list[str]) -> GradeCache | None:
+    """The cache in ``folder``, or None (with a note why): no secret, or a secret inside
+    the graded folder ``root`` (where a submission's files could hold it)."""
+    path = key_file()
+    try:
+        if path.resolve().is_relative_to(root):
+            raise OSError(errno.EPERM, "inside the graded folder")
+        return GradeCache(folder)
+    except OSError as exc:  # no secret to authenticate entries with: no cache at all
+        notes.append(f"not cached: no cache key ({path}: {exc.strerror or exc})")
+        return None
+
+
+def _keys(subs: list[Submission], robot: Robot, options: GradeOptions, helpers):
+    """``(submission, cache key, refusal, files_digest rows)`` of each submission: the
+    refusal ("" when it is graded) of one with refused entries or files that cannot be
+    read (no key, no rows)."""
+    robot_dict = robot.to_dict()
+    code = code_fingerprint()
+    opt_key = options.key()
+    if helpers:  # their contents, by the names the submissions see
+        opt_key["helpers"] = sorted(row for r, p in helpers for row in files_digest(r, [p]))
+    for sub in subs:
+        if sub.refusal:
+            yield sub, "", sub.refusal, None
+            continue
+        try:
+            described = sub.describe()
+        except OSError as exc:
+            yield sub, "", f"{NOT_GRADED}cannot read its files: {exc.strerror or exc}", None
+            continue
+        yield sub, grade_key(described, robot_dict, opt_key, code), "", described["files"]
 
 
 def grade(
@@ -566,26 +690,25 @@ def grade(
         )
     jobs = max(1, int(jobs or os.cpu_count() or 1))
     root = Path(folder).resolve()
+    helpers = helper_files(options.helpers)
     run_notes: list[str] = []
-    try:
-        cache = GradeCache(Path(cache_dir) if cache_dir else root / CACHE_DIR_NAME)
-    except OSError as exc:  # no secret to authenticate entries with: no cache at all
-        use_cache = False
-        run_notes.append(f"not cached: no cache key ({key_file()}: {exc.strerror or exc})")
-    robot_dict = robot.to_dict()
-    code = code_fingerprint()
+    cache = _open_cache(Path(cache_dir) if cache_dir else root / CACHE_DIR_NAME, root, run_notes)
+    use_cache = use_cache and cache is not None
     results: dict[str, GradeResult] = {}
     total = len(subs)
     todo = []
-    for sub in subs:
-        key = grade_key(sub.describe(), robot_dict, options.key(), code)
-        hit = cache.get(key) if use_cache and not fresh else None
-        if hit is not None:
+    for sub, key, refusal, rows in _keys(subs, robot, options, helpers):
+        hit = cache.get(key) if use_cache and key and not fresh else None
+        if refusal:  # never run, never cached: it costs nothing to say it again
+            obj = error_object(sub.name, robot, options, refusal)
+            results[sub.name] = GradeResult(sub.name, obj, cacheable=False)
+        elif hit is not None:
             results[sub.name] = GradeResult(sub.name, hit, cached=True)
-            if progress:
-                progress(results[sub.name], len(results), total)
         else:
-            todo.append((sub, key))
+            todo.append((sub, key, rows))
+            continue
+        if progress:
+            progress(results[sub.name], len(results), total)
 
     def done(result: GradeResult, key: str) -> None:
         results[result.name] = result
@@ -602,8 +725,13 @@ def grade(
     try:
         while todo or running:
             while todo and len(running) < jobs:
-                sub, key = todo.pop(0)
-                running.append(_start(sub, key, robot, options, root))
+                sub, key, rows = todo.pop(0)
+                try:
+                    running.append(_start(sub, key, robot, options, root, helpers, rows))
+                except NotStarted as exc:
+                    obj = error_object(sub.name, robot, options, exc.args[0])
+                    done(GradeResult(sub.name, obj, cacheable=False), key)
+                    continue
                 if on_start:
                     on_start(sub.name)
             time.sleep(POLL_SECONDS)
@@ -614,7 +742,7 @@ def grade(
                     result = _collect(job, robot, options, root)
                 elif time.monotonic() - job.started > options.submission_timeout:
                     msg = f"timed out after {_fmt_seconds(options.submission_timeout)} s"
-                    result = _stopped(job, robot, options, msg, cacheable=True)
+                    result = _stopped(job, robot, options, msg, cacheable=False)
                 elif os.fstat(job.stderr.fileno()).st_size > MAX_WORKER_STDERR_BYTES:
                     mb = MAX_WORKER_STDERR_BYTES >> 20
                     msg = f"grading worker wrote more than {mb} MB of errors"

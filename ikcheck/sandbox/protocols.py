@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from ..errors import IkcheckError
 from . import confine as _confine
 from . import worker as _w
+from .proctree import CallProcess
 from .run_state import RunState
 from .transport import Transport
 
@@ -26,9 +27,19 @@ class TargetLoadError(IkcheckError):
     """The tested implementation cannot be loaded: no file, no module, syntax or import
     error, no such function, not callable, load timeout, a command that cannot start.
 
-    ``confinement``: the worker's confinement report when it was confined (else None)."""
+    ``confinement``: the worker's confinement report when it was confined (else None);
+    ``timed_out``: the load time limit decided it, not the code (a slow start on a loaded
+    machine can end the same way)."""
 
     confinement: dict | None = None
+    timed_out: bool = False
+
+    @classmethod
+    def load_timeout(cls, message: str) -> TargetLoadError:
+        """The error for a load that outlasted its time limit (``timed_out`` set)."""
+        exc = cls(message)
+        exc.timed_out = True
+        return exc
 
 
 @dataclass(frozen=True)
@@ -132,8 +143,9 @@ class TargetProtocol(ABC):
         """Some call is still running, so the process cannot serve another run."""
 
     @abstractmethod
-    def extra_groups(self) -> Sequence[int]:
-        """Process groups to kill with the process (those of its call processes)."""
+    def call_processes(self) -> Sequence[CallProcess]:
+        """Call processes to kill, with their process groups, with the process (each
+        checked to be the worker's; never a bare pid from the untrusted side)."""
 
     def record_confinement(self, body: bytes) -> None:
         """Take the worker's confinement report (sent before the tested code ran)."""
