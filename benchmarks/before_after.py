@@ -68,8 +68,15 @@ print(json.dumps(out))
 """
 
 
+#: glibc's malloc raises its mmap threshold after freeing a large block, so the time of a
+#: 100,000-pose solve depends on what the interpreter allocated before it (the FK that
+#: made the poses: 12.8 MB stacks before issue 21, cache-sized chunks after, 40% apart).
+#: Fixed thresholds put both trees on the same footing.
+MALLOC_ENV = {"MALLOC_MMAP_THRESHOLD_": str(32 << 20), "MALLOC_TRIM_THRESHOLD_": str(64 << 20)}
+
+
 def measure(tree: Path) -> dict:
-    env = {**os.environ, "PYTHONPATH": str(tree)}
+    env = {**os.environ, **MALLOC_ENV, "PYTHONPATH": str(tree)}
     done = subprocess.run(
         [sys.executable, "-c", _PROBE, str(tree), str(HERE)],
         env=env,
