@@ -284,11 +284,14 @@ def test_probes_work_unconfined(tmp_path):
 
 #: mechanism switched off -> protections that must then be reported off.
 FALLBACKS = {
-    "landlock": {"filesystem", "signals", "ptrace", "reference_hidden"},
+    "landlock": {"filesystem", "signals", "memory", "reference_hidden"},
     "landlock-scope": {"signals"},
-    "seccomp": {"local_sockets"},
+    "seccomp": {"processes", "local_sockets", "capabilities", "memory"},
     "import-guard": {"reference_hidden"},
-    "userns": set(),  # the network stays closed by seccomp (no socket at all)
+    "caps": {"capabilities"},
+    # the network stays closed by seccomp (no socket at all); root drops its capabilities
+    # in the host's namespace instead
+    "userns": set(),
     "landlock-net": set(),
 }
 
@@ -332,3 +335,23 @@ def test_fallback_without_landlock_grades_and_tells(tmp_path):
     assert (Path(where["outside"]) / "marker").exists()
     assert not rows["signal_grader"]["passed"]
     assert "imports ikcheck, which this grading forbids" in rows["cheat"]["reason"]
+
+
+def test_grade_warns_once_about_a_missing_protection(tmp_path, monkeypatch):
+    """A protection this machine cannot give (forced off here) is off in the line under the
+    table, and grade says so in one warning, whatever the number of rows."""
+    from click.testing import CliRunner
+
+    from ikcheck.cli import main
+
+    for name in ("a", "b"):
+        shutil.copy(CORRECT, tmp_path / f"{name}.py")
+    monkeypatch.setenv(OFF_ENV, "landlock-scope")
+    monkeypatch.setenv("HOME", str(tmp_path))
+    result = CliRunner().invoke(
+        main, ["grade", "puma560", str(tmp_path), "--samples", "1", "--no-cache"]
+    )
+    assert result.exit_code == 0, result.output
+    assert "partly confined: signals off" in result.output
+    warnings = [ln for ln in result.output.splitlines() if ln.startswith("warning:")]
+    assert len(warnings) == 1 and "signals off" in warnings[0], result.output
