@@ -50,9 +50,11 @@ for prismatic joints); the tolerances are in m and rad; JSON and CSV in m and ra
 
 The tested code runs confined (--no-confine to switch off): it reads only the
 interpreter, the libraries and a private copy of its own files, writes only its
-temporary folder, cannot import ikcheck (nor --forbid modules), signal or trace
-other processes, or use the network. The confinement line under the table says
-which protections this machine put in force (docs/sandbox.md).
+temporary folder, cannot import ikcheck (nor --forbid modules), start processes,
+open sockets, signal, trace or act on other processes, use any capability, or hold
+memory beyond --memory-mb. The confinement line under the table says which
+protections this machine put in force, and a warning which it could not
+(docs/sandbox.md).
 
 Results are cached in DIR/.ikcheck-cache (see --cache-dir), keyed by the submission's
 files, the robot, every option and the ikcheck version: re-running only grades what
