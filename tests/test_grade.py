@@ -20,15 +20,7 @@ from ikcheck import load_robot
 from ikcheck.cli import main
 from ikcheck.errors import IkcheckError
 from ikcheck.grading.cache import GradeCache, grade_key
-from ikcheck.grading.results import (
-    COUNTERS,
-    CSV_COLUMNS,
-    csv_text,
-    error_object,
-    reason,
-    report_object,
-    score,
-)
+from ikcheck.grading.results import COUNTERS, CSV_COLUMNS
 from ikcheck.grading.run import GradeOptions, discover
 from ikcheck.sandbox.proctree import descendants, kill_tree
 
@@ -169,117 +161,6 @@ def test_cache_roundtrip_and_broken_entries_are_misses(tmp_path):
     assert [p.name for p in (tmp_path / "c").iterdir()] == ["k.json"]  # no temporary left
 
 
-# ------------------------------------------------------------------ scores, reasons, CSV
-
-
-def _report(checks=None, **counts) -> dict:
-    """A verify report of 100 cases (90 reachable, 10 unreachable), all passing unless told."""
-    totals = {"cases": 100, "solutions": 400, **dict.fromkeys(COUNTERS, 0)}
-    totals.update(counts)
-    rows = {
-        "calls answered": (100, 0),
-        "1. original found": (90, 0),
-        "2. solutions reach pose": (90, 0),
-        "2. unreachable: none": (10, 0),
-        "3. all in-limit configs": (90, 0),
-        "3. no duplicates": (90, 0),
-    }
-    rows.update(checks or {})
-    return {
-        "robot": "PUMA 560",
-        "passed": not any(totals[c] for c in COUNTERS),
-        "seed": 0,
-        "tolerances": {"translation": 1e-6, "rotation": 1e-6},
-        "totals": totals,
-        "max_translation_error": 0.0,
-        "max_rotation_error": 0.0,
-        "quadrants": [
-            {"signs": "++", "cases": 40, "failures": 0},
-            {"signs": "+-", "cases": 50, "failures": 0},
-        ],
-        "checks": [{"check": k, "cases": c, "failures": f} for k, (c, f) in rows.items()],
-        "tested_output": {
-            "stdout": {"bytes": 12345, "head": "hi"},
-            "stderr": {"bytes": 0, "head": ""},
-            "restarts": 0,
-        },
-        "timing": {"total_seconds": 1.23},
-    }
-
-
-def _score() -> float:
-    return score(report_object("a", _report()))
-
-
-def test_score_weights_each_check_by_its_fraction_of_answered_cases():
-    assert _score() == 100.0
-    orig, reach, configs, unreach, dup = (
-        "1. original found",
-        "2. solutions reach pose",
-        "3. all in-limit configs",
-        "2. unreachable: none",
-        "3. no duplicates",
-    )
-    one = {orig: (90, 9)}
-    assert score(report_object("a", _report(one))) == 97.0  # 30 x 0.1
-    assert score(report_object("a", _report({reach: (90, 90)}))) == 70.0
-    assert score(report_object("a", _report({configs: (90, 18)}))) == 95.0  # 25 x 0.2
-    assert score(report_object("a", _report({unreach: (10, 10)}))) == 90.0
-    assert score(report_object("a", _report({dup: (90, 45)}))) == 97.5
-    # a check without cases counts as passed
-    assert score(report_object("a", _report({unreach: (0, 0)}))) == 100.0
-    # unanswered calls cost their case everywhere: half answered, all of those right -> 50
-    assert score(report_object("a", _report({"calls answered": (100, 50)}))) == 50.0
-    assert (
-        score(
-            report_object(
-                "a",
-                _report(
-                    {
-                        "calls answered": (100, 100),
-                        orig: (0, 0),
-                        reach: (0, 0),
-                        configs: (0, 0),
-                        unreach: (0, 0),
-                        dup: (0, 0),
-                    }
-                ),
-            )
-        )
-        == 0.0
-    )
-    assert score(report_object("a", _report({"calls answered": (100, 20), orig: (80, 8)}))) == 77.6
-    assert score(error_object("a", PUMA, GradeOptions(), "cannot load")) == 0.0
-
-
-def test_reason_in_words_and_run_dependent_values_dropped():
-    obj = report_object("a", _report(wrong_solutions=12, missing_configurations=1, crashes=3))
-    assert obj["reason"] == "12 wrong solutions, 1 missing configuration, 3 crashes"
-    assert list(obj)[0] == "submission"
-    assert "timing" not in obj
-    assert obj["tested_output"] == {"stdout": {"head": "hi"}, "stderr": {"head": ""}, "restarts": 0}
-    assert reason(report_object("a", _report())) == ""
-    msg = report_object(
-        "a",
-        {**_report(), "note": "f at 0x7f3a2b1c9d00 in /tmp/xyz/work"},
-        scrub=(("/tmp/xyz", "<tmp>"),),
-    )
-    assert msg["note"] == "f at 0x? in <tmp>/work"
-
-
-def test_csv_fixed_columns_and_error_rows():
-    objs = [
-        report_object("a", _report(duplicates=2)),
-        error_object("b", PUMA, GradeOptions(seed=4), "timed out after 3 s"),
-    ]
-    rows = list(csv.reader(io.StringIO(csv_text(objs))))
-    assert tuple(rows[0]) == CSV_COLUMNS
-    a, b = (dict(zip(rows[0], r)) for r in rows[1:])
-    assert a["passed"] == "false" and a["duplicates"] == "2" and a["reason"] == "2 duplicates"
-    assert b["passed"] == "false" and b["score"] == "0.0" and b["cases"] == ""
-    assert b["reason"] == "timed out after 3 s"
-
-
 # ------------------------------------------------------------------ process trees
 
 
@@ -343,12 +224,13 @@ EXPECTED = {
     "buggy_missing_flip": (False, lambda o: _only(o, "missing_configurations", "original_missing")),
     "buggy_singularity": (False, lambda o: _only(o, "invalid_outputs")),
     # the poses beyond reach answered (not those inside the shoulder offset): that share of
-    # the unreachable check's weight (10) lost
+    # the unreachable group lost, nothing else
     "buggy_unreachable": (
         False,
         lambda o: (
             _only(o, "unreachable_with_solutions")
-            and o["score"] == round(100 - 10 * _share(o, "2. unreachable: none"), 2)
+            and [d["cause"] for d in o["score_detail"]["deductions"]] == ["unreachable"]
+            and 90 < o["score"] < 100
         ),
     ),
     "eats_memory": (
@@ -366,12 +248,6 @@ EXPECTED = {
     "puma560_ik": (True, lambda o: o["score"] == 100.0 and o["reason"] == ""),
     "syntax_error": (False, lambda o: "error" in o and "syntax" in o["error"].lower()),
 }
-
-
-def _share(obj: dict, check: str) -> float:
-    """The failing fraction of one row of the checks table."""
-    (row,) = [r for r in obj["checks"] if r["check"] == check]
-    return row["failures"] / row["cases"]
 
 
 def _only(obj: dict, *counters: str) -> bool:
@@ -428,6 +304,8 @@ def test_every_row_right_and_run_bounded(graded):
                 "tolerances",
                 "error",
                 "score",
+                "score_detail",
+                "rubric",
                 "reason",
             ]
             assert (obj["robot"], obj["seed"], obj["score"]) == ("PUMA 560", 0, 0.0)

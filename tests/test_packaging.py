@@ -18,6 +18,15 @@ def test_bundled_robots_found_outside_the_source_tree(tmp_path):
     assert "puma560" in out
 
 
+def test_default_rubric_found_outside_the_source_tree(tmp_path):
+    # package data of ikcheck.grading: a non-editable install must carry it
+    code = "from ikcheck.grading.rubric import default_rubric as d; print(d().short())"
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True
+    ).stdout
+    assert out.startswith("ikcheck default (sha256 ")
+
+
 def test_module_entry_point_runs():
     out = subprocess.run(
         [sys.executable, "-m", "ikcheck", "--version"], capture_output=True, text=True, check=True

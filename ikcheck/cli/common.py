@@ -201,6 +201,48 @@ def solution_options(func):
     return func
 
 
+def _load_rubric(ctx: click.Context, _param, value: str | None):
+    """``--rubric FILE`` as a `Rubric` (the default when not given); a bad file is exit 2."""
+    from ..grading.rubric import default_rubric, load_rubric
+
+    try:
+        return load_rubric(value) if value is not None else default_rubric()
+    except IkcheckError as exc:
+        raise UsageError(f"--rubric: {exc}") from None
+
+
+def _show_rubric(ctx: click.Context, _param, value: bool) -> None:
+    """``--show-rubric``: where the default rubric is, its name and hash; then exit 0."""
+    if not value or ctx.resilient_parsing:
+        return
+    from ..grading.rubric import DEFAULT_RUBRIC, default_rubric
+
+    click.echo(f"{DEFAULT_RUBRIC}\n{default_rubric().short()}")
+    click.echo("Copy it, edit the copy and pass it with --rubric FILE (docs/grade.md).")
+    ctx.exit(0)
+
+
+def rubric_options(func):
+    """``--rubric FILE`` (the parsed `Rubric` as the ``rubric`` argument) and the eager
+    ``--show-rubric`` that prints where the default rubric file is."""
+    func = click.option(
+        "--show-rubric",
+        is_flag=True,
+        expose_value=False,
+        is_eager=True,
+        callback=_show_rubric,
+        help="Print where the default rubric file is (its name and sha256) and exit.",
+    )(func)
+    return click.option(
+        "--rubric",
+        default=None,
+        metavar="FILE",
+        callback=_load_rubric,
+        help="Score with this rubric (YAML: weights per check and case group, penalties,"
+        " pass mark; docs/grade.md)  [default: the packaged one, see --show-rubric]",
+    )(func)
+
+
 def reproduce_line(words: list[str], **options) -> str:
     """A shell command line: ``words`` then ``--option value`` for each given option.
 

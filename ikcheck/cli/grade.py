@@ -11,8 +11,9 @@ from rich.text import Text
 
 from ..errors import IkcheckError
 from ..grading.cache import atomic_write
-from ..grading.results import csv_text, score_help
+from ..grading.results import csv_text
 from ..grading.run import GradeOptions, GradeResult, discover, grade
+from ..grading.score import score_help
 from ..sandbox.confine import PROTECTIONS
 from ..verification.run import check_verifiable
 from .common import (
@@ -24,6 +25,7 @@ from .common import (
     progress_bar,
     reproduce_line,
     robot_argument,
+    rubric_options,
     solution_options,
     spec_option,
     write_json,
@@ -41,6 +43,11 @@ in total; one that hangs, crashes or exits only loses its own row.
 \b
 {score_help()}
 
+--rubric FILE scores with another rubric (YAML; --show-rubric prints where the
+default one is, to copy); the table, JSON, CSV and HTML name the rubric used
+(name and sha256), so a published grade can be reproduced. Cached results are
+scored again under a new rubric without running anything.
+
 The tested code runs confined (--no-confine to switch off): it reads only the
 interpreter, the libraries and a private copy of its own files, writes only its
 temporary folder, cannot import ikcheck (nor --forbid modules), signal or trace
@@ -53,10 +60,13 @@ changed (--fresh re-grades all). Exit status 1 when any submission fails.
 """
 
 
-def _table(robot, results: list[GradeResult], options: GradeOptions) -> Table:
-    """One row per submission, sorted by name; the counters are spelled out in 'reason'."""
+def _table(robot, results: list[GradeResult], options: GradeOptions, rubric) -> Table:
+    """One row per submission, sorted by name; 'reason' says where the points went."""
     title = f"{robot.name}: {len(results)} submissions, seed {options.seed}"
-    table = Table(title=f"{title}, {options.samples} samples")
+    table = Table(
+        title=f"{title}, {options.samples} samples",
+        caption=Text(f"rubric: {rubric.short()}"),
+    )
     longest = max((len(r.obj["submission"]) for r in results), default=10)
     # whole names first: the reason column wraps instead
     table.add_column("submission", style="bold", overflow="fold", min_width=min(longest, 24))
@@ -177,6 +187,7 @@ def _write_csv(path: str | None, objects: list[dict], call_times=None) -> None:
     metavar="N",
     help="Submissions graded at once  [default: the number of CPUs]",
 )
+@rubric_options
 @json_option
 @click.option(
     "--csv",
@@ -236,6 +247,7 @@ def grade_command(
     forbid,
     timings,
     html_dir,
+    rubric,
     **verify_options,
 ) -> None:
     if json_path == "-" and csv_path == "-":
@@ -281,13 +293,14 @@ def grade_command(
                 fresh=fresh,
                 progress=advance,
                 submissions=subs,
+                rubric=rubric,
             )
     except KeyboardInterrupt:
         err.print("interrupted: finished submissions are kept in the cache; run again to resume")
         raise SystemExit(130) from None
     except IkcheckError as exc:
         raise UsageError(str(exc)) from None
-    out.print(_table(model, results, options))
+    out.print(_table(model, results, options, rubric))
     for line in confinement_lines([r.obj for r in results]):
         err.print(Text(line))
     notes = sorted({n for r in results for n in r.notes})

@@ -72,7 +72,8 @@ from .cache import (
     key_file,
     submission_files,
 )
-from .results import error_object, report_object, scrub_text
+from .results import error_object, report_object, scored, scrub_text
+from .rubric import Rubric
 
 __all__ = ["GradeOptions", "GradeResult", "Submission", "discover", "grade"]
 
@@ -528,6 +529,7 @@ def grade(
     progress: Callable[[GradeResult, int, int], None] | None = None,
     on_start: Callable[[str], None] | None = None,
     submissions: list[Submission] | None = None,
+    rubric: Rubric | None = None,
 ) -> list[GradeResult]:
     """Grade every submission in ``folder``; one `GradeResult` per submission, sorted by name.
 
@@ -551,6 +553,9 @@ def grade(
         ``on_start(name)`` when a submission's worker starts.
     submissions : list of Submission, optional
         The result of ``discover(folder, entry=entry)`` when the caller has it already.
+    rubric : Rubric, optional
+        How the objects are scored (default: the default rubric). The cache keeps objects
+        independent of it: a new rubric scores cached results again, nothing is re-run.
 
     Raises
     ------
@@ -581,7 +586,7 @@ def grade(
         key = grade_key(sub.describe(), robot_dict, options.key(), code)
         hit = cache.get(key) if use_cache and not fresh else None
         if hit is not None:
-            results[sub.name] = GradeResult(sub.name, hit, cached=True)
+            results[sub.name] = GradeResult(sub.name, scored(hit, rubric), cached=True)
             if progress:
                 progress(results[sub.name], len(results), total)
         else:
@@ -595,6 +600,7 @@ def grade(
                 cache.put(key, result.obj)
             except OSError as exc:
                 result.notes.append(f"not cached: {exc.strerror or exc}")
+        result.obj = scored(result.obj, rubric)
         if progress:
             progress(result, len(results), total)
 

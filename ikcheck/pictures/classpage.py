@@ -12,7 +12,7 @@ import re
 from pathlib import Path
 from urllib.parse import quote
 
-from ..grading.results import score_help
+from ..grading.score import score_help
 from ..verification.checks import COUNTERS
 from . import svg
 from .html import COUNTER_WORDS, command_html, document, verdict_html, verify_body
@@ -144,6 +144,9 @@ def class_page(objects: list[dict], robot, files: dict[str, str], *, command: st
         bits.append(f"seed {first['seed']}")
         tol = first["tolerances"]
         bits.append(f"tolerances {tol['translation']:g} m, {tol['rotation']:g} rad")
+        rubric = first.get("rubric")
+        if rubric:
+            bits.append(f"rubric {rubric['name']} (sha256 {rubric['sha256']})")
     body = (
         f'<h1>{esc(title)}</h1><p class="summary">{esc("; ".join(bits))}</p>'
         '<h2 id="scores">Scores</h2><div class="charts"><figure>'
@@ -157,6 +160,12 @@ def class_page(objects: list[dict], robot, files: dict[str, str], *, command: st
     return document(title, body, script=SORT_JS)
 
 
+def _rubric_words(obj: dict) -> str:
+    """`` (rubric NAME, sha256 1a2b...)`` for a scored object, "" otherwise (escaped)."""
+    rubric = obj.get("rubric")
+    return f" (rubric {esc(rubric['name'])}, sha256 {esc(rubric['sha256'][:12])})" if rubric else ""
+
+
 def submission_page(obj: dict, robot, *, command: str) -> str:
     """One submission: its score and reason, then the verify report (or its error)."""
     name = obj["submission"]
@@ -165,7 +174,7 @@ def submission_page(obj: dict, robot, *, command: str) -> str:
         f'<nav><a href="{INDEX}">&larr; all submissions</a></nav>'
         f"<h1>{esc(title)}</h1>{verdict_html(obj)}"
         f'<p class="summary">{esc(robot.name)}; score <b id="score">{obj["score"]:.2f}</b>'
-        f"{'; ' + esc(obj['reason']) if obj['reason'] else ''}</p>"
+        f"{_rubric_words(obj)}{'; ' + esc(obj['reason']) if obj['reason'] else ''}</p>"
     )
     if "error" in obj:
         body = f'<h2>No report</h2><pre id="error">{esc(obj["error"])}</pre>' + command_html(

@@ -427,6 +427,12 @@ class Checks:
     With ``solutions="one"`` only: ``absent`` (N, K) the in-limit reference slots not
     returned and ``original_absent`` (N,) (information; ``missing`` and
     ``original_missing`` are then all False but where the original is required).
+
+    What was asked, whatever the call did (grade's score counts the credit of a crashed
+    call as lost): ``expected`` (N, K) the reference slots that must be returned (in-limit
+    configurations of the reachable cases) and ``original_expected`` (N,) the cases whose
+    original must be among the rows (clear of the limits; with ``solutions="one"`` only
+    where the start makes it unambiguous).
     """
 
     status: np.ndarray
@@ -452,6 +458,8 @@ class Checks:
     chosen: np.ndarray
     absent: np.ndarray
     original_absent: np.ndarray
+    expected: np.ndarray
+    original_expected: np.ndarray
 
     def totals(self, cases: Cases, solutions: str = "all") -> dict:
         """The ``totals`` object of docs/json.md (ints); ``solutions="one"`` adds
@@ -648,6 +656,8 @@ def run_checks(
     has_q = ok & cases.reachable
     required = ref_valid & np.asarray(ref.within_limits, bool)
     required &= _clear_of_limits(robot, ref_q)  # at a limit: optional
+    expected = required & cases.reachable[:, None]
+    original_expected = cases.reachable & _clear_of_limits(robot, cases.q)
     copies = _allowed_copies(wrist, shoulder, double_root)
     # "one" asks which configuration a (numerical) solver converged to: a row that reaches
     # the pose within the tolerances is that configuration's within ONE_ORIGINAL_FACTOR x
@@ -722,6 +732,7 @@ def run_checks(
         if not near_radius:
             notes &= ~NOTE_ORIGINAL
         original_absent = original_missing & ~wanted
+        original_expected = original_expected & wanted
         original_missing = original_missing & wanted
 
     failed = (
@@ -757,6 +768,8 @@ def run_checks(
         chosen=chosen,
         absent=absent,
         original_absent=original_absent,
+        expected=expected,
+        original_expected=original_expected,
     )
 
 

@@ -12,6 +12,8 @@ from .checks import (
     COUNTERS,
     NOTE_DOUBLE_ROOT,
     NOTE_HINTS,
+    NOTE_NO_SOLUTION,
+    NOTE_ORIGINAL,
     SOLVED_CHECK,
     Checks,
     joint_tolerance,
@@ -102,6 +104,53 @@ def _histogram(e_t: np.ndarray, e_r: np.ndarray) -> dict:
         out[name] = np.bincount(idx, minlength=edges.size + 1).astype(int).tolist()
         out[f"{name}_not_finite"] = int(e.size - finite.size)
     return out
+
+
+def _kind_counts(cases: Cases, c: Checks, sel: np.ndarray) -> dict:
+    """What grade's score weighs, for the cases ``sel`` (N,) bool (docs/grade.md): counts of
+    what was asked (whatever the call did) and of what the tested IK got right (ints).
+
+    ``configurations``/``configurations_found`` in-limit reference configurations to return
+    and returned (those that rounding decides, a note, are left out of both); ``originals``/
+    ``originals_found`` likewise for the sampled joint vector; ``poses``/``poses_answered``/
+    ``poses_solved`` reachable poses that need a solution, got any row, got a row that
+    reaches them; ``rows``, ``wrong_rows`` (reachable poses), ``duplicate_rows``;
+    ``unreachable``/``unreachable_answered`` poses no joint vector reaches, and those given
+    rows; ``unanswered`` calls that crashed, timed out or answered garbage, and
+    ``configurations_failed``, ``originals_failed``, ``poses_failed`` what was asked of
+    them; ``notes`` cases that rounding decides.
+    """
+    ok = c.status == "ok"
+    okq = ok[:, None]
+    # what rounding decides (a note, unless strict made it a failure) is neither asked nor
+    # found: no credit for leaving it out, no loss either
+    asked = c.expected & ~(c.noted_missing & ~c.missing)
+    noted_original = (c.notes & (NOTE_ORIGINAL | NOTE_NO_SOLUTION)) != 0
+    original = c.original_expected & ~(noted_original & ~c.original_missing)
+    lost = c.missing | c.absent
+    poses = sel & c.required
+    unreachable = sel & ~cases.reachable
+    return {
+        "configurations": int(asked[sel].sum()),
+        "configurations_found": int((asked & okq & ~lost)[sel].sum()),
+        "configurations_failed": int((asked & ~okq)[sel].sum()),
+        "originals": int(original[sel].sum()),
+        "originals_found": int(
+            (original & ok & ~c.original_missing & ~c.original_absent)[sel].sum()
+        ),
+        "originals_failed": int((original & ~ok)[sel].sum()),
+        "poses": int(poses.sum()),
+        "poses_answered": int((poses & ok & (c.count > 0)).sum()),
+        "poses_solved": int((poses & c.solved).sum()),
+        "poses_failed": int((poses & ~ok).sum()),
+        "rows": int(c.count[sel & ok].sum()),
+        "wrong_rows": int(c.wrong_count[sel].sum()),
+        "duplicate_rows": int(c.duplicates[sel].sum()),
+        "unreachable": int(unreachable.sum()),
+        "unreachable_answered": int((unreachable & c.unreachable_with_solutions).sum()),
+        "unanswered": int((sel & ~ok).sum()),
+        "notes": int(np.count_nonzero(c.notes[sel])),
+    }
 
 
 def _check_rows(cases: Cases, c: Checks, one: bool = False) -> list[dict]:
@@ -318,7 +367,12 @@ def build_report(
     for kind in KINDS:
         sel = cases.kind == kind
         kinds.append(
-            {"kind": kind, "cases": int(sel.sum()), "failures": int((sel & c.failed).sum())}
+            {
+                "kind": kind,
+                "cases": int(sel.sum()),
+                "failures": int((sel & c.failed).sum()),
+                **_kind_counts(cases, c, sel),
+            }
         )
         if one:
             kinds[-1].update(_success(c, sel))
