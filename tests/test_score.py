@@ -326,10 +326,10 @@ def _class_folder(folder: Path) -> Path:
     return folder
 
 
-#: Until verify stops hopeless runs early by itself: a short per-call timeout and a bound on
-#: each submission end the hanging one within seconds (its row: "timed out", score 0). The
-#: others take about a second each; nothing about time is asserted.
-CLASS_OPTIONS = ["--timeout", "0.5", "--submission-timeout", "20", "--no-cache", "--jobs", "2"]
+#: verify gives up on an IK that times out again and again (stopped_early): with a short
+#: per-call timeout the hanging submission is judged within seconds, every call of it a
+#: timeout. The others take about a second each; nothing about time is asserted.
+CLASS_OPTIONS = ["--timeout", "0.5", "--no-cache", "--jobs", "2"]
 
 
 def test_class_scores_meet_the_targets_in_order(tmp_path):
