@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+import json
+import time
+
 import click
 from rich.text import Text
 
 from ..errors import IkcheckError
+from ..grading.gradescope import VISIBILITIES
 from ..model.poses import poses_to_yaml
 from .common import (
     UsageError,
@@ -15,6 +19,7 @@ from .common import (
     progress_bar,
     reproduce_line,
     robot_argument,
+    rubric_options,
     solution_options,
     spec_option,
     write_json,
@@ -69,6 +74,12 @@ it; the report gives the success rate per quadrant and kind and the
 configurations the IK chose. An IK taking three positional arguments is called
 as f(T, robot, q0) with a start configuration (--start).
 
+For course platforms: --gradescope FILE writes Gradescope's autograder
+results.json (the grade score of docs/grade.md under --rubric, one test per part
+of it; examples/gradescope/ is an autograder to upload), --junit FILE writes
+JUnit XML (one testcase per check, the first failing case in the message) that
+GitHub Actions, GitLab and Jenkins show.
+
 The same --seed gives the same report (the per-call times, in the tables, join
 the JSON only with --timings). Exit status: 0 passed, 1 failed,
 2 bad usage or input (robot, target that cannot be loaded).
@@ -86,6 +97,46 @@ def _save_failures(path: str, robot, report) -> int:
     except OSError as exc:
         raise UsageError(f"--save-failures {path}: cannot write: {exc.strerror or exc}") from None
     return len(report.failing_poses)
+
+
+def _json_text(payload) -> str:
+    return json.dumps(payload, indent=2, allow_nan=False) + "\n"
+
+
+class _PlatformFiles:
+    """--gradescope and --junit: what to write where (None: not asked)."""
+
+    def __init__(self, gradescope: str | None, points: float, visibility: str, junit: str | None):
+        self.gradescope, self.points, self.visibility, self.junit = (
+            gradescope,
+            points,
+            visibility,
+            junit,
+        )
+
+    def write(self, report, rubric, command: str, seconds: float) -> None:
+        from ..grading.gradescope import gradescope_results
+        from ..grading.junit import junit_xml
+
+        if self.gradescope is not None:
+            results = gradescope_results(
+                report,
+                rubric,
+                visibility=self.visibility,
+                max_score=self.points,
+                execution_time=seconds,
+                command=command,
+            )
+            write_text(self.gradescope, _json_text(results), "--gradescope")
+        if self.junit is not None:
+            write_text(self.junit, junit_xml(report), "--junit")
+
+    def write_error(self, message: str, rubric) -> None:
+        from ..grading.gradescope import error_results
+
+        if self.gradescope is not None:
+            results = error_results(message, rubric, self.visibility)
+            write_text(self.gradescope, _json_text(results), "--gradescope")
 
 
 @click.command("verify", help=VERIFY_HELP)
@@ -148,6 +199,37 @@ def _save_failures(path: str, robot, report) -> int:
     is_flag=True,
     help="Show the wall times in the HTML page; such a page differs between runs.",
 )
+@click.option(
+    "--gradescope",
+    "gradescope_path",
+    default=None,
+    metavar="FILE",
+    help="Also write Gradescope's autograder results.json to FILE (docs/grade.md); written"
+    " with score 0 and the reason when the IK cannot be loaded.",
+)
+@click.option(
+    "--gradescope-points",
+    default=100.0,
+    show_default=True,
+    type=click.FloatRange(min=0, min_open=True),
+    metavar="POINTS",
+    help="The assignment's points on Gradescope: the 0-100 score is scaled to them.",
+)
+@click.option(
+    "--gradescope-visibility",
+    default="visible",
+    show_default=True,
+    type=click.Choice(VISIBILITIES),
+    help="When students see the results (Gradescope's visibility).",
+)
+@click.option(
+    "--junit",
+    "junit_path",
+    default=None,
+    metavar="FILE",
+    help="Also write JUnit XML to FILE: one testcase per check (docs/grade.md).",
+)
+@rubric_options
 def verify_command(
     robot,
     ik,
@@ -159,6 +241,11 @@ def verify_command(
     timings,
     html_path,
     html_timing,
+    gradescope_path,
+    gradescope_points,
+    gradescope_visibility,
+    junit_path,
+    rubric,
     **options,
 ) -> None:
     """``options``: the shared options and --total-timeout, as ``verify()`` names them."""
@@ -173,6 +260,12 @@ def verify_command(
 
     target = Command(ik_cmd) if ik_cmd is not None else ik
     out, err = consoles(json_path)
+    command = reproduce_line(
+        ["ikcheck", "verify", robot, *(["--ik", ik] if ik is not None else ["--ik-cmd", ik_cmd])],
+        **{name: options[name] for name in REPRODUCED},
+    )
+    platform = _PlatformFiles(gradescope_path, gradescope_points, gradescope_visibility, junit_path)
+    started = time.monotonic()
     try:
         with progress_bar(err) as bar:
             task = bar.add_task("verifying", total=None)
@@ -190,8 +283,10 @@ def verify_command(
                 **options,
             )
     except IkcheckError as exc:
+        platform.write_error(str(exc), rubric)  # the student sees why on Gradescope
         raise UsageError(str(exc)) from None
     out.print(verify_renderables(report, model))
+    platform.write(report, rubric, command, time.monotonic() - started)
     if confine:
         from .grade import confinement_lines
 
@@ -202,15 +297,6 @@ def verify_command(
     if html_path is not None:
         from ..pictures.html import verify_page
 
-        command = reproduce_line(
-            [
-                "ikcheck",
-                "verify",
-                robot,
-                *(["--ik", ik] if ik is not None else ["--ik-cmd", ik_cmd]),
-            ],
-            **{name: options[name] for name in REPRODUCED},
-        )
         page = verify_page(report, model, command=command, timing=html_timing)
         write_text(html_path, page, "--html")
         err.print(f"HTML report written to {html_path}")

@@ -32,12 +32,12 @@ cause (`Deduction`), so the reason can say "-30.0: 1,622 missing configurations"
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ..verification.sampling import KINDS
-from .rubric import GROUPS, Rubric
+from .rubric import CHECKS_ALL, CHECKS_ONE, GROUPS, Rubric
 
-__all__ = ["GROUP_OF", "Deduction", "Score", "score_help", "score_report"]
+__all__ = ["COUNTS", "GROUP_OF", "Deduction", "Score", "group_counts", "score_help", "score_report"]
 
 #: The group of each case kind of ``verification.sampling.KINDS``.
 GROUP_OF = {
@@ -119,13 +119,15 @@ class Deduction:
 @dataclass(frozen=True)
 class Score:
     """``score`` 0-100 (0.01), ``groups`` {group: fraction earned 0-1, None if no cases},
-    ``deductions`` largest first, ``penalty`` points, the ``rubric`` label."""
+    ``deductions`` largest first, ``penalty`` points, the ``rubric`` label, ``parts``
+    {check: (points earned, points available)} (`_parts`)."""
 
     score: float
     groups: dict
     deductions: tuple
     penalty: float
     rubric: dict
+    parts: dict = field(default_factory=dict)
 
     def detail(self) -> dict:
         """The JSON ``score_detail`` of docs/json.md."""
@@ -142,7 +144,7 @@ class Score:
         )
 
 
-def _sum_kinds(kinds: list[dict]) -> dict[str, dict]:
+def group_counts(kinds: list[dict]) -> dict[str, dict]:
     """The per-kind counts of the report added up per group (groups without cases left out)."""
     out: dict[str, dict] = {}
     for row in kinds:
@@ -201,24 +203,36 @@ def _checks(k: dict, one: bool, wrong_cost: float) -> dict[str, tuple[float, dic
     return out
 
 
-def _group(k: dict, weights: dict, rubric: Rubric) -> tuple[float, dict] | None:
-    """The fraction f_g earned in a reachable group (counts ``k``) and what it lost
-    {cause: share of the group}; None when nothing with a weight was asked in it."""
+@dataclass(frozen=True)
+class _Group:
+    """A reachable group's result: ``fraction`` f_g, ``lost`` {cause: share of the group},
+    ``checks`` {check: (normalised weight, fraction)}, ``notes`` the share notes cut."""
+
+    fraction: float
+    lost: dict
+    checks: dict
+    notes: float
+
+
+def _group(k: dict, weights: dict, rubric: Rubric) -> _Group | None:
+    """What a reachable group (counts ``k``) earned and lost; None when nothing with a
+    weight was asked in it."""
     one = "solved" in weights
     checks = {c: v for c, v in _checks(k, one, rubric.wrong_row_cost).items() if weights[c] > 0}
     total = sum(weights[c] for c in checks)
     if not total:
         return None
-    f, lost = 0.0, {}
+    f, lost, shares = 0.0, {}, {}
     for c, (fraction, parts) in checks.items():
         w = weights[c] / total
         f += w * fraction
+        shares[c] = (w, fraction)
         for cause, part in parts.items():
             lost[cause] = lost.get(cause, 0.0) + w * part
-    if rubric.notes_count and k["notes"]:
-        lost["notes"] = min(f, k["notes"] / k["cases"])
-        f -= lost["notes"]
-    return f, lost
+    cut = min(f, k["notes"] / k["cases"]) if rubric.notes_count and k["notes"] else 0.0
+    if cut:
+        lost["notes"] = cut
+    return _Group(f - cut, lost, shares, cut)
 
 
 def _counts(groups: dict, totals: dict) -> dict[str, int]:
@@ -272,28 +286,32 @@ def score_report(obj: dict, rubric: Rubric) -> Score:
         return Score(0.0, dict.fromkeys(GROUPS), lost, 0.0, rubric.label())
     one = obj.get("solutions") == "one"
     weights = rubric.checks_one if one else rubric.checks
-    groups = _sum_kinds(kinds)
+    groups = group_counts(kinds)
     results = {
-        g: _group(groups[g], weights, rubric) for g in GROUPS if g in groups and g != "unreachable"
+        g: _group(groups[g], weights, rubric)
+        for g in GROUPS
+        if g in groups and g != "unreachable" and rubric.groups[g] > 0
     }
-    present = {g: rubric.groups[g] for g, r in results.items() if r is not None}
-    R = sum(present[g] * results[g][0] for g in present) / sum(present.values()) if present else 0.0
+    reach = {g: rubric.groups[g] for g, r in results.items() if r is not None}
+    R = (
+        sum(w * results[g].fraction for g, w in reach.items()) / sum(reach.values())
+        if reach
+        else 0.0
+    )
+    present = dict(reach)
     unreachable = groups.get("unreachable", {}).get("unreachable", 0)
-    if unreachable:
+    if unreachable and rubric.groups["unreachable"] > 0:
         k = groups["unreachable"]
         answered, failed = k["unreachable_answered"] / unreachable, k["unanswered"] / unreachable
         rejected = max(0.0, 1.0 - answered - failed)
-        results["unreachable"] = (
-            rejected * R,
-            {"calls": failed, "unreachable": answered, "rejections": rejected * (1.0 - R)},
-        )
+        lost = {"calls": failed, "unreachable": answered, "rejections": rejected * (1.0 - R)}
+        results["unreachable"] = _Group(rejected * R, lost, {}, 0.0)
         present["unreachable"] = rubric.groups["unreachable"]
-    present = {g: w for g, w in present.items() if w > 0}
     scale = 100.0 / sum(present.values()) if present else 0.0
-    raw = sum(scale * w * results[g][0] for g, w in present.items())
+    raw = sum(scale * w * results[g].fraction for g, w in present.items())
     book: dict[str, float] = {}
     for g, w in present.items():
-        for cause, share in results[g][1].items():
+        for cause, share in results[g].lost.items():
             book[cause] = book.get(cause, 0.0) + scale * w * share
     counts = _counts(groups, totals)
     penalty = min(rubric.max_penalty, rubric.per_call * counts["calls"], raw)  # stops at 0
@@ -306,10 +324,31 @@ def score_report(obj: dict, rubric: Rubric) -> Score:
         ),
         key=lambda d: (-round(d.points, 6), list(_CAUSES).index(d.cause)),
     )
-    fractions = {g: (results[g][0] if g in present else None) for g in GROUPS}
-    return Score(
-        round(max(0.0, raw - penalty), 2), fractions, tuple(deductions), penalty, rubric.label()
-    )
+    fractions = {g: (results[g].fraction if g in present else None) for g in GROUPS}
+    parts = _parts({g: (scale * w, results[g]) for g, w in present.items()}, penalty)
+    value = round(max(0.0, raw - penalty), 2)
+    return Score(value, fractions, tuple(deductions), penalty, rubric.label(), parts)
+
+
+def _parts(groups: dict, penalty: float) -> dict[str, tuple[float, float]]:
+    """Points {part: (earned, available)} per check (over the reachable groups), for the
+    unreachable group, the counted notes and the penalty; they add up to the score
+    (before rounding). ``groups`` {group: (its points of 100, _Group)}."""
+    out: dict[str, list[float]] = {}
+    for g, (points, r) in groups.items():
+        if g == "unreachable":
+            out["unreachable"] = [points * r.fraction, points]
+            continue
+        for c, (w, fraction) in r.checks.items():
+            part = out.setdefault(c, [0.0, 0.0])
+            part[0] += points * w * fraction
+            part[1] += points * w
+        if r.notes:
+            out.setdefault("notes", [0.0, 0.0])[0] -= points * r.notes
+    if penalty:
+        out["penalty"] = [-penalty, 0.0]
+    order = [*CHECKS_ALL, *CHECKS_ONE, "unreachable", "notes", "penalty"]
+    return {k: (out[k][0], out[k][1]) for k in dict.fromkeys(order) if k in out}
 
 
 def score_help() -> str:

@@ -224,7 +224,24 @@ def _problems(i: int, cases: Cases, c: Checks, ref, message: str) -> list[str]:
     return out
 
 
-def _failure(i: int, cases: Cases, c: Checks, ref, outcome, starts: np.ndarray, q0) -> dict:
+def _failed_checks(i: int, c: Checks, one: bool) -> list[str]:
+    """The rows of the checks table (``CHECKS``, ``SOLVED_CHECK``) that case i fails."""
+    if c.status[i] != "ok":
+        return [CHECKS[0]]
+    failed = [
+        (SOLVED_CHECK, one and c.unsolved[i]),
+        (CHECKS[1], c.original_missing[i]),
+        (CHECKS[2], c.wrong_count[i] > 0),
+        (CHECKS[3], c.unreachable_with_solutions[i]),
+        (CHECKS[4], c.missing[i].any()),
+        (CHECKS[5], not one and c.duplicates[i] > 0),
+    ]
+    return [name for name, bad in failed if bad]
+
+
+def _failure(
+    i: int, cases: Cases, c: Checks, ref, outcome, starts: np.ndarray, q0, one: bool
+) -> dict:
     m = slice(starts[i], starts[i] + c.count[i]) if c.status[i] == "ok" else slice(0, 0)
     shown = min(c.count[i], MAX_SOLUTIONS_LISTED) if c.status[i] == "ok" else 0
     sols = c.solutions[m][:shown]
@@ -243,6 +260,7 @@ def _failure(i: int, cases: Cases, c: Checks, ref, outcome, starts: np.ndarray, 
         "status": str(c.status[i]),
         "message": str(getattr(outcome, "message", "") or ""),
         "problems": _problems(i, cases, c, ref, str(getattr(outcome, "message", "") or "")),
+        "checks": _failed_checks(i, c, one),
         "returned": int(c.count[i]),
         "solutions": _vec(sols),
         "translation_errors": _vec(c.translation_error[m][:shown]),
@@ -380,7 +398,7 @@ def build_report(
     failing = np.flatnonzero(c.failed)
     outcomes = run.outcomes
     failures = [
-        _failure(int(i), cases, c, ref, outcomes[i], starts_at, starts)
+        _failure(int(i), cases, c, ref, outcomes[i], starts_at, starts, one)
         for i in failing[:MAX_FAILURES_LISTED]
     ]
     jtol = joint_tolerance(robot, tol_translation, tol_rotation)
