@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import csv
-import io
-
 import click
 from rich.markup import escape
 from rich.table import Table
 from rich.text import Text
 
+from ..csvcells import csv_document
 from ..errors import IkcheckError
 from ..solver.geometry import unsupported_reason
 from .common import (
@@ -105,12 +103,11 @@ def _table(robot, rows: list[dict], options: dict) -> Table:
 
 
 def csv_rows(rows: list[dict]) -> str:
-    """The comparison as CSV (``verification.compare.CSV_COLUMNS``)."""
+    """The comparison as CSV (``verification.compare.CSV_COLUMNS``), spreadsheet-safe
+    (``csvcells``: IK names and messages come from other people)."""
     from ..verification.compare import CSV_COLUMNS
 
-    buf = io.StringIO()
-    writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(CSV_COLUMNS)
+    lines = []
     for r in rows:
         call = r.get("call_time_us") or {}
         counters = r.get("counters") or {}
@@ -121,16 +118,8 @@ def csv_rows(rows: list[dict]) -> str:
             "call_us_p95": call.get("p95"),
             "call_us_max": call.get("max"),
         }
-        cells = [values.get(c) for c in CSV_COLUMNS]
-        writer.writerow(
-            [
-                ("true" if v else "false")
-                if isinstance(v, bool)
-                else ("" if v is None else repr(v) if isinstance(v, float) else str(v))
-                for v in cells
-            ]
-        )
-    return buf.getvalue()
+        lines.append([values.get(c) for c in CSV_COLUMNS])
+    return csv_document(CSV_COLUMNS, lines)
 
 
 @click.command("compare", help=COMPARE_HELP)

@@ -44,7 +44,7 @@ def _sums(report: dict) -> dict[str, int]:
     return out
 
 
-def _words(part: str, k: dict, totals: dict) -> str:
+def _words(part: str, k: dict, totals: dict, reachable: float) -> str:
     """What the IK got right in one part, in a sentence a student reads."""
     if part == "configurations":
         return (
@@ -73,8 +73,9 @@ def _words(part: str, k: dict, totals: dict) -> str:
     if part == "unreachable":
         return (
             f"{k['unreachable'] - k['unreachable_answered']:,} of {k['unreachable']:,} poses that"
-            " no joint vector reaches got no solution (worth only as much as the reachable"
-            " poses score)."
+            " no joint vector reaches got no solution. This part counts at"
+            f" {reachable:.0%}, the score of the reachable poses: 'no solution' is right here,"
+            " but an IK that solves nothing says it everywhere."
         )
     if part == "penalty":
         return (
@@ -151,7 +152,8 @@ def gradescope_results(
                 "score": round(f * earned, 4),
                 "max_score": round(f * available, 4),
                 "status": "passed" if full and earned >= 0 else "failed",
-                "output": _words(part, k, totals) + ("" if full else _first_failure(report, check)),
+                "output": _words(part, k, totals, s.reachable)
+                + ("" if full else _first_failure(report, check)),
                 "visibility": visibility,
             }
         )

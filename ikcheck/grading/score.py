@@ -120,7 +120,8 @@ class Deduction:
 class Score:
     """``score`` 0-100 (0.01), ``groups`` {group: fraction earned 0-1, None if no cases},
     ``deductions`` largest first, ``penalty`` points, the ``rubric`` label, ``parts``
-    {check: (points earned, points available)} (`_parts`)."""
+    {check: (points earned, points available)} (`_parts`), ``reachable`` the reachable
+    score R (0-1) that the unreachable group is credited at."""
 
     score: float
     groups: dict
@@ -128,6 +129,7 @@ class Score:
     penalty: float
     rubric: dict
     parts: dict = field(default_factory=dict)
+    reachable: float = 0.0
 
     def detail(self) -> dict:
         """The JSON ``score_detail`` of docs/json.md."""
@@ -327,7 +329,7 @@ def score_report(obj: dict, rubric: Rubric) -> Score:
     fractions = {g: (results[g].fraction if g in present else None) for g in GROUPS}
     parts = _parts({g: (scale * w, results[g]) for g, w in present.items()}, penalty)
     value = round(max(0.0, raw - penalty), 2)
-    return Score(value, fractions, tuple(deductions), penalty, rubric.label(), parts)
+    return Score(value, fractions, tuple(deductions), penalty, rubric.label(), parts, R)
 
 
 def _parts(groups: dict, penalty: float) -> dict[str, tuple[float, float]]:
