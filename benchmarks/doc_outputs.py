@@ -20,6 +20,7 @@ import argparse
 import json
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -37,6 +38,10 @@ BLOCK = re.compile(r"(<!-- doc_outputs: ([\w-]+) -->\n)(.*?)(<!-- /doc_outputs -
 VERIFY = ("verify", "puma560", "--ik", "samples/puma560_ik.py")
 GRADE_PUMA = ("grade", "puma560", "samples", "--helper", "samples/puma560_ik.py")
 GRADE_UR5 = ("grade", "ur5", "samples/ur5", "--helper", "samples/ur5/ur5_ik.py")
+#: The class of tests/test_score.py: the correct sample, every sample bug, and
+#: tests/class_folder (do nothing, a constant answer, always hangs), in one folder.
+GRADE_CLASS = ("grade", "puma560", "class", "--helper", "samples/puma560_ik.py", "--timeout", "0.5")
+CLASS_FILES = ("samples/puma560_ik.py", "samples/buggy_*.py", "tests/class_folder/*.py")
 #: The report shown as docs/json.md's example of verify's JSON.
 JSON_EXAMPLE = "buggy_elbow_sign"
 
@@ -83,6 +88,33 @@ def counts_table(rows: list[dict]) -> str:
     return "\n".join(out) + "\n"
 
 
+def class_table(rows: list[dict]) -> str:
+    """One Markdown row per submission of the class: verdict, score, its two largest
+    deductions."""
+    out = [
+        "| submission | passed | score | where the points went (the largest deductions) |",
+        "|---|---|---:|---|",
+    ]
+    for r in rows:
+        reason = r["reason"]
+        if "error" not in r and len(r["score_detail"]["deductions"]) > 2:
+            reason = "; -".join(reason.split("; -")[:2]) + "; ..."
+        out.append(
+            f"| `{r['submission']}` | {'yes' if r['passed'] else 'no'} | {r['score']:.2f}"
+            f" | {reason} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def _class_folder(tmp: Path) -> Path:
+    folder = tmp / "class"
+    folder.mkdir()
+    for pattern in CLASS_FILES:
+        for path in sorted(ROOT.glob(pattern)):
+            shutil.copy(path, folder / path.name)
+    return folder
+
+
 def json_example(report: dict) -> str:
     """docs/json.md's example: the keys every consumer may rely on, from a real report."""
     totals = list(report["totals"].items())
@@ -114,6 +146,10 @@ def fresh_blocks() -> dict[str, str]:
             table = ikcheck(*command, *cache, "--json", str(path))
             grades[name] = (table, json.loads(path.read_text(encoding="utf-8")))
         verify_text = ikcheck(*VERIFY)
+        folder = _class_folder(Path(tmp))
+        path = Path(tmp) / "class.json"
+        ikcheck(*GRADE_CLASS[:2], str(folder), *GRADE_CLASS[3:], "--no-cache", "--json", str(path))
+        klass = json.loads(path.read_text(encoding="utf-8"))
     puma_table, puma = grades["puma560"]
     example = next(r for r in puma if r["submission"] == JSON_EXAMPLE)
     return {
@@ -122,6 +158,7 @@ def fresh_blocks() -> dict[str, str]:
         "samples-puma560": counts_table(puma),
         "samples-ur5": counts_table(grades["ur5"][1]),
         "json-verify": json_example(example),
+        "readme-class": class_table(klass),
     }
 
 

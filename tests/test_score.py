@@ -330,13 +330,23 @@ def _class_folder(folder: Path) -> Path:
 #: per-call timeout the hanging submission is judged within seconds, every call of it a
 #: timeout. The others take about a second each; nothing about time is asserted.
 CLASS_OPTIONS = ["--timeout", "0.5", "--no-cache", "--jobs", "2"]
+#: The sample bugs import the correct sample: a file given to every submission.
+HELPER = ["--helper", str(SAMPLES / "puma560_ik.py")]
 
 
 def test_class_scores_meet_the_targets_in_order(tmp_path):
     folder = _class_folder(tmp_path / "class")
     result = CliRunner().invoke(
         main,
-        ["grade", "puma560", str(folder), *CLASS_OPTIONS, "--json", str(tmp_path / "c.json")],
+        [
+            "grade",
+            "puma560",
+            str(folder),
+            *HELPER,
+            *CLASS_OPTIONS,
+            "--json",
+            str(tmp_path / "c.json"),
+        ],
         catch_exceptions=False,
     )
     assert result.exit_code == 1, result.output
