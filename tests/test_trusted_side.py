@@ -276,6 +276,17 @@ def test_links_leak_when_followed(world):
     assert (copy / "sibling").read_text() == CORRECT.read_text()
 
 
+def _all_right(kind: dict) -> dict:
+    """A kind's counts (docs/json.md) as a perfect IK's: everything asked, found."""
+    out = dict(kind)
+    for asked in ("configurations", "originals"):
+        out[f"{asked}_found"], out[f"{asked}_failed"] = kind[asked], 0
+    out.update(poses_answered=kind["poses"], poses_solved=kind["poses"], poses_failed=0)
+    out.update(rows=kind["configurations"], wrong_rows=0, duplicate_rows=0)
+    out.update(unreachable_answered=0, unanswered=0)
+    return out
+
+
 def test_forged_entry_passes_with_a_leaked_secret(world):
     """Unprotected: whoever has the secret forges "pass 100 cached" for a do-nothing IK."""
     folder = world / "graded"
@@ -284,7 +295,8 @@ def test_forged_entry_passes_with_a_leaked_secret(world):
     secret = b"s" * 64
     options = GradeOptions(samples=1)
     real = grade(PUMA, folder, options=options, cache_dir=world / "c", use_cache=False)[0]
-    forged = {**real.obj, "passed": True, "score": 100.0, "reason": ""}
+    # the score is computed again from the report's counts: the forger writes those
+    forged = {**real.obj, "passed": True, "kinds": [_all_right(k) for k in real.obj["kinds"]]}
     (sub,) = run_module.discover(folder)[0]
     keys = list(run_module._keys([sub], PUMA, options, ()))
     GradeCache(world / "c", secret=secret).put(keys[0][1], forged)
