@@ -126,6 +126,9 @@ def reason(obj: dict, s: Score | None = None) -> str:
     success = obj.get("success")
     if success and not success["passed"]:
         parts.append(f"success rate {success['success_rate']:.1f}% < {success['min_success']:g}%")
+    likely = (obj.get("diagnosis") or {}).get("summary")
+    if likely and parts:
+        parts.append(f"likely: {likely}")
     notes = obj["totals"].get("notes", 0)
     if notes and not any(d.cause == "notes" for d in s.deductions):
         strict = " (counted: --strict)" if obj.get("strict") else ""
