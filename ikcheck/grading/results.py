@@ -120,9 +120,6 @@ def reason(obj: dict, s: Score | None = None) -> str:
         return obj["error"]
     s = s or score_report(obj, default_rubric())
     parts = [f"-{d.points:.1f}: {d.text}" for d in s.deductions]
-    stopped = obj.get("stopped_early")
-    if stopped:  # verify gave up on a hopeless IK: the calls not made are timeouts
-        parts.append(f"{stopped['not_run']:,} calls not made ({stopped['reason']})")
     success = obj.get("success")
     if success and not success["passed"]:
         parts.append(f"success rate {success['success_rate']:.1f}% < {success['min_success']:g}%")

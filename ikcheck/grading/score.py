@@ -353,17 +353,32 @@ def _parts(groups: dict, penalty: float) -> dict[str, tuple[float, float]]:
     return {k: (out[k][0], out[k][1]) for k in dict.fromkeys(order) if k in out}
 
 
-def score_help() -> str:
-    """The scoring rule in a few lines, for ``grade --help`` and the class page."""
+def score_help(rubric: Rubric | None = None) -> str:
+    """The scoring rule with the weights of ``rubric`` (default: the default rubric), for
+    ``grade --help`` and the class page (docs/grade.md has the worked example)."""
+    from .rubric import default_rubric
+
+    r = rubric or default_rubric()
+    g, c = r.groups, r.checks
+    total = sum(g.values())
+    rows = "(1 - wrong rows / rows) x poses given any row / poses"
     return "\n".join(
         [
-            "Score (0-100, docs/grade.md): per case group (generic, degenerate, unreachable;",
-            "weights from the rubric, --rubric), the fraction of what was asked that the IK",
-            "got right, counted only where it gave something to check: in-limit",
-            "configurations returned, originals found, rows that reach their pose and rows",
-            "that repeat none (both x the share of poses given any row). 'No solution' to",
-            "an unreachable pose earns its share only as far as reachable poses are solved;",
-            "each crash, timeout or invalid output also costs a penalty. The reason column",
-            "says where the points went ('-30.0: 1,622 missing configurations').",
+            "Score (0-100; docs/grade.md works an example through). Per reachable case",
+            "group (generic, degenerate) each check is the fraction right of what was asked,",
+            "credited only where the IK gave something to check:",
+            f"  configurations {c['configurations']:g}: (in-limit configurations returned"
+            f" - {r.wrong_row_cost:g} x wrong rows) / asked",
+            f"  original       {c['original']:g}: sampled joint vectors among the rows / asked",
+            f"  rows           {c['rows']:g}: {rows}",
+            f"  duplicates     {c['duplicates']:g}: the same with wrong + duplicate rows",
+            "f_g: the weighted mean of its checks; R: the weighted mean of f_generic and",
+            "f_degenerate; f_unreachable = the share of unreachable poses rejected x R;",
+            f"score = 100 x ({g['generic']:g} f_generic + {g['degenerate']:g} f_degenerate"
+            f" + {g['unreachable']:g} f_unreachable) / {total:g}",
+            f"        - {r.per_call:g} per crash, timeout or invalid output (at most"
+            f" {r.max_penalty:g}).",
+            "The reason column says where the points went ('-24.7: 1,574 missing",
+            "configurations'). Weights: the rubric (--rubric FILE; --show-rubric).",
         ]
     )
