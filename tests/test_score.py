@@ -270,6 +270,24 @@ def test_a_rubric_changes_the_score_and_is_named_everywhere(tmp_path):
     assert (row["rubric"], row["rubric_sha256"]) == ("strict course", rubric.sha256)
 
 
+def test_a_pass_mark_decides_passed_and_the_exit_status(tmp_path):
+    folder = tmp_path / "class"
+    folder.mkdir()
+    for name in ("puma560_ik.py", "buggy_missing_flip.py"):
+        shutil.copy(SAMPLES / name, folder / name)
+    text = _rubric_text(**{"pass_mark: null": "pass_mark: 50", "name: ikcheck default": "name: m"})
+    (tmp_path / "r.yaml").write_text(text)
+    args = ["grade", "puma560", str(folder), "--samples", "1", "--no-cache"]
+    args += ["--helper", str(SAMPLES / "puma560_ik.py"), "--csv", str(tmp_path / "g.csv")]
+    strict = CliRunner().invoke(main, args, catch_exceptions=False)
+    assert strict.exit_code == 1  # verify's verdict: the bug fails
+    marked = CliRunner().invoke(main, [*args, "--rubric", str(tmp_path / "r.yaml")])
+    assert marked.exit_code == 0, marked.output
+    rows = list(csv.DictReader(io.StringIO((tmp_path / "g.csv").read_text())))
+    assert [(r["passed"], r["rubric"]) for r in rows] == [("true", "m"), ("true", "m")]
+    assert "rubric: m (sha256 " in marked.output
+
+
 # ------------------------------------------------------------------ CSV
 
 
