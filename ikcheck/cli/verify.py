@@ -80,6 +80,11 @@ it; the report gives the success rate per quadrant and kind and the
 configurations the IK chose. An IK taking three positional arguments is called
 as f(T, robot, q0) with a start configuration (--start).
 
+A failing run ends its summary with a diagnosis: the most likely defect and its
+evidence (which configurations are missing, how wrong rows differ from the
+nearest correct one, signs the failures share). --case N reruns case N alone and
+shows it next to the reference configurations.
+
 For course platforms: --gradescope FILE writes Gradescope's autograder
 results.json (the grade score of docs/grade.md under --rubric, one test per part
 of it; examples/gradescope/ is an autograder to upload), --junit FILE writes
@@ -302,9 +307,8 @@ def verify_command(
     except IkcheckError as exc:
         platform.write_error(str(exc), rubric)  # the student sees why on Gradescope
         raise UsageError(str(exc)) from None
-    out.print(
-        case_renderables(report, model) if case is not None else verify_renderables(report, model)
-    )
+    render = case_renderables if case is not None else verify_renderables
+    out.print(render(report, model))
     if case is None:  # one rerun case is no grade
         platform.write(report, rubric, command, time.monotonic() - started)
     if confine:
