@@ -85,7 +85,8 @@ from .files import (
     refusal_message,
     scan,
 )
-from .results import error_object, report_object, scrub_text
+from .results import error_object, report_object, scored, scrub_text
+from .rubric import Rubric
 
 __all__ = ["GradeOptions", "GradeResult", "Submission", "discover", "grade"]
 
@@ -736,6 +737,7 @@ def grade(
     progress: Callable[[GradeResult, int, int], None] | None = None,
     on_start: Callable[[str], None] | None = None,
     submissions: list[Submission] | None = None,
+    rubric: Rubric | None = None,
 ) -> list[GradeResult]:
     """Grade every submission in ``folder``; one `GradeResult` per submission, sorted by name.
 
@@ -759,6 +761,9 @@ def grade(
         ``on_start(name)`` when a submission's worker starts.
     submissions : list of Submission, optional
         The result of ``discover(folder, entry=entry)`` when the caller has it already.
+    rubric : Rubric, optional
+        How the objects are scored (default: the default rubric). The cache keeps objects
+        independent of it: a new rubric scores cached results again, nothing is re-run.
 
     Raises
     ------
@@ -784,10 +789,10 @@ def grade(
     for sub, key, refusal, rows in _keys(subs, robot, options, helpers):
         hit = cache.get(key) if use_cache and key and not fresh else None
         if refusal:  # never run, never cached: it costs nothing to say it again
-            obj = error_object(sub.name, robot, options, refusal)
+            obj = scored(error_object(sub.name, robot, options, refusal), rubric)
             results[sub.name] = GradeResult(sub.name, obj, cacheable=False)
         elif hit is not None:
-            results[sub.name] = GradeResult(sub.name, hit, cached=True)
+            results[sub.name] = GradeResult(sub.name, scored(hit, rubric), cached=True)
         else:
             todo.append((sub, key, rows))
             continue
@@ -802,6 +807,7 @@ def grade(
                 cache.put(key, result.obj)
             except OSError as exc:
                 result.notes.append(f"not cached: {exc.strerror or exc}")
+        result.obj = scored(result.obj, rubric)
         if progress:
             progress(result, len(results), total)
 

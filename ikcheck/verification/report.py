@@ -12,6 +12,8 @@ from .checks import (
     COUNTERS,
     NOTE_DOUBLE_ROOT,
     NOTE_HINTS,
+    NOTE_NO_SOLUTION,
+    NOTE_ORIGINAL,
     SOLVED_CHECK,
     Checks,
     joint_tolerance,
@@ -105,6 +107,53 @@ def _histogram(e_t: np.ndarray, e_r: np.ndarray) -> dict:
     return out
 
 
+def _kind_counts(cases: Cases, c: Checks, sel: np.ndarray) -> dict:
+    """What grade's score weighs, for the cases ``sel`` (N,) bool (docs/grade.md): counts of
+    what was asked (whatever the call did) and of what the tested IK got right (ints).
+
+    ``configurations``/``configurations_found`` in-limit reference configurations to return
+    and returned (those that rounding decides, a note, are left out of both); ``originals``/
+    ``originals_found`` likewise for the sampled joint vector; ``poses``/``poses_answered``/
+    ``poses_solved`` reachable poses that need a solution, got any row, got a row that
+    reaches them; ``rows``, ``wrong_rows`` (reachable poses), ``duplicate_rows``;
+    ``unreachable``/``unreachable_answered`` poses no joint vector reaches, and those given
+    rows; ``unanswered`` calls that crashed, timed out or answered garbage, and
+    ``configurations_failed``, ``originals_failed``, ``poses_failed`` what was asked of
+    them; ``notes`` cases that rounding decides.
+    """
+    ok = c.status == "ok"
+    okq = ok[:, None]
+    # what rounding decides (a note, unless strict made it a failure) is neither asked nor
+    # found: no credit for leaving it out, no loss either
+    asked = c.expected & ~(c.noted_missing & ~c.missing)
+    noted_original = (c.notes & (NOTE_ORIGINAL | NOTE_NO_SOLUTION)) != 0
+    original = c.original_expected & ~(noted_original & ~c.original_missing)
+    lost = c.missing | c.absent
+    poses = sel & c.required
+    unreachable = sel & ~cases.reachable
+    return {
+        "configurations": int(asked[sel].sum()),
+        "configurations_found": int((asked & okq & ~lost)[sel].sum()),
+        "configurations_failed": int((asked & ~okq)[sel].sum()),
+        "originals": int(original[sel].sum()),
+        "originals_found": int(
+            (original & ok & ~c.original_missing & ~c.original_absent)[sel].sum()
+        ),
+        "originals_failed": int((original & ~ok)[sel].sum()),
+        "poses": int(poses.sum()),
+        "poses_answered": int((poses & ok & (c.count > 0)).sum()),
+        "poses_solved": int((poses & c.solved).sum()),
+        "poses_failed": int((poses & ~ok).sum()),
+        "rows": int(c.count[sel & ok].sum()),
+        "wrong_rows": int(c.wrong_count[sel].sum()),
+        "duplicate_rows": int(c.duplicates[sel].sum()),
+        "unreachable": int(unreachable.sum()),
+        "unreachable_answered": int((unreachable & c.unreachable_with_solutions).sum()),
+        "unanswered": int((sel & ~ok).sum()),
+        "notes": int(np.count_nonzero(c.notes[sel])),
+    }
+
+
 def _check_rows(cases: Cases, c: Checks, one: bool = False) -> list[dict]:
     """Rows of the checks table: cases, failures, error statistics. ``one``
     (``solutions="one"``): a ``SOLVED_CHECK`` row after the first, duplicates are not
@@ -178,7 +227,24 @@ def _problems(i: int, cases: Cases, c: Checks, ref, message: str) -> list[str]:
     return out
 
 
-def _failure(i: int, cases: Cases, c: Checks, ref, outcome, starts: np.ndarray, q0) -> dict:
+def _failed_checks(i: int, c: Checks, one: bool) -> list[str]:
+    """The rows of the checks table (``CHECKS``, ``SOLVED_CHECK``) that case i fails."""
+    if c.status[i] != "ok":
+        return [CHECKS[0]]
+    failed = [
+        (SOLVED_CHECK, one and c.unsolved[i]),
+        (CHECKS[1], c.original_missing[i]),
+        (CHECKS[2], c.wrong_count[i] > 0),
+        (CHECKS[3], c.unreachable_with_solutions[i]),
+        (CHECKS[4], c.missing[i].any()),
+        (CHECKS[5], not one and c.duplicates[i] > 0),
+    ]
+    return [name for name, bad in failed if bad]
+
+
+def _failure(
+    i: int, cases: Cases, c: Checks, ref, outcome, starts: np.ndarray, q0, one: bool
+) -> dict:
     m = slice(starts[i], starts[i] + c.count[i]) if c.status[i] == "ok" else slice(0, 0)
     shown = min(c.count[i], MAX_SOLUTIONS_LISTED) if c.status[i] == "ok" else 0
     sols = c.solutions[m][:shown]
@@ -197,6 +263,7 @@ def _failure(i: int, cases: Cases, c: Checks, ref, outcome, starts: np.ndarray, 
         "status": str(c.status[i]),
         "message": str(getattr(outcome, "message", "") or ""),
         "problems": _problems(i, cases, c, ref, str(getattr(outcome, "message", "") or "")),
+        "checks": _failed_checks(i, c, one),
         "returned": int(c.count[i]),
         "solutions": _vec(sols),
         "translation_errors": _vec(c.translation_error[m][:shown]),
@@ -377,7 +444,12 @@ def build_report(
     for kind in KINDS:
         sel = cases.kind == kind
         kinds.append(
-            {"kind": kind, "cases": int(sel.sum()), "failures": int((sel & c.failed).sum())}
+            {
+                "kind": kind,
+                "cases": int(sel.sum()),
+                "failures": int((sel & c.failed).sum()),
+                **_kind_counts(cases, c, sel),
+            }
         )
         if one:
             kinds[-1].update(_success(c, sel))
@@ -385,7 +457,7 @@ def build_report(
     failing = np.flatnonzero(c.failed)
     outcomes = run.outcomes
     failures = [
-        _failure(int(i), cases, c, ref, outcomes[i], starts_at, starts)
+        _failure(int(i), cases, c, ref, outcomes[i], starts_at, starts, one)
         for i in failing[:MAX_FAILURES_LISTED]
     ]
     jtol = joint_tolerance(robot, tol_translation, tol_rotation)
