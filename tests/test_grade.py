@@ -494,11 +494,15 @@ def test_endless_submissions_are_cut_and_their_rows_not_cached(tmp_path):
             "loading took more than 2 s (load timeout)",
         ),
     }
+    # the stray process hangs.py starts, named for this run alone (another suite on the
+    # machine runs hangs.py too)
+    stray = f"987.{os.getpid()}"
     for name, (bounds, words) in cases.items():
         folder = tmp_path / name
         if words is not None:
             folder.mkdir()
-            shutil.copy(SUBMISSIONS / f"{name}.py", folder)
+            text = (SUBMISSIONS / f"{name}.py").read_text().replace("987.654", stray)
+            (folder / f"{name}.py").write_text(text)
         for run in ("a", "b"):  # the second run grades it again: nothing was cached
             code, output = _grade(folder, *bounds, "--timings", "--json", str(tmp_path / run))
             assert code == 1, output
@@ -509,9 +513,10 @@ def test_endless_submissions_are_cut_and_their_rows_not_cached(tmp_path):
             else:
                 assert words in obj["error"], obj
     # nothing any submission started is still running (hangs.py starts this one)
-    assert not [
-        p for p in os.listdir("/proc") if p.isdigit() and _cmdline(int(p)) == "sleep 987.654 "
+    strays = [
+        p for p in os.listdir("/proc") if p.isdigit() and _cmdline(int(p)) == f"sleep {stray} "
     ]
+    assert _all_gone([int(p) for p in strays])
 
 
 def _cmdline(pid: int) -> str:
