@@ -222,6 +222,25 @@ def test_course_helper_is_given_explicitly(world, user):
     assert rows["thief"]["score"] == 100.0 and rows["honest"]["score"] == 100.0
 
 
+def test_bad_helpers_are_usage_errors(tmp_path):
+    """``--helper`` is read like a submission: a missing path, or a folder holding a link,
+    is ``Error: ...``, exit 2, before anything runs."""
+    from click.testing import CliRunner
+
+    from ikcheck.cli import main
+
+    _honest(tmp_path / "graded")
+    pkg = tmp_path / "pkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    (pkg / "secret").symlink_to("/etc/hostname")
+    for helper, words in ((tmp_path / "nope.py", "expected a .py file"), (pkg, "symbolic link")):
+        args = ["grade", "puma560", str(tmp_path / "graded"), "--helper", str(helper)]
+        result = CliRunner().invoke(main, args)
+        assert result.exit_code == 2 and "Error: --helper" in result.output, result.output
+        assert words in result.output
+
+
 # ------------------------------------------------------------------ attack 4: links out
 
 LEAKER = """\
@@ -321,6 +340,19 @@ def test_links_are_refused_and_named(world, user):
     assert secret not in everything and b"TOPSECRET" not in everything
     assert key_file.read_bytes().strip() == secret  # the victims' files are intact
     assert where["folder"].joinpath("honest.py").read_text() == CORRECT.read_text()
+
+
+def test_a_copy_that_differs_from_its_key_is_not_run(tmp_path):
+    """Hashed (cache key) and copied at two moments: a file changed in between is a row
+    saying so, never a result stored under the old content's key."""
+    folder = tmp_path / "graded"
+    _honest(folder)
+    (sub,) = run_module.discover(folder)[0]
+    rows = sub.describe()["files"]
+    assert run_module._private_copy(sub, folder, tmp_path / "a", expected=rows).exists()
+    (folder / "honest.py").write_text("def ik(T):\n    return []\n")
+    with pytest.raises(OSError, match="changed after they were hashed"):
+        run_module._private_copy(sub, folder, tmp_path / "b", expected=rows)
 
 
 def test_unsafe_secrets_are_refused(tmp_path):
@@ -506,6 +538,31 @@ def test_forged_frames_under_grade(world, user):
         for victim in victims.values():
             victim.kill()
             victim.wait()
+
+
+@pytest.mark.skipif(not shutil.which("unshare"), reason="needs unshare(1)")
+def test_check_finds_a_pid_of_a_pid_namespace():
+    """A sandbox in its own pid namespace reports its pids as that namespace numbers
+    them: `check` finds the descendant that the namespace calls so, and no other."""
+    cmd = ["unshare", "--user", "--map-root-user", "--pid", "--fork"]
+    root = subprocess.Popen([*cmd, "sh", "-c", "sleep 300 & wait"], start_new_session=True)
+    try:
+        inner: list[int] = []
+        for _ in range(1000):  # until sh (pid 1 inside) has started sleep (pid 2 inside)
+            inner = [p for p in proctree.descendants(root.pid) if len(proctree._ns_pids(p)) > 1]
+            if len(inner) == 2:
+                break
+            time.sleep(0.01)
+        if len(inner) != 2:
+            pytest.skip("no pid namespace here")
+        sleeper = max(inner, key=lambda p: proctree._ns_pids(p)[-1])
+        got = CallProcess.check(root.pid, proctree._ns_pids(sleeper)[-1])
+        assert got is not None and got.pid == sleeper
+        got.close()
+        assert CallProcess.check(root.pid, proctree._ns_pids(sleeper)[-1], scan=False) is None
+    finally:
+        proctree.kill_tree(root.pid)
+        root.wait()
 
 
 def test_an_ended_worker_keeps_its_pid_until_killed():

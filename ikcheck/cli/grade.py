@@ -50,9 +50,11 @@ for prismatic joints); the tolerances are in m and rad; JSON and CSV in m and ra
 
 The tested code runs confined (--no-confine to switch off): it reads only the
 interpreter, the libraries and a private copy of its own files, writes only its
-temporary folder, cannot import ikcheck (nor --forbid modules), signal or trace
-other processes, or use the network. The confinement line under the table says
-which protections this machine put in force (docs/sandbox.md).
+temporary folder, cannot import ikcheck (nor --forbid modules), start processes,
+open sockets, signal, trace or act on other processes, use any capability, or hold
+memory beyond --memory-mb. The confinement line under the table says which
+protections this machine put in force, and a warning which it could not
+(docs/sandbox.md).
 
 Results are cached in DIR/.ikcheck-cache (see --cache-dir), keyed by the submission's
 files, the robot, every option and the ikcheck version: re-running only grades what
@@ -146,6 +148,19 @@ def confinement_lines(objects: list[dict], requested: bool = True) -> list[str]:
         which = "" if len(groups) == 1 else f" of {', '.join(names)}"
         lines.append(f"confinement{which}: {text}")
     return lines
+
+
+def confinement_warning(objects: list[dict]) -> str | None:
+    """One warning for the protections that some confined row went without, with the
+    worker's reasons (docs/sandbox.md, "Where a mechanism is missing"); None when every
+    confined row had them all (or nothing was confined)."""
+    confs = [o["confinement"] for o in objects if isinstance(o.get("confinement"), dict)]
+    missing = [p for p in PROTECTIONS if any(not c.get(p) for c in confs)]
+    if not missing:
+        return None
+    why = sorted({n for c in confs for n in c.get("notes", [])})
+    text = f"this machine did not give every protection: {', '.join(missing)} off"
+    return text + (f" ({'; '.join(why)})" if why else "") + "; see docs/sandbox.md"
 
 
 def _write_html(out_dir: str, model, objects: list[dict], subs, words: list[str], opts) -> str:
@@ -340,6 +355,9 @@ def grade_command(
     out.print(_table(model, results, options))
     for line in confinement_lines([r.obj for r in results], options.confine):
         err.print(Text(line))
+    warning = confinement_warning([r.obj for r in results])
+    if warning:
+        err.print(Text("warning: " + warning, style="yellow"))
     notes = sorted({n for r in results for n in r.notes})
     for note in notes:
         err.print(f"[yellow]note[/]: {escape(printable(note))}")
