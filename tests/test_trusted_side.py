@@ -67,15 +67,28 @@ NOBODY = ["setpriv", "--reuid", "65534", "--regid", "65534", "--clear-groups"]
 
 
 def _world_python() -> tuple[str, str] | None:
-    """(interpreter, PYTHONPATH) that uid 65534 can run with ikcheck's dependencies:
-    this one if every folder above it is open to all, else the system's interpreter of
-    the same version with this environment's site-packages; None if there is neither."""
-    real = Path(sys.executable).resolve()
+    """(interpreter, PYTHONPATH) that uid 65534 can run with ikcheck's dependencies, proven
+    by running it so: $IKCHECK_TEST_USER_PYTHON (what .ci/run builds), this interpreter,
+    or the system's interpreter of the same version with this environment's site-packages;
+    None if none of them works (this checkout's folders may be closed to other users)."""
     site = os.pathsep.join(p for p in sys.path if p.endswith("site-packages"))
-    if all(p.stat().st_mode & 0o001 for p in real.parents):
-        return sys.executable, site
-    same = Path(f"/usr/bin/python{sys.version_info.major}.{sys.version_info.minor}")
-    return (str(same), site) if same.exists() else None
+    same = f"/usr/bin/python{sys.version_info.major}.{sys.version_info.minor}"
+    candidates = [(os.environ.get("IKCHECK_TEST_USER_PYTHON"), ""), (sys.executable, "")]
+    candidates.append((same, site))
+    probe = "import numpy, click, rich, yaml, ikcheck"
+    for python, path in candidates:
+        if not python or not os.path.exists(python):
+            continue
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), path) if p)}
+        try:
+            done = subprocess.run(
+                [*NOBODY, python, "-c", probe], cwd="/", env=env, capture_output=True, timeout=120
+            )
+        except (OSError, subprocess.TimeoutExpired):
+            continue
+        if done.returncode == 0:
+            return python, path
+    return None
 
 
 #: Who runs grade: this user, and uid 65534 too when this user is root.
