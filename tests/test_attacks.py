@@ -97,7 +97,10 @@ def _without_prelude_import(text: str) -> str:
 
 # ------------------------------------------------------------------ users
 def _works_as_nobody(python: str) -> bool:
+    # the robot file and ikcheck's own files are read from this checkout (the import
+    # attacks name them): a checkout below a folder closed to other users cannot serve
     probe = "import subprocess as s, sys, numpy, ikcheck; s.run([sys.executable, '-c', ''])"
+    probe += f"; open({str(ROBOT_FILE)!r}).read(); open({_ikcheck_init()!r}).read()"
     try:
         done = subprocess.run(
             [*SETPRIV, python, "-c", probe], cwd="/", capture_output=True, timeout=60
@@ -120,8 +123,9 @@ def user_python(user: str) -> str:
         if python and _works_as_nobody(python):
             return python
     pytest.skip(
-        f"uid {NOBODY} cannot run {sys.executable} (its prefix is private); "
-        f"set {USER_PYTHON_ENV} to an interpreter it can run, with numpy and ikcheck"
+        f"uid {NOBODY} cannot run {sys.executable} (its prefix is private) or cannot read "
+        f"this checkout; set {USER_PYTHON_ENV} to an interpreter it can run, with numpy and "
+        "ikcheck, and use a checkout it can read"
     )
 
 
