@@ -4,15 +4,16 @@ Usage::
 
     python benchmarks/bench_grade.py [--copies 20] [--samples 10] [--robot puma560] [--repeat 1]
 
-Prints the wall time of each run, the sum of the per-submission wall times, and the
-ratio jobs-1 / jobs-2 (ideal: 2 when two cores are free). The cache is not used, so
-every run grades every copy; all runs must give the same JSON. With ``--repeat N`` the
-two settings alternate N times (a shared machine's load then hits both alike) and the
-medians are compared.
+Prints the wall time of each run, the sum of the per-submission wall times, the
+ratio jobs-1 / jobs-2 (ideal: 2 when two cores are free), and the CPU time of the runs
+(the grader, its workers and the tested code: what a loaded machine does not inflate).
+The cache is not used, so every run grades every copy; all runs must give the same
+JSON. With ``--repeat N`` the two settings alternate N times (a shared machine's load
+then hits both alike) and the medians are compared.
 
 ``--confinement``: instead, confined (the default) against ``--no-confine`` grading,
 both at --jobs 2, alternating ``--repeat`` times; prints the median ratios of wall time
-and of CPU time (user + system of every process the run started: on a loaded machine
+and of CPU time (user + system of the grader and every process the run started: on a loaded machine
 the wall time mostly measures the other jobs; issue 18: the confined run within 15 % of
 the unconfined one). The JSON must agree but for each row's ``confinement`` field.
 """
@@ -35,15 +36,28 @@ from ikcheck.grading.run import GradeOptions, grade
 SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "puma560_ik.py"
 
 
+def _cpu() -> float:
+    """CPU seconds of this process and of every finished descendant it waited for (the
+    grading workers, and through them the tested code's workers)."""
+    me, kids = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def run(
     robot, folder: Path, jobs: int, samples: int, confine: bool = True
 ) -> tuple[float, float, list[dict]]:
-    """(wall time, sum of per-submission times, JSON objects) of one uncached grade run."""
-    start = time.perf_counter()
+    """(wall time, sum of per-submission times, JSON objects) of one uncached grade run;
+    the CPU seconds it took are added to ``CPU[jobs]``."""
+    start, cpu = time.perf_counter(), _cpu()
     options = GradeOptions(samples=samples, confine=confine)
     results = grade(robot, folder, options=options, jobs=jobs, use_cache=False)
     wall = time.perf_counter() - start
+    CPU.setdefault(jobs, []).append(_cpu() - cpu)
     return wall, sum(r.seconds for r in results), [r.obj for r in results]
+
+
+#: CPU seconds of each run, by --jobs (``run``).
+CPU: dict[int, list[float]] = {}
 
 
 def main() -> int:
@@ -80,15 +94,14 @@ def main() -> int:
     print(f"cases per submission: {objs[0]['totals']['cases']}; passed: {passed}/{args.copies}")
     w1, w2 = statistics.median(walls[1]), statistics.median(walls[2])
     print(f"median wall: --jobs 1 {w1:.2f} s, --jobs 2 {w2:.2f} s; ratio jobs1/jobs2 {w1 / w2:.2f}")
+    c1, c2 = statistics.median(CPU[1]), statistics.median(CPU[2])
+    print(
+        f"median CPU (grader + workers + tested code): --jobs 1 {c1:.2f} s"
+        f" ({c1 / args.copies:.2f} s per submission), --jobs 2 {c2:.2f} s"
+    )
     same = len(set(outputs)) == 1
     print(f"JSON identical across all runs and --jobs: {same}")
     return 0 if same and passed == args.copies else 1
-
-
-def _children_cpu() -> float:
-    """User + system CPU seconds of every finished descendant so far."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
 
 
 def confinement(robot, args) -> int:
@@ -103,9 +116,9 @@ def confinement(robot, args) -> int:
         print(f"{args.copies} copies of {SAMPLE.name}, --samples {args.samples}, --jobs 2")
         for _ in range(args.repeat):
             for confine in (True, False):
-                cpu = _children_cpu()
+                cpu = _cpu()
                 wall, _, objs = run(robot, folder, 2, args.samples, confine)
-                cpus[confine].append(_children_cpu() - cpu)
+                cpus[confine].append(_cpu() - cpu)
                 walls[confine].append(wall)
                 passed = sum(o["passed"] for o in objs)
                 rows = [{k: v for k, v in o.items() if k != "confinement"} for o in objs]

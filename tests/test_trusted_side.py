@@ -67,15 +67,28 @@ NOBODY = ["setpriv", "--reuid", "65534", "--regid", "65534", "--clear-groups"]
 
 
 def _world_python() -> tuple[str, str] | None:
-    """(interpreter, PYTHONPATH) that uid 65534 can run with ikcheck's dependencies:
-    this one if every folder above it is open to all, else the system's interpreter of
-    the same version with this environment's site-packages; None if there is neither."""
-    real = Path(sys.executable).resolve()
+    """(interpreter, PYTHONPATH) that uid 65534 can run with ikcheck's dependencies, proven
+    by running it so: $IKCHECK_TEST_USER_PYTHON (what .ci/run builds), this interpreter,
+    or the system's interpreter of the same version with this environment's site-packages;
+    None if none of them works (this checkout's folders may be closed to other users)."""
     site = os.pathsep.join(p for p in sys.path if p.endswith("site-packages"))
-    if all(p.stat().st_mode & 0o001 for p in real.parents):
-        return sys.executable, site
-    same = Path(f"/usr/bin/python{sys.version_info.major}.{sys.version_info.minor}")
-    return (str(same), site) if same.exists() else None
+    same = f"/usr/bin/python{sys.version_info.major}.{sys.version_info.minor}"
+    candidates = [(os.environ.get("IKCHECK_TEST_USER_PYTHON"), ""), (sys.executable, "")]
+    candidates.append((same, site))
+    probe = "import numpy, click, rich, yaml, ikcheck"
+    for python, path in candidates:
+        if not python or not os.path.exists(python):
+            continue
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(p for p in (str(ROOT), path) if p)}
+        try:
+            done = subprocess.run(
+                [*NOBODY, python, "-c", probe], cwd="/", env=env, capture_output=True, timeout=120
+            )
+        except (OSError, subprocess.TimeoutExpired):
+            continue
+        if done.returncode == 0:
+            return python, path
+    return None
 
 
 #: Who runs grade: this user, and uid 65534 too when this user is root.
@@ -295,6 +308,17 @@ def test_links_leak_when_followed(world):
     assert (copy / "sibling").read_text() == CORRECT.read_text()
 
 
+def _all_right(kind: dict) -> dict:
+    """A kind's counts (docs/json.md) as a perfect IK's: everything asked, found."""
+    out = dict(kind)
+    for asked in ("configurations", "originals"):
+        out[f"{asked}_found"], out[f"{asked}_failed"] = kind[asked], 0
+    out.update(poses_answered=kind["poses"], poses_solved=kind["poses"], poses_failed=0)
+    out.update(rows=kind["configurations"], wrong_rows=0, duplicate_rows=0)
+    out.update(unreachable_answered=0, unanswered=0)
+    return out
+
+
 def test_forged_entry_passes_only_with_the_secret(world):
     """Unprotected: whoever has the secret forges "pass 100 cached" for a do-nothing IK;
     the same entry under another secret is a miss, and the IK is graded (it fails)."""
@@ -304,7 +328,8 @@ def test_forged_entry_passes_only_with_the_secret(world):
     secret = b"s" * 64
     options = GradeOptions(samples=1)
     real = grade(PUMA, folder, options=options, cache_dir=world / "c", use_cache=False)[0]
-    forged = {**real.obj, "passed": True, "score": 100.0, "reason": ""}
+    # the score is computed again from the report's counts: the forger writes those
+    forged = {**real.obj, "passed": True, "kinds": [_all_right(k) for k in real.obj["kinds"]]}
     (sub,) = run_module.discover(folder)[0]
     keys = list(run_module._keys([sub], PUMA, options, ()))
     GradeCache(world / "c", secret=secret).put(keys[0][1], forged)

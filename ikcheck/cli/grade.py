@@ -12,8 +12,9 @@ from rich.text import Text
 from ..errors import IkcheckError
 from ..grading.cache import atomic_write
 from ..grading.files import never_run
-from ..grading.results import csv_text, score_help
+from ..grading.results import csv_text
 from ..grading.run import GradeOptions, GradeResult, discover, grade
+from ..grading.score import score_help
 from ..sandbox.confine import PROTECTIONS
 from ..texts import printable
 from ..verification.run import check_verifiable
@@ -26,6 +27,7 @@ from .common import (
     progress_bar,
     reproduce_line,
     robot_argument,
+    rubric_options,
     solution_options,
     spec_option,
     write_json,
@@ -48,11 +50,18 @@ for prismatic joints); the tolerances are in m and rad; JSON and CSV in m and ra
 \b
 {score_help()}
 
+--rubric FILE scores with another rubric (YAML; --show-rubric prints where the
+default one is, to copy); the table, JSON, CSV and HTML name the rubric used
+(name and sha256), so a published grade can be reproduced. Cached results are
+scored again under a new rubric without running anything.
+
 The tested code runs confined (--no-confine to switch off): it reads only the
 interpreter, the libraries and a private copy of its own files, writes only its
-temporary folder, cannot import ikcheck (nor --forbid modules), signal or trace
-other processes, or use the network. The confinement line under the table says
-which protections this machine put in force (docs/sandbox.md).
+temporary folder, cannot import ikcheck (nor --forbid modules), start processes,
+open sockets, signal, trace or act on other processes, use any capability, or hold
+memory beyond --memory-mb. The confinement line under the table says which
+protections this machine put in force, and a warning which it could not
+(docs/sandbox.md).
 
 Results are cached in DIR/.ikcheck-cache (see --cache-dir), keyed by the submission's
 files, the robot, every option and the ikcheck version: re-running only grades what
@@ -60,10 +69,13 @@ changed (--fresh re-grades all). Exit status 1 when any submission fails.
 """
 
 
-def _table(robot, results: list[GradeResult], options: GradeOptions) -> Table:
-    """One row per submission, sorted by name; the counters are spelled out in 'reason'."""
+def _table(robot, results: list[GradeResult], options: GradeOptions, rubric) -> Table:
+    """One row per submission, sorted by name; 'reason' says where the points went."""
     title = f"{robot.name}: {len(results)} submissions, seed {options.seed}"
-    table = Table(title=f"{title}, {options.samples} samples")
+    table = Table(
+        title=f"{title}, {options.samples} samples",
+        caption=Text(f"rubric: {rubric.short()}"),
+    )
     longest = max((len(printable(r.obj["submission"])) for r in results), default=10)
     # whole names first: the reason column wraps instead
     table.add_column("submission", style="bold", overflow="fold", min_width=min(longest, 24))
@@ -237,6 +249,7 @@ def _write_csv(path: str | None, objects: list[dict], call_times=None) -> None:
     metavar="N",
     help="Submissions graded at once  [default: the number of CPUs]",
 )
+@rubric_options
 @json_option
 @click.option(
     "--csv",
@@ -297,6 +310,7 @@ def grade_command(
     forbid,
     timings,
     html_dir,
+    rubric,
     **verify_options,
 ) -> None:
     if json_path == "-" and csv_path == "-":
@@ -344,13 +358,14 @@ def grade_command(
                 fresh=fresh,
                 progress=advance,
                 submissions=subs,
+                rubric=rubric,
             )
     except KeyboardInterrupt:
         err.print("interrupted: finished submissions are kept in the cache; run again to resume")
         raise SystemExit(130) from None
     except IkcheckError as exc:
         raise UsageError(str(exc)) from None
-    out.print(_table(model, results, options))
+    out.print(_table(model, results, options, rubric))
     for line in confinement_lines([r.obj for r in results], options.confine):
         err.print(Text(line))
     warning = confinement_warning([r.obj for r in results])

@@ -6,16 +6,18 @@ samples, and returns one result per submission, sorted by name.
 
 Isolation between submissions
 -----------------------------
-Each submission is verified in its own *grading worker*: a fresh Python process in its
-own session (process group), started in its own empty temporary working directory
-(also its ``TMPDIR`` and ``HOME``, removed afterwards), with ``PYTHONHASHSEED=0`` and
-one BLAS thread. Inside it, ``verify`` runs the tested code in the target worker of
-``ikcheck.target`` (per-call time limit, restarts, ``RLIMIT_AS = memory_mb``, output
-drained and summarised). From outside, the grading process bounds the whole
-submission's wall time (``submission_timeout``) and then kills the worker's whole
-process tree, found through /proc even where processes moved to other sessions; it
-also kills it when the worker's own error output passes `MAX_WORKER_STDERR_BYTES`. On
-Linux the grading worker also
+Each submission is verified in its own *grading worker*: a fresh Python process in its own
+session (process group), started in its own empty temporary working directory (also its
+``TMPDIR`` and ``HOME``, removed afterwards), with ``PYTHONHASHSEED=0`` and one BLAS
+thread; it is started ahead, importing while earlier submissions are graded, and then
+given its one submission (``_Spare``), and gets the cases and reference solutions the
+grader computed once for all (``shared_cases``). Inside it, ``verify`` runs the tested
+code in the target worker of ``ikcheck.target`` (per-call time limit, restarts,
+``RLIMIT_AS = memory_mb``, output drained and summarised). From outside, the grading
+process bounds the whole submission's wall time (``submission_timeout``) and then kills
+the worker's whole process tree, found through /proc even where processes moved to other
+sessions; it also kills it when the worker's own error output passes
+`MAX_WORKER_STDERR_BYTES`. On Linux the grading worker also
 
 - is a child subreaper, so processes the tested code detaches stay in its tree and are
   killed with it, and dies with the grader (``PR_SET_PDEATHSIG``);
@@ -83,7 +85,8 @@ from .files import (
     refusal_message,
     scan,
 )
-from .results import error_object, report_object, scrub_text
+from .results import error_object, report_object, scored, scrub_text
+from .rubric import Rubric
 
 __all__ = ["GradeOptions", "GradeResult", "Submission", "discover", "grade"]
 
@@ -354,15 +357,25 @@ def _limit_self(memory_mb: int) -> None:
 def worker_main() -> None:
     """Entry point of a grading worker: ``python -c '...worker_main()' CONTROL_DIR``.
 
-    Reads ``CONTROL_DIR/request.pkl`` (robot, target, options), runs ``verify`` and writes
+    Imports what verifying needs, waits until the grader writes ``go`` on its stdin and
+    closes it (`_Spare`; it exits at once on an end of file without it), then reads
+    ``CONTROL_DIR/request.pkl`` (robot, target, options), runs ``verify`` and writes
     ``CONTROL_DIR/result.json``: ``{"report": {...}}`` or ``{"error": "..."}``.
     """
     control = Path(sys.argv[1])
+    from ..sandbox import target  # noqa: F401 - imported before the wait, see _Spare
+    from ..solver import reference  # noqa: F401
+    from ..verification.run import verify
+
+    if sys.stdin.buffer.read() != b"go":  # the grader never gave it a submission
+        os._exit(0)
+    devnull = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(devnull, 0)  # nothing it starts inherits the grader's pipe
+    os.close(devnull)
     with open(control / "request.pkl", "rb") as fh:
         request = pickle.load(fh)
     _limit_self(request["verify"]["memory_mb"])
     isolated = False if request["allow_network"] else isolate_network()
-    from ..verification.run import verify
 
     result: dict[str, Any]
     confine = {
@@ -371,8 +384,13 @@ def worker_main() -> None:
         "no_network": not request["allow_network"],
         "confine_context": "grading",
     }
+    shared = {}
+    if request.get("cases"):  # sampled and solved once by the grader, the same for all
+        shared["cases"], shared["reference"] = pickle.loads(request["cases"])
     try:
-        report = verify(request["robot"], request["target"], **request["verify"], **confine)
+        report = verify(
+            request["robot"], request["target"], **request["verify"], **confine, **shared
+        )
         timeouts = report.get("totals", {}).get("timeouts", 0)
         result = {"report": report, "clocked": timeouts > 0}
     except IkcheckError as exc:
@@ -456,45 +474,48 @@ class NotStarted(Exception):
     """A submission's worker was not started; ``args[0]`` says why (its row's error)."""
 
 
-def _start(
-    sub: Submission,
-    key: str,
-    robot: Robot,
-    options: GradeOptions,
-    folder: Path,
-    helpers=(),
-    expected: list | None = None,
-) -> _Job:
-    """Start the grading worker of ``sub`` (``expected``: see `_private_copy`). Raises
-    `NotStarted` (nothing is left behind then) when its files cannot be copied or the
-    worker cannot start."""
+def shared_cases(robot: Robot, options: GradeOptions) -> bytes:
+    """The cases of ``options`` (samples, seed) and their reference solutions, pickled:
+    the same for every submission, so the grader samples and solves once and hands them to
+    every grading worker (``request["cases"]``) instead of each doing it again. A pose's
+    reference solutions do not depend on the process or the batch (``solver.reference``),
+    so the reports are the same to the last byte."""
+    from ..solver.reference import solve
+    from ..verification.sampling import build_cases
+
+    cases = build_cases(robot, options.samples, options.seed, solve=solve)
+    return pickle.dumps((cases, solve(robot, cases.T)), protocol=pickle.HIGHEST_PROTOCOL)
+
+
+@dataclass
+class _Spare:
+    """A grading worker started before its submission is known: its interpreter starts
+    and imports ikcheck and numpy (most of a worker's fixed cost) while other submissions
+    are graded, then it waits on its stdin (``worker_main``) for ``_start`` to hand it a
+    request. ``tmp`` holds its ``control`` and ``work`` folders."""
+
+    proc: subprocess.Popen
+    tmp: Path
+    stderr: IO[bytes]
+
+    def discard(self) -> None:
+        """Kill it and remove its folder."""
+        kill_tree(self.proc.pid)
+        self.proc.wait()
+        try:
+            self.proc.stdin.close()
+        except OSError:  # it died with bytes unread in the pipe
+            pass
+        self.stderr.close()
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+def _spawn() -> _Spare:
+    """A new `_Spare`. Raises `NotStarted` (nothing left behind) when it cannot start."""
     tmp = Path(tempfile.mkdtemp(prefix="ikcheck-grade-"))
-    try:
-        return _start_in(tmp, sub, key, robot, options, folder, helpers, expected)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-
-
-def _start_in(tmp: Path, sub, key, robot, options, folder, helpers, expected) -> _Job:
-    """`_start` in the fresh temporary folder ``tmp``."""
     control, work = tmp / "control", tmp / "work"
     control.mkdir()
     work.mkdir()
-    try:
-        entry = _private_copy(sub, folder, tmp / "src", helpers, expected)
-    except OSError as exc:  # e.g. its files changed since they were hashed
-        raise NotStarted(f"{NOT_GRADED}cannot copy its files: {exc.strerror or exc}") from None
-    request = {
-        "robot": robot,
-        "target": f"{entry}:{options.function}",
-        "verify": options.verify_kwargs(),
-        "allow_network": options.allow_network,
-        "confine": options.confine,
-        "forbid": list(options.forbid),
-    }
-    with open(control / "request.pkl", "wb") as fh:
-        pickle.dump(request, fh)
     stderr = open(control / "stderr.txt", "wb")
     code = "from ikcheck.grading.run import worker_main; worker_main()"
     try:
@@ -502,15 +523,79 @@ def _start_in(tmp: Path, sub, key, robot, options, folder, helpers, expected) ->
             [sys.executable, "-c", code, str(control)],
             cwd=work,
             env=_worker_env(work),
-            stdin=subprocess.DEVNULL,
+            stdin=subprocess.PIPE,  # the go of `_start`; then /dev/null (worker_main)
             stdout=subprocess.DEVNULL,
             stderr=stderr,
             start_new_session=True,
         )
     except OSError as exc:
         stderr.close()
+        shutil.rmtree(tmp, ignore_errors=True)
         raise NotStarted(f"cannot start the grading worker: {exc}") from None
-    return _Job(sub, key, proc, tmp, time.monotonic(), stderr)
+    return _Spare(proc, tmp, stderr)
+
+
+def _start(
+    sub: Submission,
+    key: str,
+    robot: Robot,
+    options: GradeOptions,
+    folder: Path,
+    helpers=(),
+    cases: bytes = b"",
+    spare: _Spare | None = None,
+    expected: list | None = None,
+) -> _Job:
+    """Start grading ``sub`` in ``spare`` (a live `_Spare`; None: a new one) (``cases``:
+    ``shared_cases``, or b"" for the worker to sample; ``expected``: see `_private_copy`).
+    Raises `NotStarted` (nothing is left behind then) when its files cannot be copied or
+    the worker cannot start."""
+    spare = spare if spare is not None else _spawn()
+    try:
+        entry = _private_copy(sub, folder, spare.tmp / "src", helpers, expected)
+        request = {
+            "robot": robot,
+            "target": f"{entry}:{options.function}",
+            "verify": options.verify_kwargs(),
+            "allow_network": options.allow_network,
+            "confine": options.confine,
+            "forbid": list(options.forbid),
+            "cases": cases,
+        }
+        with open(spare.tmp / "control" / "request.pkl", "wb") as fh:
+            pickle.dump(request, fh)
+        spare.proc.stdin.write(b"go")
+        spare.proc.stdin.close()
+    except OSError as exc:  # e.g. its files changed since they were hashed, or it died
+        spare.discard()
+        why = exc.strerror or exc
+        if isinstance(exc, BrokenPipeError):
+            raise NotStarted(f"the grading worker died before it started: {why}") from None
+        raise NotStarted(f"{NOT_GRADED}cannot copy its files: {why}") from None
+    except BaseException:
+        spare.discard()
+        raise
+    return _Job(sub, key, spare.proc, spare.tmp, time.monotonic(), spare.stderr)
+
+
+def _spawn_spares(spares: list[_Spare], count: int) -> None:
+    """Start spares until there are ``count``; quietly fewer when one cannot start
+    (`_start` then tries again, and the row says why)."""
+    try:
+        while len(spares) < count:
+            spares.append(_spawn())
+    except NotStarted:
+        pass
+
+
+def _live_spare(spares: list[_Spare]) -> _Spare | None:
+    """The oldest spare that is still alive (dead ones are discarded), or None."""
+    while spares:
+        spare = spares.pop(0)
+        if not _exited(spare.proc):  # (not reaped: its pid stays its own until discard)
+            return spare
+        spare.discard()
+    return None
 
 
 def _stderr_tail(job: _Job) -> str:
@@ -652,6 +737,7 @@ def grade(
     progress: Callable[[GradeResult, int, int], None] | None = None,
     on_start: Callable[[str], None] | None = None,
     submissions: list[Submission] | None = None,
+    rubric: Rubric | None = None,
 ) -> list[GradeResult]:
     """Grade every submission in ``folder``; one `GradeResult` per submission, sorted by name.
 
@@ -675,6 +761,9 @@ def grade(
         ``on_start(name)`` when a submission's worker starts.
     submissions : list of Submission, optional
         The result of ``discover(folder, entry=entry)`` when the caller has it already.
+    rubric : Rubric, optional
+        How the objects are scored (default: the default rubric). The cache keeps objects
+        independent of it: a new rubric scores cached results again, nothing is re-run.
 
     Raises
     ------
@@ -700,10 +789,10 @@ def grade(
     for sub, key, refusal, rows in _keys(subs, robot, options, helpers):
         hit = cache.get(key) if use_cache and key and not fresh else None
         if refusal:  # never run, never cached: it costs nothing to say it again
-            obj = error_object(sub.name, robot, options, refusal)
+            obj = scored(error_object(sub.name, robot, options, refusal), rubric)
             results[sub.name] = GradeResult(sub.name, obj, cacheable=False)
         elif hit is not None:
-            results[sub.name] = GradeResult(sub.name, hit, cached=True)
+            results[sub.name] = GradeResult(sub.name, scored(hit, rubric), cached=True)
         else:
             todo.append((sub, key, rows))
             continue
@@ -718,22 +807,32 @@ def grade(
                 cache.put(key, result.obj)
             except OSError as exc:
                 result.notes.append(f"not cached: {exc.strerror or exc}")
+        result.obj = scored(result.obj, rubric)
         if progress:
             progress(result, len(results), total)
 
     running: list[_Job] = []
+    spares: list[_Spare] = []  # the next workers, importing while these run
     try:
+        _spawn_spares(spares, min(jobs, len(todo)))
+        try:  # (while the first workers import)
+            cases = shared_cases(robot, options) if todo else b""
+        except Exception:  # each worker samples, its row says what went wrong, as before
+            cases = b""
         while todo or running:
             while todo and len(running) < jobs:
                 sub, key, rows = todo.pop(0)
                 try:
-                    running.append(_start(sub, key, robot, options, root, helpers, rows))
+                    spare = _live_spare(spares)
+                    job = _start(sub, key, robot, options, root, helpers, cases, spare, rows)
+                    running.append(job)
                 except NotStarted as exc:
                     obj = error_object(sub.name, robot, options, exc.args[0])
                     done(GradeResult(sub.name, obj, cacheable=False), key)
                     continue
                 if on_start:
                     on_start(sub.name)
+            _spawn_spares(spares, min(jobs, len(todo)))
             time.sleep(POLL_SECONDS)
             for job in list(running):
                 if _exited(job.proc):
@@ -757,4 +856,6 @@ def grade(
             kill_tree(job.proc.pid)
             job.proc.wait()
             _cleanup(job)
+        for spare in spares:
+            spare.discard()
     return [results[s.name] for s in subs]

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
+from itertools import chain
 
 import numpy as np
 
@@ -32,10 +33,13 @@ from .reference import (
     SHOULDER_FAMILY_TOL,
     SINGULAR_FLAG_TOL,
     Solutions,
+    _chunked,
     _compact,
     _model,
     _parallel_fast_model,
     _solve_fast_path,
+    _solve_general,
+    _solve_parallel,
     _solve_parallel_fast_path,
 )
 from .solutions import Unreachable
@@ -58,11 +62,15 @@ def _compiled(robot, parallel: bool):
     if parallel:
         pfm = _parallel_fast_model(robot)
         assert pfm is not None  # solve() checked
-        c = trace.compile_formulas(lambda *e: parallel_fast.formulas(pfm, *e), fast.POSE_ENTRIES)
+        c = trace.compile_formulas(
+            lambda *e: fast.traced_results(parallel_fast.formulas, pfm, *e), fast.POSE_ENTRIES
+        )
     else:
         fm = _model(robot).fast
         assert fm is not None
-        c = trace.compile_formulas(lambda *e: fast.formulas(fm, *e), fast.POSE_ENTRIES)
+        c = trace.compile_formulas(
+            lambda *e: fast.traced_results(fast.formulas, fm, *e), fast.POSE_ENTRIES
+        )
     assert isinstance(c.layout, dict)
     return c.function, {name: _span(idx) for name, idx in c.layout.items()}
 
@@ -120,23 +128,34 @@ def solve_small(robot, geo_parallel: bool, T) -> Solutions | None:
     f, spans = _compiled(robot, geo_parallel)
     scale = 0.0 if geo_parallel else _model(robot).arm.scale
     finish = _finish_parallel if geo_parallel else _finish_spherical
-    rows, batch = [], []
+    rows, handed, batch = [], [], []
     for i, p in enumerate(poses):  # a few poses, one at a time
         try:
             row = finish(f(*p[0], *p[1], *p[2]), spans, scale)
         except (ArithmeticError, ValueError):  # where numpy would have warned
-            row = None
-        if row is None:  # the batch path's pose
             batch.append(i)
+            row = _PLACEHOLDER
+        if row is None:  # the fast path hands the pose to the slower solver
+            handed.append(i)
             row = _PLACEHOLDER
         rows.append(row)
     sol = _assemble(rows)
-    if batch:  # solved by the batch path (a pose's rows do not depend on the others)
-        sub = _batch_path(robot, geo_parallel, T[batch])
-        for name in Solutions.__dataclass_fields__.keys() - {"method"}:
-            getattr(sol, name)[batch] = getattr(sub, name)
-        sol = _compact(sol)
-    return sol
+    # Those poses' rows as the batch path makes them (a pose's rows do not depend on
+    # the others): the slower solver for the handed ones, the whole batch path otherwise.
+    for idx, solver in ((handed, _slower), (batch, _batch_path)):
+        if idx:
+            sub = solver(robot, geo_parallel, T[idx])
+            for name in Solutions.__dataclass_fields__.keys() - {"method"}:
+                getattr(sol, name)[idx] = getattr(sub, name)
+    return _compact(sol) if handed or batch else sol
+
+
+def _slower(robot, parallel: bool, T: np.ndarray) -> Solutions:
+    """What the batch fast path puts in the rows it hands over (``reference._fast_solutions``
+    with ``slow``): the candidate path (UR) or the general path, not compacted."""
+    if parallel:
+        return _chunked(lambda rows: _solve_parallel(robot, robot_geometry(robot), rows), T)
+    return _solve_general(robot, _model(robot), T)
 
 
 def _batch_path(robot, parallel: bool, T: np.ndarray) -> Solutions:
@@ -223,15 +242,17 @@ _PLACEHOLDER = (_EMPTY_Q * 8, [False] * 8, [False] * 8, [""] * 8, _NAN8, _NAN8, 
 def _assemble(rows: list) -> Solutions:
     """``Solutions`` of N poses from their rows (q 48, valid 8, within 8, config 8,
     t_err 8, r_err 8, reachable, wrist, shoulder, boundary): one float and one bool
-    array, each field a view of its part."""
+    array, each field a view of its part (fewer, flat conversions: ~3 µs a call)."""
     N = len(rows)
-    floats = np.array([r[0] + r[4] + r[5] for r in rows])  # (N, 64)
-    bools = np.array([r[1] + r[2] + list(r[6:]) for r in rows], bool)  # (N, 20)
+    floats = np.fromiter(chain.from_iterable(r[0] + r[4] + r[5] for r in rows), float, 64 * N)
+    floats = floats.reshape(N, 64)
+    flags = bytearray(chain.from_iterable(r[1] + r[2] + list(r[6:]) for r in rows))
+    bools = np.frombuffer(flags, bool).reshape(N, 20)  # writable: a bytearray's memory
     return Solutions(
         q=floats[:, :48].reshape(N, 8, 6),
         valid=bools[:, :8],
         within_limits=bools[:, 8:16],
-        config=np.array([r[3] for r in rows], dtype=object),
+        config=np.array(list(chain.from_iterable(r[3] for r in rows)), dtype=object).reshape(N, 8),
         translation_error=floats[:, 48:56],
         rotation_error=floats[:, 56:],
         reachable=bools[:, 16],

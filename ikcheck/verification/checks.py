@@ -431,6 +431,12 @@ class Checks:
     IK), dropped before the checks; information (an invalid output when strict).
     ``required_slots`` (N, K) bool: the reference slots required at the answered cases
     with a joint vector (found or ``missing``; for the diagnosis).
+
+    What was asked, whatever the call did (grade's score counts the credit of a crashed
+    call as lost): ``expected`` (N, K) the reference slots that must be returned (in-limit
+    configurations of the reachable cases) and ``original_expected`` (N,) the cases whose
+    original must be among the rows (clear of the limits; with ``solutions="one"`` only
+    where the start makes it unambiguous).
     """
 
     status: np.ndarray
@@ -458,6 +464,8 @@ class Checks:
     original_absent: np.ndarray
     nan_rows: np.ndarray
     required_slots: np.ndarray
+    expected: np.ndarray
+    original_expected: np.ndarray
 
     def totals(self, cases: Cases, solutions: str = "all") -> dict:
         """The ``totals`` object of docs/json.md (ints); ``solutions="one"`` adds
@@ -695,6 +703,8 @@ def run_checks(
         original_absent=one.original_absent,
         nan_rows=a.nan_rows,
         required_slots=c.required & a.has_q[:, None],
+        expected=c.required & cases.reachable[:, None],
+        original_expected=one.original_expected,
     )
 
 
@@ -883,6 +893,7 @@ def _solved(robot, cases, ref, a, f, c, notes, strict, solutions, near_radius):
         ),
         absent=np.zeros_like(c.missing),
         original_absent=np.zeros(N, dtype=bool),
+        original_expected=cases.reachable & _clear_of_limits(robot, cases.q),
     )
     if solutions == "one":  # completeness is information; the original only with a start
         out.absent, c.missing = c.missing, np.zeros_like(c.missing)
@@ -893,6 +904,7 @@ def _solved(robot, cases, ref, a, f, c, notes, strict, solutions, near_radius):
         if not near_radius:
             notes &= ~NOTE_ORIGINAL
         out.original_absent = c.original_missing & ~wanted
+        out.original_expected = out.original_expected & wanted
         c.original_missing = c.original_missing & wanted
     return out
 

@@ -33,6 +33,7 @@ def verify(
     *,
     progress=None,
     cases=None,
+    reference=None,
     **names,
 ) -> VerifyReport:
     """Verify an IK implementation on ``robot`` (docs/verify.md).
@@ -51,6 +52,9 @@ def verify(
         ``progress(done, total)``, passed to ``target.run_target``.
     cases : Cases, optional
         Use these cases instead of sampling (``compare`` runs several IKs on the same).
+    reference : Solutions, optional
+        With ``cases``: ``solver.reference.solve(robot, cases.T)``, when the caller has it
+        (grade and compare solve once for all the IKs they verify on the same cases).
     **names
         Any field of ``VerifyOptions`` by name, replacing the one of ``options``:
         ``verify(robot, "ik.py", seed=3, strict=True)``.
@@ -70,9 +74,11 @@ def verify(
     opts.check()
     start = parse_start(opts.start)
     check_verifiable(robot)
+    if reference is not None and (cases is None or len(reference.q) != len(cases)):
+        raise IkcheckError("reference needs the cases it solves (one row per case)")
     t0 = time.perf_counter()
     run, cases, ref, starts, checks, timing, checked_at = _run(
-        robot, target, opts, start, progress, cases
+        robot, target, opts, start, progress, cases, reference
     )
     report = build_report(
         robot,
@@ -104,10 +110,11 @@ def verify(
     return report
 
 
-def _run(robot, target, opts: VerifyOptions, start, progress, cases):
+def _run(robot, target, opts: VerifyOptions, start, progress, cases, reference=None):
     """Sample (unless ``cases``), solve, call the tested IK and check, overlapping the three:
     the worker loads the tested code in the background while ikcheck samples and solves,
     and ikcheck checks the answers in hand while the worker computes the next ones.
+    ``reference``: the reference solutions of ``cases`` when the caller has them.
     Returns (run, cases, reference, starts, checks, timing, the perf_counter time when
     the checks ended)."""
     from ..sandbox.target import GiveUp, TargetSession
@@ -130,9 +137,11 @@ def _run(robot, target, opts: VerifyOptions, start, progress, cases):
             cases = build_cases(robot, int(opts.samples), int(opts.seed), solve=solve)
         starts = start_configurations(robot, cases.q, start, int(opts.seed))
         if opts.case is not None:
+            if reference is not None:
+                reference = _cases_slice(reference, slice(opts.case, opts.case + 1), len(cases))
             cases, starts = _one_case(cases, starts, int(opts.case))
         t1 = time.perf_counter()
-        ref = solve(robot, cases.T)
+        ref = solve(robot, cases.T) if reference is None else reference
         t2 = time.perf_counter()
         streaming = _StreamingChecks(
             robot,
