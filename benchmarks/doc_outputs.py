@@ -10,7 +10,10 @@ writes their text there, so a quoted count is always that of the current code:
 ``tests/test_docs.py`` runs ``--check``'s comparison. What differs between runs or
 machines and says nothing about the result is masked before comparing (``normalize``): FK
 errors at rounding level (``1.2e-16``), the per-call and run times, the confinement that
-this kernel gives. Every count (cases, solutions, failures, scores) must match exactly.
+this kernel gives. Every count (cases, failures, scores) must match exactly. The number of
+rows a tested IK returned is not quoted: at a double root a correct IK returns the merged
+configuration once or twice as its own arithmetic rounds, which changes with the BLAS kernel
+(samples/ur5/ur5_ik.py: 5249 rows under OpenBLAS's Prescott kernel, 5248 under Haswell).
 The commands run from the repository root with ``COLUMNS=110`` and no colour, as shown.
 """
 
@@ -80,16 +83,15 @@ def verify_excerpt(text: str) -> str:
 def counts_table(rows: list[dict]) -> str:
     """One Markdown row per graded submission: its verdict and counts."""
     out = [
-        "| submission | passed | score | cases | solutions | what verify reports"
-        " | quadrants with failures |",
-        "|---|---|---:|---:|---:|---|---:|",
+        "| submission | passed | score | cases | what verify reports | quadrants with failures |",
+        "|---|---|---:|---:|---|---:|",
     ]
     for r in rows:
         t = r["totals"]
         failing = sum(q["failures"] > 0 for q in r["quadrants"])
         out.append(
             f"| `{r['submission']}` | {'yes' if r['passed'] else 'no'} | {r['score']:.1f}"
-            f" | {t['cases']} | {t['solutions']} | {r['reason'] or 'all counters 0'}"
+            f" | {t['cases']} | {r['reason'] or 'all counters 0'}"
             f" | {failing}/{len(r['quadrants'])} |"
         )
     return "\n".join(out) + "\n"
