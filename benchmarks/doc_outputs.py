@@ -31,7 +31,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The files that hold generated blocks.
-DOCS = ("README.md", "samples/README.md", "docs/json.md", "docs/robot-file.md", "docs/commands.md")
+DOCS = (
+    "README.md",
+    "samples/README.md",
+    "docs/json.md",
+    "docs/robot-file.md",
+    "docs/commands.md",
+    "docs/grade.md",
+)
 #: Terminal of the runs: rich tables at a fixed width, no colour codes.
 ENV = {**os.environ, "COLUMNS": "110", "NO_COLOR": "1", "TERM": "dumb"}
 #: One generated block: ``<!-- doc_outputs: NAME -->``, its text, ``<!-- /doc_outputs -->``.
@@ -168,7 +175,7 @@ def fresh_blocks() -> dict[str, str]:
         "samples-puma560": counts_table(puma),
         "samples-ur5": counts_table(grades["ur5"][1]),
         "json-verify": json_example(example),
-        "readme-class": class_table(klass),
+        "grade-class": class_table(klass),
     }
 
 

@@ -344,10 +344,11 @@ def _class_folder(folder: Path) -> Path:
     return folder
 
 
-#: verify gives up on an IK that times out again and again (stopped_early): with a short
-#: per-call timeout the hanging submission is judged within seconds, every call of it a
-#: timeout. The others take about a second each; nothing about time is asserted.
-CLASS_OPTIONS = ["--timeout", "0.5", "--no-cache", "--jobs", "2"]
+#: verify gives up on an IK that times out again and again (stopped_early): the hanging
+#: submission is judged after five 2 s timeouts, every call of it a timeout. 2 s per call is
+#: ten thousand times what a call of the correct sample needs, so a loaded machine cannot
+#: turn its 100 into a timeout; nothing about time is asserted.
+CLASS_OPTIONS = ["--timeout", "2", "--no-cache", "--jobs", "2"]
 #: The sample bugs import the correct sample: a file given to every submission.
 HELPER = ["--helper", str(SAMPLES / "puma560_ik.py")]
 
