@@ -75,7 +75,10 @@ def _world_python() -> tuple[str, str] | None:
     same = f"/usr/bin/python{sys.version_info.major}.{sys.version_info.minor}"
     candidates = [(os.environ.get("IKCHECK_TEST_USER_PYTHON"), ""), (sys.executable, "")]
     candidates.append((same, site))
-    probe = "import numpy, click, rich, yaml, ikcheck"
+    # grade starts its workers with sys.executable: an interpreter that runs only when
+    # started from outside (some machines start a private one for a plain user) fails there
+    probe = "import subprocess as s, sys, numpy, click, rich, yaml, ikcheck"
+    probe += "; s.run([sys.executable, '-c', ''], check=True)"
     for python, path in candidates:
         if not python or not os.path.exists(python):
             continue
