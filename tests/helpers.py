@@ -7,6 +7,7 @@ import path, as it does for conftest.py); fixtures live in conftest.py.
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 
@@ -14,6 +15,17 @@ from ikcheck.model.kinematics import fk, pose_error
 from ikcheck.model.robot import bundled_robots, load_robot
 from ikcheck.solver.geometry import spherical_wrist
 
+#: The correct IKs of tests/independent_iks/ that are ``ik(T, robot)`` modules, and the
+#: bundled robot each solves.
+INDEPENDENT_DIR = Path(__file__).resolve().parent / "independent_iks"
+INDEPENDENT_IKS = {
+    "puma_unclamped": "puma560",
+    "puma_clamped": "puma560",
+    "puma_distinct": "puma560",
+    "puma_per_config": "puma560",
+    "kuka_kr6": "kuka_kr6",
+    "stanford": "stanford",
+}
 #: The exactness the reference promises for every solution it returns.
 EXACT_M = 1e-9
 EXACT_RAD = 1e-9

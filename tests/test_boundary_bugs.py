@@ -16,6 +16,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
+from helpers import INDEPENDENT_DIR, INDEPENDENT_IKS
 
 import ikcheck
 from ikcheck.sandbox.target import Command
@@ -182,24 +183,13 @@ def test_an_ik_cmd_program_may_answer_nan_or_null_slots(tmp_path, null):
 # ---------------------------------------------------------------- the correct IKs
 
 
-INDEPENDENT = Path(__file__).resolve().parent / "independent_iks"
-CORRECT = {
-    "puma_unclamped": "puma560",
-    "puma_clamped": "puma560",
-    "puma_distinct": "puma560",
-    "puma_per_config": "puma560",
-    "kuka_kr6": "kuka_kr6",
-    "stanford": "stanford",
-}
-
-
-@pytest.mark.parametrize("name", sorted(CORRECT))
+@pytest.mark.parametrize("name", sorted(INDEPENDENT_IKS))
 def test_strict_fails_a_correct_ik_exactly_at_its_noted_cases(name):
     """The in-suite part of ``check_seeds.py --seeds 50 --strict``: the stricter notes
     leave every correct IK passing, and --strict still counts exactly the notes."""
-    target = f"{INDEPENDENT / name}.py:ik"
-    lenient = ikcheck.verify(CORRECT[name], target, seed=1, samples=3)
-    strict = ikcheck.verify(CORRECT[name], target, seed=1, samples=3, strict=True)
+    target = f"{INDEPENDENT_DIR / name}.py:ik"
+    lenient = ikcheck.verify(INDEPENDENT_IKS[name], target, seed=1, samples=3)
+    strict = ikcheck.verify(INDEPENDENT_IKS[name], target, seed=1, samples=3, strict=True)
     assert lenient["passed"], _failing(lenient)
     noted = {n["case"] for n in strict["notes"]}
     assert noted == {n["case"] for n in lenient["notes"]}

@@ -18,23 +18,16 @@ import sys
 from pathlib import Path
 
 import pytest
-from helpers import SKEW_WRIST
+from helpers import INDEPENDENT_DIR, INDEPENDENT_IKS, SKEW_WRIST
 
 import ikcheck
 from ikcheck.sandbox.target import Command
 from ikcheck.verification.checks import COUNTERS
 
-HERE = Path(__file__).resolve().parent / "independent_iks"
+HERE = INDEPENDENT_DIR
 SEEDS = (0, 1, 2)
 SAMPLES = 3  # per quadrant and per hard-case group: every hard kind at every seed
-IKS = {
-    "puma_unclamped": "puma560",
-    "puma_clamped": "puma560",
-    "puma_distinct": "puma560",
-    "puma_per_config": "puma560",
-    "kuka_kr6": "kuka_kr6",
-    "stanford": "stanford",
-}
+IKS = INDEPENDENT_IKS
 #: Each classic bug and the counter it must trip (others may trip too).
 BUGS = {
     "elbow_sign": "wrong_solutions",

@@ -9,6 +9,7 @@ import shutil
 from pathlib import Path
 
 import pytest
+from helpers import INDEPENDENT_DIR, INDEPENDENT_IKS
 from click.testing import CliRunner
 
 from ikcheck import load_robot
@@ -387,13 +388,9 @@ def test_class_scores_meet_the_targets_in_order(tmp_path):
     assert "rubric: ikcheck default (sha256" in result.output
 
 
-@pytest.mark.parametrize(
-    "path", sorted((ROOT / "tests" / "independent_iks").glob("*.py")), ids=lambda p: p.stem
-)
-def test_independent_correct_iks_score_100(path):
-    robot = {"kuka_kr6": "kuka_kr6", "stanford": "stanford"}.get(path.stem, "puma560")
-    if path.stem in ("check_seeds", "puma_cmd", "rtb_puma_ikine_a"):
-        pytest.skip("not an ik(T, robot) module on its own")
+@pytest.mark.parametrize("name", sorted(INDEPENDENT_IKS))
+def test_independent_correct_iks_score_100(name):
+    robot, path = INDEPENDENT_IKS[name], INDEPENDENT_DIR / f"{name}.py"
     from ikcheck import verify
 
     report = verify(robot, f"{path}:ik")
