@@ -18,13 +18,15 @@ verify's defaults (10 samples, 2 s per call): the wall time until verify gives u
 "ikcheck" is everything but the time measured inside the tested calls, split into:
 
 * ``start``: until the first call: the worker's start (a fresh interpreter importing
-  numpy and the tested code), with ikcheck's sampling and reference solutions done
-  meanwhile (``before``: their part of it; ``import``: the part the run waited while the
+  numpy and the tested code), with ikcheck's sampling, reference solutions and the
+  judging of the cases (what the checks need whatever the answers) done meanwhile
+  (``before``: their part of it; ``import``: the part the run waited while the
   worker imported the tested module itself, e.g. the lookup table of the targets here);
   a fixed cost per run;
 * ``per call``: the rest of the calls' wall time beyond the time inside them (the
   worker's own work per call, the pipes, the parent's reading), in us per call;
-* ``checks``: the three checks, of which ``in run`` ran while the worker computed the
+* ``checks``: the three checks (the judging before the calls included), of which
+  ``in run`` ran while the worker computed the
   next calls (``verify`` checks the answers in hand batch by batch), and ``after``: the
   checks of the last batch plus building the report, after the last call.
 
@@ -126,11 +128,12 @@ def _row(name: str, report: dict, wall: float, cpu: float, spin: float | None) -
     t = report["timing"]
     calls = report["totals"]["cases"]
     tested, wait = t["tested_code_seconds"], t["load_wait_seconds"]
-    before = t["sampling_seconds"] + t["reference_seconds"]
+    judged = t.get("checks_before_calls_seconds", 0.0)  # the cases judged before the calls
+    before = t["sampling_seconds"] + t["reference_seconds"] + judged
     start = before + wait
     own = wall - tested
     per_call = (t["target_seconds"] - tested - wait) / max(calls, 1) * 1e6
-    after = t["checks_seconds"] - t["checks_during_calls_seconds"] + t["report_seconds"]
+    after = t["checks_seconds"] - t["checks_during_calls_seconds"] - judged + t["report_seconds"]
     nominal = f"{1 - calls * spin / wall:10.1%}" if spin else f"{'-':>10s}"
     return (
         f"{name:8s} {calls:6d} {wall:6.3f} {tested:6.3f} {own:6.3f} {own / wall:6.1%}"

@@ -333,6 +333,42 @@ def _fold_offset(robot, q: np.ndarray) -> np.ndarray:
     return np.minimum(arm, wrist)
 
 
+#: Joint vectors per pass of ``_fold_offsets`` (each becomes 5 rows of central steps):
+#: the stacked frames of a pass stay in cache.
+FOLD_CHUNK = 512
+
+
+def _fold_offsets(robot, rows: np.ndarray, use: np.ndarray) -> np.ndarray:
+    """``_fold_offset`` of the rows ``rows`` (R, n) where ``use`` (R,) holds, inf elsewhere,
+    each distinct arm computed once, in cache-sized passes. The same values as
+    ``_fold_offset(robot, rows)``: every step is row by row (the FK kernel's bits do not
+    depend on the batch, ``model/kinematics.py``), and for a spherical wrist the arm's
+    offset reads q1..q3 only (the arm moving W), which the two wrists of a reference
+    configuration share: half the rows of the reference's configurations."""
+    out = np.full(len(rows), np.inf)
+    idx = np.flatnonzero(use)
+    if not len(idx):
+        return out
+    q = np.ascontiguousarray(rows[idx], dtype=float)
+    if robot_geometry(robot).kind is IkClass.SPHERICAL_WRIST:
+        arm = np.ascontiguousarray(q[:, :3]).view(np.dtype((np.void, 3 * 8)))[:, 0]
+        _, first, inverse = np.unique(arm, return_index=True, return_inverse=True)
+        distinct = np.zeros_like(q)
+        distinct[:, :3] = q[:, :3]  # q4..q6 do not move the arm
+        distinct = distinct[first]
+    else:
+        distinct, inverse = q, np.arange(len(q))
+    offset = np.empty(len(distinct))
+    for start in range(0, len(distinct), FOLD_CHUNK):
+        part = slice(start, start + FOLD_CHUNK)
+        offset[part] = _boundary_offset(robot, distinct[part])
+    offset = offset[inverse.reshape(-1)]
+    if robot_geometry(robot).kind is IkClass.SPHERICAL_WRIST:
+        offset = np.minimum(offset, wrist_fold_offset(robot, q[:, 4]))
+    out[idx] = offset
+    return out
+
+
 def _chunks(n_cases: int, per_case: int):
     """Slices over cases so that each chunk holds at most ``CHUNK_FLOATS`` floats."""
     step = max(1, CHUNK_FLOATS // max(per_case, 1))
@@ -636,6 +672,7 @@ def run_checks(
     strict: bool = False,
     solutions: str = "all",
     near_radius: float = 0.0,
+    judging=None,
 ) -> Checks:
     """The three checks of docs/verify.md on one run.
 
@@ -661,11 +698,16 @@ def run_checks(
         With ``solutions="one"``: the starts were the originals moved by up to this (rad or
         m per joint); where that makes the original the unambiguous nearest configuration,
         it must be among the rows. 0: the original is information.
+    judging : SimpleNamespace, optional
+        ``_judging`` of these cases with the same options, when the caller has it
+        (``_StreamingChecks`` computes it once for every batch of a run).
     """
     jtol = joint_tolerance(robot, tol_translation, tol_rotation)
+    f = judging
+    if f is None:
+        f = _judging(robot, cases, ref, jtol, solutions, near_radius)
     a = _answers(robot, cases, outcomes, tol_translation, tol_rotation, strict)
-    f = _families(robot, cases, ref, jtol)
-    c = _completeness(robot, cases, ref, a, f, jtol, solutions)
+    c = _completeness(robot, cases, ref, a, f)
     notes, noted_missing = _notes(robot, cases, ref, a, f, c, jtol, strict)
     one = _solved(robot, cases, ref, a, f, c, notes, strict, solutions, near_radius)
     failed = (
@@ -702,8 +744,8 @@ def run_checks(
         absent=one.absent,
         original_absent=one.original_absent,
         nan_rows=a.nan_rows,
-        required_slots=c.required & a.has_q[:, None],
-        expected=c.required & cases.reachable[:, None],
+        required_slots=f.required & a.has_q[:, None],
+        expected=f.required & cases.reachable[:, None],
         original_expected=one.original_expected,
     )
 
@@ -751,52 +793,75 @@ def _per_case(owner: np.ndarray, values: np.ndarray, N: int) -> np.ndarray:
     return np.bincount(owner, weights=values, minlength=N) if len(owner) else np.zeros(N)
 
 
-def _families(robot, cases, ref, jtol) -> SimpleNamespace:
-    """How each case is judged, from the sampled geometry and the reference's flags (N,):
-    ``wrist``, ``shoulder``, ``boundary`` families, ``near_wrist``, ``is_family``,
-    ``double_root``, ``family`` (its name), ``tol`` (N, n) the joint matching tolerance,
-    and per reference slot ``on_boundary`` (N, K): rounding decides whether it exists."""
+def _judging(robot, cases, ref, jtol, solutions: str, near_radius: float) -> SimpleNamespace:
+    """How each case is judged, whatever its answer: computed once for all the cases of a
+    run, before the calls (every field per case, first axis N; cut into the batches of
+    the checks by ``_cases_slice``).
+
+    From the sampled geometry and the reference's flags: ``wrist``, ``shoulder``,
+    ``boundary`` families, ``is_family``, ``double_root``, ``family`` (its name), ``tol``
+    (N, n) the joint matching tolerance, and per reference slot ``on_boundary`` (N, K):
+    rounding decides whether it exists. For completeness: ``required`` (N, K) the in-limit
+    reference slots clear of the limits, ``copies`` (N,) how often a vector may be listed,
+    ``clear`` (N,) the original clear of the limits, ``loose`` (N, n) the matching
+    tolerance of "one" (None for "all"), ``unambiguous`` (N,) with "one": the start makes
+    the original the nearest configuration (``_unambiguous``; None for "all")."""
+    N = len(cases)
+    ref_q, ref_valid = np.asarray(ref.q, float), np.asarray(ref.valid, bool)
     wrist = (cases.wrist_offset <= SINGULAR_FAMILY_TOL) | np.asarray(ref.wrist_singular, bool)
     shoulder = (cases.shoulder_distance <= SINGULAR_FAMILY_TOL) | np.asarray(
         ref.shoulder_singular, bool
     )
-    boundary = _fold_offset(robot, cases.q) <= SINGULAR_FAMILY_TOL
-    ref_valid = np.asarray(ref.valid, bool)
-    ref_offset = np.where(ref_valid, _fold_offset(robot, np.asarray(ref.q, float)), np.inf)
+    # the fold offsets of the originals and of the valid reference slots, in one pass
+    K = ref_q.shape[1]
+    rows = np.concatenate([cases.q, ref_q.reshape(N * K, robot.n)])
+    use = np.concatenate([~np.isnan(cases.q).any(axis=1), ref_valid.reshape(-1)])
+    offsets = _fold_offsets(robot, rows, use)
+    boundary = offsets[:N] <= SINGULAR_FAMILY_TOL
+    ref_offset = offsets[N:].reshape(N, K)
     near_wrist = ~wrist & (cases.wrist_offset <= WRIST_NEAR_BAND)
     tol = _family_tolerances(robot, jtol, wrist, shoulder, boundary)
     with np.errstate(divide="ignore"):
         widened = np.minimum(jtol[3] / np.sin(cases.wrist_offset[near_wrist]), WRIST_FLIP_GAP)
     for j in family_joints(robot)[0]:
         tol[near_wrist, j] = np.maximum(tol[near_wrist, j], widened)
+    double_root = boundary | (ref_offset <= DOUBLE_ROOT_BAND).any(axis=1)
+    required = ref_valid & np.asarray(ref.within_limits, bool)
+    required &= _clear_of_limits(robot, ref_q)  # at a limit: optional
+    # "one" asks which configuration a (numerical) solver converged to: a row that reaches
+    # the pose within the tolerances is that configuration's within ONE_ORIGINAL_FACTOR x
+    # jtol (its joints are only as exact as its pose), still far below the gap between
+    # distinct configurations
+    one = solutions == "one"
     return SimpleNamespace(
         wrist=wrist,
         shoulder=shoulder,
         boundary=boundary,
         on_boundary=ref_offset <= SINGULAR_FAMILY_TOL,
-        double_root=boundary | (ref_offset <= DOUBLE_ROOT_BAND).any(axis=1),
+        double_root=double_root,
         is_family=wrist | shoulder | boundary | near_wrist,
         tol=tol,
         family=_FAMILY_NAMES[wrist.astype(int) + 2 * shoulder + 4 * boundary],
+        required=required,
+        copies=_allowed_copies(wrist, shoulder, double_root),
+        clear=_clear_of_limits(robot, cases.q),
+        loose=np.maximum(tol, ONE_ORIGINAL_FACTOR * jtol) if one else None,
+        unambiguous=(
+            _unambiguous(robot, cases.q, ref_q, ref_valid, tol, near_radius, cases.wrist_offset)
+            if one
+            else None
+        ),
     )
 
 
-def _completeness(robot, cases, ref, a, f, jtol, solutions) -> SimpleNamespace:
+def _completeness(robot, cases, ref, a, f) -> SimpleNamespace:
     """Checks 1 and 3 for the cases with a joint vector: vectorized over the cases with at
-    most PAD_SOLUTIONS solutions, case by case for the (hostile) ones with more. Returns
-    ``required`` (N, K) the in-limit reference slots, ``missing`` (N, K), ``duplicates``,
-    ``original_missing``, ``original_error`` (N, 2), ``unreachable_with`` (N,) and
-    ``loose`` (the matching tolerance of "one", None for "all")."""
+    most PAD_SOLUTIONS solutions, case by case for the (hostile) ones with more (``f`` the
+    cases' ``_judging``). Returns ``missing`` (N, K), ``duplicates``, ``original_missing``,
+    ``original_error`` (N, 2) and ``unreachable_with`` (N,)."""
     N = len(cases)
     ref_q = np.asarray(ref.q, float)
-    required = np.asarray(ref.valid, bool) & np.asarray(ref.within_limits, bool)
-    required &= _clear_of_limits(robot, ref_q)  # at a limit: optional
-    copies = _allowed_copies(f.wrist, f.shoulder, f.double_root)
-    # "one" asks which configuration a (numerical) solver converged to: a row that reaches
-    # the pose within the tolerances is that configuration's within ONE_ORIGINAL_FACTOR x
-    # jtol (its joints are only as exact as its pose), still far below the gap between
-    # distinct configurations
-    loose = np.maximum(f.tol, ONE_ORIGINAL_FACTOR * jtol) if solutions == "one" else None
+    required = f.required
     found = np.ones(required.shape, dtype=bool)
     orig = np.ones(N, dtype=bool)
     where = np.full(N, -1)
@@ -816,21 +881,19 @@ def _completeness(robot, cases, ref, a, f, jtol, solutions) -> SimpleNamespace:
             required,
             f.tol,
             f.is_family,
-            copies,
+            f.copies,
             robot.revolute,
-            loose,
+            f.loose,
         )
     original_error = np.full((N, 2), np.nan)
     hit = has_q & orig
     original_error[hit] = np.stack([a.e_t[where[hit]], a.e_r[where[hit]]], axis=1)
     return SimpleNamespace(
-        required=required,
         missing=required & ~found & has_q[:, None],
         duplicates=duplicates,
-        original_missing=has_q & ~orig & _clear_of_limits(robot, cases.q),
+        original_missing=has_q & ~orig & f.clear,
         original_error=original_error,
         unreachable_with=a.ok & ~cases.reachable & (count > 0),
-        loose=loose,
     )
 
 
@@ -878,9 +941,7 @@ def _solved(robot, cases, ref, a, f, c, notes, strict, solutions, near_radius):
     N = len(cases)
     ref_q, ref_valid = np.asarray(ref.q, float), np.asarray(ref.valid, bool)
     solved = _per_case(a.owner, a.reaches, N) > 0
-    required_pose = cases.reachable & (
-        c.required.any(axis=1) | _clear_of_limits(robot, cases.q)
-    )
+    required_pose = cases.reachable & (f.required.any(axis=1) | f.clear)
     if not strict:
         required_pose &= solved | ~f.boundary  # on the boundary to rounding: none is right too
     out = SimpleNamespace(
@@ -889,18 +950,16 @@ def _solved(robot, cases, ref, a, f, c, notes, strict, solutions, near_radius):
         unsolved=required_pose & a.ok & ~solved,
         chosen=_chosen_slots(
             solved, a.owner, a.reaches, a.S, ref_q, ref_valid,
-            f.tol if c.loose is None else c.loose, robot,
+            f.tol if f.loose is None else f.loose, robot,
         ),
         absent=np.zeros_like(c.missing),
         original_absent=np.zeros(N, dtype=bool),
-        original_expected=cases.reachable & _clear_of_limits(robot, cases.q),
+        original_expected=cases.reachable & f.clear,
     )
     if solutions == "one":  # completeness is information; the original only with a start
         out.absent, c.missing = c.missing, np.zeros_like(c.missing)
         notes &= ~NOTE_DOUBLE_ROOT
-        wanted = _unambiguous(
-            robot, cases.q, ref_q, ref_valid, f.tol, near_radius, cases.wrist_offset
-        )
+        wanted = f.unambiguous
         if not near_radius:
             notes &= ~NOTE_ORIGINAL
         out.original_absent = c.original_missing & ~wanted
@@ -1021,6 +1080,8 @@ class _StreamingChecks:
         self.args = (robot, cases, ref, tol_translation, tol_rotation)
         self.strict = strict
         self.mode = (solutions, near_radius)
+        jtol = joint_tolerance(robot, tol_translation, tol_rotation)
+        self.judging = _judging(robot, cases, ref, jtol, solutions, near_radius)
         self.parts: list[tuple[int, Checks]] = []
         self.done = 0  # cases checked
         self.seconds = 0.0  # spent checking during the run
@@ -1037,6 +1098,7 @@ class _StreamingChecks:
             tol_r,
             self.strict,
             *self.mode,
+            judging=_cases_slice(self.judging, s, N),
         )
         self.parts.append((self.done, part))
         self.done = end

@@ -152,7 +152,8 @@ def _run(robot, target, opts: VerifyOptions, start, progress, cases, reference=N
             strict=bool(opts.strict),
             solutions=opts.solutions,
             near_radius=near_radius,
-        )
+        )  # judges the cases now, before the calls: the calls' batches only check answers
+        t3 = time.perf_counter()
         run = session.run(
             cases.T,
             progress=progress,
@@ -161,20 +162,21 @@ def _run(robot, target, opts: VerifyOptions, start, progress, cases, reference=N
             starts=starts,
             give_up=GiveUp() if opts.give_up else None,
         )
-    t3 = time.perf_counter()
-    checks = streaming.finish(run.outcomes)
     t4 = time.perf_counter()
+    checks = streaming.finish(run.outcomes)
+    t5 = time.perf_counter()
     timing = {
         "sampling_seconds": t1 - t0,
         "reference_seconds": t2 - t1,
-        "target_seconds": t3 - t2,
+        "target_seconds": t4 - t3,
         "tested_code_seconds": float(run.seconds_in_target),
         "load_wait_seconds": float(run.seconds_load),
         "tested_import_seconds": float(getattr(run, "seconds_import", 0.0)),
-        "checks_seconds": streaming.seconds + t4 - t3,
+        "checks_seconds": t3 - t2 + streaming.seconds + t5 - t4,
+        "checks_before_calls_seconds": t3 - t2,
         "checks_during_calls_seconds": streaming.seconds,
     }
-    return run, cases, ref, starts, checks, timing, t4
+    return run, cases, ref, starts, checks, timing, t5
 
 
 def _one_case(cases, starts, i: int):

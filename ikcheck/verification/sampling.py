@@ -338,15 +338,17 @@ def _central_steps(q: np.ndarray, joints, h: float) -> np.ndarray:
 
 
 def _newton_joint(
-    robot, q: np.ndarray, j: int, lo: float, hi: float
+    robot, q: np.ndarray, j: np.ndarray, lo: np.ndarray, hi: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Newton on ``arm_singular_measure`` in joint ``j`` (1 or 2: q2 or q3), the others
-    fixed; q (M, n) starts.
+    """Newton on ``arm_singular_measure`` in joint ``j`` (per row: 1 or 2, q2 or q3), the
+    others fixed; q (M, n) starts, ``j``, ``lo``, ``hi`` (M,).
 
     Returns ``(q_j (M,), converged (M,) bool)``; converged roots lie in [lo, hi].
-    Rows stop iterating once their step is below ``STEP_TOL``.
+    Rows stop iterating once their step is below ``STEP_TOL``; each row's iterates are
+    its own (searches along different joints share the batch, not their values).
     """
     q = q.copy()
+    rows = np.arange(len(q))
     scale = robot.size**2
     h = 1e-6  # central-difference step (rad or m): derivative to ~1e-12 relative
     w = robot_geometry(robot).centre_local
@@ -355,15 +357,20 @@ def _newton_joint(
         idx = np.flatnonzero(active)
         if idx.size == 0:
             break
-        g, gp, gm = np.split(arm_singular_measure(robot, _central_steps(q[idx], (j,), h), w), 3)
+        plus, minus = q[idx], q[idx]
+        plus[rows[: idx.size], j[idx]] += h
+        minus[rows[: idx.size], j[idx]] -= h
+        steps = np.concatenate([q[idx], plus, minus])  # as _central_steps, per row's joint
+        g, gp, gm = np.split(arm_singular_measure(robot, steps, w), 3)
         dg = (gp - gm) / (2 * h)
         flat = np.abs(dg) < 1e-9 * scale
         step = np.clip(np.where(flat, 0.0, g / np.where(flat, 1.0, dg)), -0.5, 0.5)  # damped
-        q[idx, j] -= step
+        q[idx, j[idx]] -= step
         active[idx] = ~flat & (np.abs(step) > STEP_TOL)
     g = arm_singular_measure(robot, q, w)
-    ok = (np.abs(g) < SEARCH_TOL * scale) & (q[:, j] >= lo) & (q[:, j] <= hi)
-    return q[:, j], ok
+    qj = q[rows, j]
+    ok = (np.abs(g) < SEARCH_TOL * scale) & (qj >= lo) & (qj <= hi)
+    return qj, ok
 
 
 def _shoulder_search(robot, q: np.ndarray, lo, hi) -> tuple[np.ndarray, np.ndarray]:
@@ -553,14 +560,15 @@ def _boundary_cases(robot, samples: int, rng) -> list[tuple[str, np.ndarray]]:
     fill = _uniform(rng, lo, hi, 2 * samples)
     if robot_geometry(robot).centre_tcp is None:  # general 6R: no arm/wrist split
         return []
-    pool, joint = [], []
-    for j in (2, 1):
+    blocks = []
+    for j in (2, 1):  # both searches in one batch: along q3, then along q2
         starts = np.repeat(seeds, grid, axis=0)
         starts[:, j] = np.tile(lo[j] + (np.arange(grid) + 0.5) / grid * (hi[j] - lo[j]), len(seeds))
-        starts[:, j], ok = _newton_joint(robot, starts, j, lo[j], hi[j])
-        pool.append(starts[ok])
-        joint.append(np.full(int(ok.sum()), j))
-    pool, joint = np.concatenate(pool), np.concatenate(joint)
+        blocks.append(starts)
+    starts = np.concatenate(blocks)
+    j = np.repeat([2, 1], len(blocks[0]))
+    starts[np.arange(len(starts)), j], ok = _newton_joint(robot, starts, j, lo[j], hi[j])
+    pool, joint = starts[ok], j[ok]
     idx = _pick(rng, np.ones(len(pool), dtype=bool), 2 * samples)
     if idx.size == 0:
         return []
@@ -604,11 +612,13 @@ def _random_rotations(rng, count: int) -> np.ndarray:
 
 def _clearly_unreachable(robot, T: np.ndarray, solve) -> np.ndarray:
     """Which poses ``T`` (M, 4, 4) are unreachable, and stay so when moved by
-    ``UNREACHABLE_MARGIN`` (W along each world axis, or a turn about each): (M,) bool."""
+    ``UNREACHABLE_MARGIN`` (W along each world axis, or a turn about each): (M,) bool.
+    The moved poses are solved only for the poses found unreachable (the reference
+    solves each pose on its own: its answer does not depend on the others in the batch)."""
     if len(T) == 0:
         return np.zeros(0, dtype=bool)
     step = UNREACHABLE_MARGIN
-    moved = [T]
+    moved = []
     for axis in np.eye(3):
         for sign in (1.0, -1.0):  # the TCP turned about its own position
             shifted = T.copy()
@@ -618,8 +628,12 @@ def _clearly_unreachable(robot, T: np.ndarray, solve) -> np.ndarray:
             R = quat_to_matrix(np.concatenate([[np.cos(half)], np.sin(half) * axis]))
             turned[:, :3, :3] = np.einsum("ij,njk->nik", R, T[:, :3, :3])
             moved += [shifted, turned]
-    reachable = solve(robot, np.concatenate(moved)).reachable.reshape(len(moved), len(T))
-    return ~reachable.any(axis=0)
+    out = ~solve(robot, T).reachable
+    idx = np.flatnonzero(out)
+    if idx.size:
+        reachable = solve(robot, np.concatenate([m[idx] for m in moved])).reachable
+        out[idx] = ~reachable.reshape(len(moved), idx.size).any(axis=0)
+    return out
 
 
 def _unreachable_cases(robot, samples: int, rng, solve) -> list[tuple[str, np.ndarray]]:
