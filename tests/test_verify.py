@@ -193,6 +193,66 @@ def test_checking_batch_by_batch_during_the_run_gives_the_same_checks(puma, synt
         assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), f.name
 
 
+#: Spherical-wrist arms bundled (``_off_fold`` applies to them): revolute and prismatic
+#: joints, shoulder offsets or none, W reaching axis 1 or never.
+SPHERICAL_ROBOTS = ("puma560", "kuka_kr6", "stanford", "abb_irb120", "abb_irb2400")
+
+
+def _fold_rows(robot):
+    """Joint vectors where the fold offsets matter: sampled cases of every kind (boundary,
+    1e-6 off it, shoulder ones) and the reference's configurations of their poses, plus
+    random vectors past a turn. (M, n)."""
+    cases = build_cases(robot, 4, 3)
+    ref = solve(robot, cases.T)
+    rng = np.random.default_rng(5)
+    random = rng.uniform(-7, 7, (3000, robot.n))
+    return np.concatenate([cases.q[cases.reachable], ref.q[ref.valid], random])
+
+
+@pytest.mark.parametrize("name", SPHERICAL_ROBOTS)
+def test_the_fold_offset_slope_bound_holds(name):
+    """_off_fold skips the five evaluations of the boundary offset where one bounds it from
+    below: its slope bound must exceed the slope the offset computes, at every vector
+    where it claims to hold (by a factor: the bound is doubled, so a wrong derivation
+    shows well before the factor 1)."""
+    from ikcheck.verification import checks
+    from ikcheck.verification.sampling import _central_steps, arm_singular_measure
+
+    robot = load_robot(name)
+    q = _fold_rows(robot)
+    g, slope, valid = checks._measure_slope(robot, q)
+    assert valid.mean() > 0.9
+    h = checks.FOLD_STEP
+    g0, g2p, g2m, g3p, g3m = np.split(arm_singular_measure(robot, _central_steps(q, (1, 2), h)), 5)
+    assert np.array_equal(g0, g)  # the same measure, to the bit
+    computed = np.hypot((g2p - g2m) / (2 * h), (g3p - g3m) / (2 * h))
+    assert (computed[valid] < 0.75 * slope[valid]).all()
+
+
+@pytest.mark.parametrize("name", SPHERICAL_ROBOTS)
+def test_fold_offsets_computed_only_near_a_band_give_the_same_verdicts(name):
+    """Judging the cases (_fold_offsets: each distinct arm once, the offset computed only
+    where _off_fold cannot show it is above the bands) gives every band's verdict of the
+    offset computed at every vector (_boundary_offset), and its exact value in the bands."""
+    from ikcheck.verification import checks
+    from ikcheck.verification.sampling import wrist_fold_offset
+
+    robot = load_robot(name)
+    q = _fold_rows(robot)
+    every = np.minimum(_boundary_offset(robot, q), wrist_fold_offset(robot, q[:, 4]))
+    pairs = np.stack([q, q[::-1]], axis=1)  # two vectors a case, the same arms too
+    use = np.ones(pairs.shape[:2], dtype=bool)
+    use[::7, 1] = False
+    got = checks._fold_offsets(robot, pairs, use)
+    want = np.stack([every, every[::-1]], axis=1)
+    assert np.isinf(got[~use]).all()
+    for band in (checks.SINGULAR_FAMILY_TOL, checks.DOUBLE_ROOT_BAND, checks.FOLD_CERTAIN):
+        assert np.array_equal(got[use] <= band, want[use] <= band)
+    near = use & (want <= checks.FOLD_CERTAIN)
+    assert near.sum() > 10 and np.array_equal(got[near], want[near])
+    assert (np.isinf(got[use]) | (got[use] == want[use])).all()
+
+
 def test_duplicates_are_counted_without_wrapping(puma, synthetic):
     cases, _, answers = synthetic
     twice = [np.concatenate([a, a + 1e-8]) for a in answers]

@@ -69,7 +69,9 @@ from ..solver.limits import LIMIT_TOL
 from ..tolerances import DUPLICATE_TOL, SINGULAR_FAMILY_TOL
 from .sampling import (
     Cases,
+    _arm,
     _central_steps,
+    arm_columns,
     arm_singular_measure,
     wrist_fold_offset,
 )
@@ -201,6 +203,8 @@ def _wrap(q: np.ndarray, revolute: np.ndarray) -> np.ndarray:
 def _wrapped_diff(a_w: np.ndarray, b_w: np.ndarray, revolute: np.ndarray) -> np.ndarray:
     """``joint_diff`` of inputs already wrapped by ``_wrap`` (the cheap pairwise part)."""
     d = np.abs(a_w - b_w)
+    if np.ndim(revolute) == 0:  # one joint (the matching's joint by joint): one branch
+        return np.minimum(d, TWO_PI - d) if revolute else d
     return np.where(revolute, np.minimum(d, TWO_PI - d), d)
 
 
@@ -272,6 +276,11 @@ def _clear_of_limits(robot, q: np.ndarray) -> np.ndarray:
         return ((rep >= lo) & (rep <= hi)).all(axis=-1)
 
 
+#: Step (rad or m) of the central differences of ``_boundary_offset``, as the boundary
+#: search of sampling.
+FOLD_STEP = 1e-6
+
+
 def _boundary_offset(robot, q: np.ndarray) -> np.ndarray:
     """How far (rad or m, in joints 2 and 3) each joint vector is from the workspace
     boundary, to first order: ``|g| / |grad g|`` over q2, q3, with g
@@ -283,7 +292,7 @@ def _boundary_offset(robot, q: np.ndarray) -> np.ndarray:
     q = np.asarray(q, dtype=float).reshape(-1, robot.n)
     if robot_geometry(robot).kind is IkClass.GENERAL:
         return _jacobian_offset(robot, q).reshape(shape)
-    h = 1e-6  # central differences, as the boundary search of sampling
+    h = FOLD_STEP
     with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         steps = _central_steps(np.nan_to_num(q), (1, 2), h)
         g, g2p, g2m, g3p, g3m = np.split(arm_singular_measure(robot, steps), 5)
@@ -320,53 +329,114 @@ def _jacobian_offset(robot, q: np.ndarray) -> np.ndarray:
     return np.where(np.isnan(q).any(axis=1) | np.isnan(out), np.inf, out)
 
 
-def _fold_offset(robot, q: np.ndarray) -> np.ndarray:
-    """How far (rad or m) each joint vector is from a fold of its pose's solutions, where
-    two branches merge and rounding decides whether the pose is reached: the arm's
-    (``_boundary_offset``) or, for a skew wrist, q5 at a fold of the wrist
-    (``sampling.wrist_fold_offset``). ``q`` (..., n) -> (...); inf for NaN rows."""
-    arm = _boundary_offset(robot, q)
-    if robot_geometry(robot).kind is not IkClass.SPHERICAL_WRIST:
-        return arm
-    q5 = np.asarray(q, float)[..., 4]
-    wrist = np.where(np.isnan(q5), np.inf, wrist_fold_offset(robot, np.nan_to_num(q5)))
-    return np.minimum(arm, wrist)
-
-
-#: Joint vectors per pass of ``_fold_offsets`` (each becomes 5 rows of central steps):
-#: the stacked frames of a pass stay in cache.
+#: Joint vectors per pass of ``_fold_offsets``: the stacked frames of a pass (5 central
+#: steps each) stay in cache.
 FOLD_CHUNK = 512
+#: ``_fold_offsets`` computes the offset only where it may be below this (rad or m): 4x
+#: the widest band that reads it (``DOUBLE_ROOT_BAND``; ``SINGULAR_FAMILY_TOL`` is narrower).
+FOLD_CERTAIN = 4 * max(DOUBLE_ROOT_BAND, SINGULAR_FAMILY_TOL)
+#: Padding (times the row's length scale, m) of every length in ``_off_fold``'s bound: far
+#: more than any length changes over the central steps (``FOLD_STEP`` times that scale).
+FOLD_PAD = 1e-3
+#: Rounding error (times the row's length scale squared) allowed in each computed
+#: ``arm_singular_measure``: ~1e-11 at most (W to ~1e-15 relative, the unit column to
+#: ~1e-12 when W is farther than ``2 * FOLD_PAD`` times the scale from axis 1).
+FOLD_ROUNDING = 1e-9
 
 
-def _fold_offsets(robot, rows: np.ndarray, use: np.ndarray) -> np.ndarray:
-    """``_fold_offset`` of the rows ``rows`` (R, n) where ``use`` (R,) holds, inf elsewhere,
-    each distinct arm computed once, in cache-sized passes. The same values as
-    ``_fold_offset(robot, rows)``: every step is row by row (the FK kernel's bits do not
-    depend on the batch, ``model/kinematics.py``), and for a spherical wrist the arm's
-    offset reads q1..q3 only (the arm moving W), which the two wrists of a reference
-    configuration share: half the rows of the reference's configurations."""
-    out = np.full(len(rows), np.inf)
-    idx = np.flatnonzero(use)
-    if not len(idx):
-        return out
-    q = np.ascontiguousarray(rows[idx], dtype=float)
-    if robot_geometry(robot).kind is IkClass.SPHERICAL_WRIST:
-        arm = np.ascontiguousarray(q[:, :3]).view(np.dtype((np.void, 3 * 8)))[:, 0]
-        _, first, inverse = np.unique(arm, return_index=True, return_inverse=True)
-        distinct = np.zeros_like(q)
-        distinct[:, :3] = q[:, :3]  # q4..q6 do not move the arm
-        distinct = distinct[first]
+def _fold_offsets(robot, q: np.ndarray, use: np.ndarray) -> np.ndarray:
+    """How far (rad or m) each joint vector ``q`` (N, S, n) where ``use`` (N, S) holds is
+    from a fold of its pose's solutions, where two branches merge and rounding decides
+    whether the pose is reached: the arm's (``_boundary_offset``) or, for a skew wrist, q5
+    at a fold of the wrist (``sampling.wrist_fold_offset``). (N, S); inf where ``use`` is
+    False, for NaN rows, and where the arm's offset is certainly above ``FOLD_CERTAIN``
+    (``_off_fold``: the bands that read it are narrower, so only the bands' verdicts
+    count, and those are the same as with the offset computed).
+
+    The offsets computed are ``_boundary_offset``'s to the bit: every step is row by row
+    (the FK kernel's bits do not depend on the batch, ``model/kinematics.py``). For a
+    spherical wrist the arm's offset reads q1..q3 only (the arm moving W), which the two
+    wrists of a reference configuration share: each distinct arm of a case (its q1..q3
+    the same bits) is judged once."""
+    N, S, n = q.shape
+    out = np.full((N, S), np.inf)
+    spherical = robot_geometry(robot).kind is IkClass.SPHERICAL_WRIST
+    if spherical:
+        bits = np.ascontiguousarray(q[..., :3]).view(np.int64)
+        same = (bits[:, :, None, :] == bits[:, None, :, :]).all(axis=3) & use[:, None, :]
+        first = np.argmax(same, axis=2)  # the first used vector of the case with that arm
+        rows = np.flatnonzero(use & (first == np.arange(S)))
+        arms = np.zeros((len(rows), n))
+        arms[:, :3] = q.reshape(N * S, n)[rows, :3]  # q4..q6 do not move the arm
     else:
-        distinct, inverse = q, np.arange(len(q))
-    offset = np.empty(len(distinct))
-    for start in range(0, len(distinct), FOLD_CHUNK):
-        part = slice(start, start + FOLD_CHUNK)
-        offset[part] = _boundary_offset(robot, distinct[part])
-    offset = offset[inverse.reshape(-1)]
-    if robot_geometry(robot).kind is IkClass.SPHERICAL_WRIST:
-        offset = np.minimum(offset, wrist_fold_offset(robot, q[:, 4]))
-    out[idx] = offset
+        rows = np.flatnonzero(use)
+        arms = q.reshape(N * S, n)[rows]
+    offset = np.full(len(rows), np.inf)
+    for start in range(0, len(rows), FOLD_CHUNK):
+        part = np.arange(start, min(start + FOLD_CHUNK, len(rows)))
+        if spherical:
+            part = part[~_off_fold(robot, arms[part])]
+        offset[part] = _boundary_offset(robot, arms[part])
+    out.reshape(-1)[rows] = offset
+    if spherical:
+        out = np.take_along_axis(out, first, axis=1)
+        wrist = wrist_fold_offset(robot, np.where(use, q[..., 4], 0.0))
+        out = np.where(use, np.minimum(out, wrist), np.inf)
     return out
+
+
+def _off_fold(robot, q: np.ndarray) -> np.ndarray:
+    """Which joint vectors ``q`` (M, n) of a spherical-wrist arm certainly have a
+    ``_boundary_offset`` above ``FOLD_CERTAIN``, from one evaluation of the measure g
+    (``sampling.arm_singular_measure``) instead of the five of the offset. (M,) bool.
+
+    The offset is ``|g(q)| / |(D2, D3)|``, Dj the central difference of g along joint j
+    over ``q +- FOLD_STEP``: at most the largest ``|dg/dqj|`` on that segment plus the
+    rounding of the two values over the step. g is a determinant of three columns (c1 of
+    unit length, c2, c3), so ``|dg/dqj| <= sum_i |dci/dqj| prod_{k != i} |ck|``
+    (Hadamard). Moving joint j (revolute: W turns about axis j, ``|dW| <= |W - o_j|``;
+    prismatic: ``|dW| = 1``): a column of a joint up to j (its axis fixed) changes by at most
+    ``|dW|`` (the unit c1 by ``|dW| / r``, r W's distance from axis 1), a column of a
+    joint after j turns with W (``|dci| <= |ci|``; prismatic j: it does not change). Every
+    length is padded by ``FOLD_PAD`` times the row's scale (the robot's size plus W's
+    distances from the three axes), r reduced by it, the bound doubled, and
+    ``FOLD_ROUNDING`` of the scale squared over the step added. False where W is near axis 1
+    (r below twice the pad), for non-finite values, and where the bound does not show it."""
+    g, slope, valid = _measure_slope(robot, q)
+    with np.errstate(invalid="ignore"):
+        return valid & (np.abs(g) > FOLD_CERTAIN * slope)
+
+
+def _length(v: np.ndarray) -> np.ndarray:
+    """Lengths (M,) of vectors v (M, 3)."""
+    return np.sqrt(v[:, 0] ** 2 + v[:, 1] ** 2 + v[:, 2] ** 2)
+
+
+def _measure_slope(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``_off_fold``'s parts for ``q`` (M, n): g (M,) as ``arm_singular_measure`` computes
+    it, the bound (M,) on ``|(D2, D3)|``, and where the bound holds (M,) bool."""
+    z, o, W = _arm(robot, q)
+    g, cols, r = arm_columns(robot, z, o, W)
+    rev = robot.revolute[:3]
+    d = [_length(W - o[:, k]) for k in range(3)]
+    scale = robot.size + d[0] + d[1] + d[2]
+    pad = FOLD_PAD * scale
+    m = [1.0] + [_length(cols[i]) + pad if rev[i] else 1.0 for i in (1, 2)]
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        inv_r = 1.0 / (r - pad) if rev[0] else 0.0
+        slopes = []
+        for j in (1, 2):
+            rate = d[j] + pad if rev[j] else 1.0  # |dW / dqj|
+            dc = [rate * inv_r if rev[0] else 0.0]
+            for i in (1, 2):
+                if i <= j:
+                    dc.append(rate if rev[i] else 0.0)
+                else:
+                    dc.append(m[i] if rev[j] else 0.0)
+            bound = dc[0] * m[1] * m[2] + dc[1] * m[2] + dc[2] * m[1]
+            slopes.append(2 * bound + FOLD_ROUNDING * scale**2 / FOLD_STEP)
+        slope = np.hypot(*slopes)
+        return g, slope, (r > 2 * pad) & np.isfinite(g) & np.isfinite(slope)
 
 
 def _chunks(n_cases: int, per_case: int):
@@ -395,11 +465,12 @@ def _matches(expected, rows, tested, tol, reach, family, revolute):
         return matched, first
     expected, tested = _wrap(expected, revolute), _wrap(tested, revolute)
     for s in _chunks(R, K * n):
-        e, t, cases = expected[s], tested[rows[s]], rows[s]
-        d = _wrapped_diff(e[:, None, 0], t[:, :, 0], revolute[0])
+        e, cases = expected[s], rows[s]
+        d = _wrapped_diff(e[:, None, 0], tested[cases, :, 0], revolute[0])
         r, k = np.nonzero(d <= tol[cases, None, 0])  # NaN compares False
         for j in range(1, n):
-            keep = _wrapped_diff(e[r, j], t[r, k, j], revolute[j]) <= tol[cases[r], j]
+            c = cases[r]
+            keep = _wrapped_diff(e[r, j], tested[c, k, j], revolute[j]) <= tol[c, j]
             r, k = r[keep], k[keep]
         keep = reach[cases[r], k] | ~family[cases[r]]
         r, k = r[keep], k[keep]  # still in row-major order: the first k of each r comes first
@@ -813,12 +884,11 @@ def _judging(robot, cases, ref, jtol, solutions: str, near_radius: float) -> Sim
         ref.shoulder_singular, bool
     )
     # the fold offsets of the originals and of the valid reference slots, in one pass
-    K = ref_q.shape[1]
-    rows = np.concatenate([cases.q, ref_q.reshape(N * K, robot.n)])
-    use = np.concatenate([~np.isnan(cases.q).any(axis=1), ref_valid.reshape(-1)])
-    offsets = _fold_offsets(robot, rows, use)
-    boundary = offsets[:N] <= SINGULAR_FAMILY_TOL
-    ref_offset = offsets[N:].reshape(N, K)
+    both = np.concatenate([cases.q[:, None], ref_q], axis=1)
+    use = np.concatenate([~np.isnan(cases.q).any(axis=1)[:, None], ref_valid], axis=1)
+    offsets = _fold_offsets(robot, both, use)
+    boundary = offsets[:, 0] <= SINGULAR_FAMILY_TOL
+    ref_offset = offsets[:, 1:]
     near_wrist = ~wrist & (cases.wrist_offset <= WRIST_NEAR_BAND)
     tol = _family_tolerances(robot, jtol, wrist, shoulder, boundary)
     with np.errstate(divide="ignore"):

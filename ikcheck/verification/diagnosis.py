@@ -172,14 +172,14 @@ def _wrong_rows(robot, cases, ref, c):
 def _configurations(c, config, wrong_idx, wrong_slot) -> list[dict]:
     """Per configuration name with a failure: required, missing, and how many wrong rows it
     is the nearest configuration of; most failures first."""
-    required, missing, wrong = Counter(), Counter(), Counter()
-    for i, k in zip(*np.nonzero(c.required_slots)):
-        required[str(config[i][k])] += 1
-    for i, k in zip(*np.nonzero(c.missing)):
-        missing[str(config[i][k])] += 1
-    for r, k in zip(wrong_idx, wrong_slot):
-        if k >= 0:
-            wrong[str(config[c.owner[r]][k])] += 1
+    config = np.asarray(config)
+    missing = Counter(map(str, config[np.asarray(c.missing, bool)].tolist()))
+    wrong_idx, wrong_slot = np.asarray(wrong_idx, int), np.asarray(wrong_slot, int)
+    near = wrong_slot >= 0
+    wrong = Counter(map(str, config[c.owner[wrong_idx[near]], wrong_slot[near]].tolist()))
+    if not missing and not wrong:
+        return []
+    required = Counter(map(str, config[np.asarray(c.required_slots, bool)].tolist()))
     names = sorted(set(missing) | set(wrong), key=lambda n: (-(missing[n] + wrong[n]), n))
     return [
         {
@@ -434,8 +434,9 @@ def diagnose(robot, cases, ref, c, outcomes) -> dict:
     configs = _configurations(c, config, wrong_idx, wrong_slot)
     missing_words = []
     if c.missing.any():
-        names = [str(config[i][k]) for i, k in zip(*np.nonzero(c.missing))]
-        background = [str(config[i][k]) for i, k in zip(*np.nonzero(c.required_slots))]
+        config = np.asarray(config)
+        names = list(map(str, config[np.asarray(c.missing, bool)].tolist()))
+        background = list(map(str, config[np.asarray(c.required_slots, bool)].tolist()))
         missing_words = _shared_words(names, background)
     reachable = cases.reachable
     answered = (c.status == "ok") & reachable

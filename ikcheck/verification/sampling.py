@@ -313,14 +313,34 @@ def arm_singular_measure(robot, q, w_arm=None) -> np.ndarray:
     geo = robot_geometry(robot)
     if geo.kind is IkClass.PARALLEL:
         return planar_measure(robot, np.asarray(q, dtype=float)[:, 2])
-    z, o, W = _arm(robot, q, w_arm)
+    return arm_columns(robot, *_arm(robot, q, w_arm))[0]
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a x b`` for vectors (M, 3): each component one difference of two products, as
+    ``np.cross`` computes it (the same bits), without its per-call overhead."""
+    out = np.empty((len(a), 3))
+    for k in range(3):
+        i, j = (k + 1) % 3, (k + 2) % 3
+        np.multiply(a[:, i], b[:, j], out=out[:, k])
+        out[:, k] -= a[:, j] * b[:, i]
+    return out
+
+
+def arm_columns(robot, z, o, W) -> tuple[np.ndarray, list[np.ndarray], np.ndarray]:
+    """``arm_singular_measure`` from the arm's axes ``z``, ``o`` and centre ``W`` (``_arm``),
+    with its columns: ``(det (N,), [c1, c2, c3] each (N, 3), |z1 x (W - o1)| (N,))``, c1
+    the unit column (the last value: W's distance from axis 1; inf for a prismatic joint 1)."""
     cols = []
+    r = np.full(len(W), np.inf)
     for i in range(3):
-        c = z[:, i] if not robot.joints[i].revolute else np.cross(z[:, i], W - o[:, i])
+        c = z[:, i] if not robot.joints[i].revolute else _cross(z[:, i], W - o[:, i])
         if i == 0 and robot.joints[0].revolute:
-            c = c / np.maximum(np.linalg.norm(c, axis=1, keepdims=True), 1e-300)
+            r = np.linalg.norm(c, axis=1, keepdims=True)
+            c = c / np.maximum(r, 1e-300)
+            r = r[:, 0]
         cols.append(c)
-    return np.linalg.det(np.stack(cols, axis=-1))
+    return np.linalg.det(np.stack(cols, axis=-1)), cols, r
 
 
 def _central_steps(q: np.ndarray, joints, h: float) -> np.ndarray:

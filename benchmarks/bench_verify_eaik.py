@@ -1,0 +1,101 @@
+"""``verify --timings`` of a thin EAIK wrapper: how much of the run is ikcheck's own time.
+
+    python benchmarks/bench_verify_eaik.py [--robot puma560] [--samples 100] [--repeat 5]
+
+The tested IK is EAIK's per-call IK (``eaik.IK_HP.HPRobot.IK``, the model built once
+when the worker imports the target, as in ``peers.py``; the solutions EAIK flags as
+least-squares dropped): ~20 µs a call, so nearly all of the run is ikcheck's sampling,
+reference, checks, report and the worker's start. Each run is the CLI,
+``python -m ikcheck verify ROBOT --ik FILE:ik --samples N --timings --json -``, in a
+fresh interpreter (the interpreter's own start is not in ``timing``); printed per run:
+``timing``'s total, tested code, ikcheck and ``ikcheck_fraction``, and the split of
+ikcheck's part; then the medians. Without eaik installed it says so and exits 0.
+
+Set ``PYTHONPATH`` to another checkout to time that one (before/after in the same
+minutes: alternate the two).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+TARGET = """
+import sys
+import numpy as np
+sys.path.insert(0, {benchmarks!r})
+import ikcheck
+from peers import build_peer
+
+_MODEL = build_peer("eaik", ikcheck.load_robot({robot!r}))._model
+
+
+def ik(T):
+    out = _MODEL.IK(np.ascontiguousarray(T, dtype=float))
+    q = np.asarray(out.Q).reshape(-1, 6)
+    return q[~np.asarray(out.is_LS, bool).reshape(-1)]
+"""
+
+SPLIT = (
+    "sampling_seconds",
+    "reference_seconds",
+    "checks_before_calls_seconds",
+    "load_wait_seconds",
+    "checks_during_calls_seconds",
+    "report_seconds",
+)
+
+
+def run_once(robot: str, target: str, samples: int) -> dict:
+    """``timing`` of one ``verify --timings --json -`` run in a fresh interpreter."""
+    cmd = [sys.executable, "-m", "ikcheck", "verify", robot, "--ik", target]
+    cmd += ["--samples", str(samples), "--timings", "--json", "-"]
+    done = subprocess.run(cmd, capture_output=True, text=True)
+    if done.returncode not in (0, 1):
+        raise SystemExit(f"verify failed:\n{done.stderr}")
+    return json.loads(done.stdout)["timing"]
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="puma560")
+    parser.add_argument("--samples", type=int, default=100)
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    try:
+        import eaik  # noqa: F401
+    except ImportError:
+        print("eaik is not installed (pip install eaik): nothing to time")
+        return 0
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "eaik_thin.py"
+        path.write_text(TARGET.format(benchmarks=str(HERE), robot=args.robot))
+        print(f"{args.robot}, samples {args.samples}: verify --timings of EAIK's per-call IK")
+        head = " ".join(f"{k.replace('_seconds', ''):>9.9s}" for k in SPLIT)
+        print(f"{'total':>6} {'tested':>6} {'ikchk':>6} {'fraction':>8}  {head}")
+        runs = []
+        for _ in range(args.repeat):
+            t = run_once(args.robot, f"{path}:ik", args.samples)
+            runs.append(t)
+            split = " ".join(f"{t.get(k, 0.0):9.3f}" for k in SPLIT)
+            print(
+                f"{t['total_seconds']:6.3f} {t['tested_code_seconds']:6.3f}"
+                f" {t['ikcheck_seconds']:6.3f} {t['ikcheck_fraction']:8.3f}  {split}"
+            )
+    med = {k: statistics.median(r.get(k, 0.0) for r in runs) for k in runs[0]}
+    print(
+        f"median: total {med['total_seconds']:.3f} s, tested {med['tested_code_seconds']:.3f} s,"
+        f" ikcheck_fraction {med['ikcheck_fraction']:.3f}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
