@@ -15,7 +15,7 @@ from helpers import PUMA_MM_DEG, quadrant_samples
 from ikcheck.errors import IkcheckError
 from ikcheck.model.kinematics import fk
 from ikcheck.model.robot import load_robot, robot_from_dict
-from ikcheck.solver import small
+from ikcheck.solver import kernel, small
 from ikcheck.solver.fast import solve_fast
 from ikcheck.solver.parallel_fast import solve_parallel_fast
 from ikcheck.solver.reference import _model, _parallel_fast_model, solve
@@ -26,6 +26,13 @@ PUMA_TOOL = PUMA_MM_DEG + "tool: {xyz: [0, 30, 120], rpy: [10, 0, -20]}\n"
 #: Poses per robot compared output by output (~20 µs each).
 FORMULA_POSES = {"puma560": 100_000, "ur5": 100_000}
 OTHER_FORMULA_POSES = 5_000
+
+
+@pytest.fixture(autouse=True)
+def _pure_python(monkeypatch):
+    """These tests are of the pure-Python path (the reference); tests/test_kernel.py
+    compares the compiled kernel with the batch path."""
+    monkeypatch.setattr(kernel, "ENABLED", False)
 
 
 def _robot(name):

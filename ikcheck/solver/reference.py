@@ -227,13 +227,17 @@ def solve(robot, T, *, all_turns: bool = False) -> Solutions:
     -------
     Solutions
     """
+    if not all_turns and kernel.ENABLED:  # one pose in the compiled kernel
+        program = small.pose_program(robot)
+        if program is not None:
+            sol = program.solve(T)
+            if sol is not None:
+                return sol
     geo = robot_geometry(robot)
     if not all_turns and _has_fast_path(robot, geo):
-        from .small import SMALL_BATCH, solve_small  # it builds on this module
-
         shape = np.shape(T)
-        if len(shape) == 2 or (len(shape) == 3 and 0 < shape[0] <= SMALL_BATCH):
-            sol = solve_small(robot, geo.kind is IkClass.PARALLEL, T)
+        if len(shape) == 2 or (len(shape) == 3 and 0 < shape[0] <= small.SMALL_BATCH):
+            sol = small.solve_small(robot, geo.kind is IkClass.PARALLEL, T)
             if sol is not None:
                 sol.method = geo.kind.value
                 return sol
@@ -991,3 +995,7 @@ def _disambiguate(config: np.ndarray, valid: np.ndarray) -> np.ndarray:
                 " #", count[rename].astype(str)
             ).astype(object)
     return config
+
+
+# The small-batch path builds on this module (its models, solvers and constants).
+from . import kernel, small  # noqa: E402

@@ -22,8 +22,8 @@ from itertools import chain
 
 import numpy as np
 
-from . import fast, parallel_fast, trace
-from .geometry import robot_geometry
+from . import fast, kernel, parallel_fast, trace
+from .geometry import IkClass, robot_geometry
 from .reference import (
     ACCEPT_ROTATION,
     ACCEPT_TRANSLATION,
@@ -35,6 +35,7 @@ from .reference import (
     Solutions,
     _chunked,
     _compact,
+    _has_fast_path,
     _model,
     _parallel_fast_model,
     _solve_fast_path,
@@ -45,7 +46,7 @@ from .reference import (
 from .solutions import Unreachable
 from .wrist import WRIST_FAMILY_TOL
 
-__all__ = ["SMALL_BATCH", "solve_small"]
+__all__ = ["SMALL_BATCH", "pose_program", "solve_small"]
 
 #: Poses up to which ``solve`` takes this path: ~15-25 µs a pose here against the
 #: batch path's ~2 ms fixed cost plus ~3 µs a pose (``benchmarks/bench_single.py``).
@@ -56,9 +57,8 @@ _EMPTY_Q = [math.nan] * 6
 
 
 @lru_cache(maxsize=32)
-def _compiled(robot, parallel: bool):
-    """The fast path's formulas compiled for ``robot``, and where each result is in the
-    flat tuple the compiled function returns (``_span``)."""
+def _traced(robot, parallel: bool) -> trace.Compiled:
+    """The fast path's formulas traced and compiled for ``robot``."""
     if parallel:
         pfm = _parallel_fast_model(robot)
         assert pfm is not None  # solve() checked
@@ -72,7 +72,42 @@ def _compiled(robot, parallel: bool):
             lambda *e: fast.traced_results(fast.formulas, fm, *e), fast.POSE_ENTRIES
         )
     assert isinstance(c.layout, dict)
+    return c
+
+
+@lru_cache(maxsize=32)
+def _compiled(robot, parallel: bool):
+    """The fast path's formulas compiled for ``robot``, and where each result is in the
+    flat tuple the compiled function returns (``_span``)."""
+    c = _traced(robot, parallel)
     return c.function, {name: _span(idx) for name, idx in c.layout.items()}
+
+
+@lru_cache(maxsize=32)
+def pose_program(robot):
+    """The compiled kernel's program for one pose of ``robot`` (``kernel.Program.solve``:
+    ``solve_small`` of one (4, 4) float64 pose, or None for the Python path), or None
+    when the robot has no fast path or the kernel is not built."""
+    if not kernel.BUILT:
+        return None
+    geo = robot_geometry(robot)
+    if not _has_fast_path(robot, geo):
+        return None
+    parallel = geo.kind is IkClass.PARALLEL
+    _, spans = _compiled(robot, parallel)
+    finish = {
+        "parallel": parallel,
+        "names": _PARALLEL_NAMES if parallel else _NAMES,
+        "method": geo.kind.value,
+        "accept_t": ACCEPT_TRANSLATION,
+        "accept_r": ACCEPT_ROTATION,
+        "project_tol": PROJECT_TOL,
+        # the same product as _finish_spherical's
+        "shoulder_tol": 0.0 if parallel else SHOULDER_FAMILY_TOL * _model(robot).arm.scale,
+        "wrist_tol": WRIST_FAMILY_TOL,
+        "flag_tol": SINGULAR_FLAG_TOL,
+    }
+    return kernel.program(_traced(robot, parallel), spans, finish)
 
 
 def _span(idx):

@@ -286,11 +286,15 @@ def _flatten(value, out: list) -> object:
 class Compiled:
     """``function(*floats)`` returns the flat tuple of the results (floats, bools, ints) of
     one pose; ``layout`` is the formulas' returned structure with each leaf replaced by
-    its index in that tuple (``unflatten`` rebuilds it); ``source`` its Python text."""
+    its index in that tuple (``unflatten`` rebuilds it); ``source`` its Python text;
+    ``tape`` the recorded operations and ``leaves`` the flat results (``Sym`` or constants),
+    from which ``solver.kernel`` builds its program."""
 
     function: Callable
     layout: object
     source: str
+    tape: _Tape
+    leaves: list
 
 
 def compile_formulas(formulas: Callable, inputs: list[str]) -> Compiled:
@@ -303,7 +307,7 @@ def compile_formulas(formulas: Callable, inputs: list[str]) -> Compiled:
     source = _emit(tape, inputs, leaves)
     namespace: dict[str, Any] = dict(_RUNTIME)
     exec(compile(source, "<ikcheck.solver.trace>", "exec"), namespace)  # noqa: S102
-    return Compiled(namespace["formulas"], layout, source)
+    return Compiled(namespace["formulas"], layout, source, tape, leaves)
 
 
 #: Single-use operations are written inside their one consumer's expression (fewer
@@ -311,10 +315,9 @@ def compile_formulas(formulas: Callable, inputs: list[str]) -> Compiled:
 INLINE_DEPTH = 6
 
 
-def _emit(tape: _Tape, inputs: list[str], leaves: list) -> str:
-    """Python source of the straight-line function: only the nodes the results need,
-    in recording order, single-use ones inlined, the ``atan2`` of each depth as one
-    numpy call."""
+def needed(tape: _Tape, leaves: list) -> tuple[list[int], set[int]]:
+    """The uses of each node in the Python text (operands, returned) and the set of the
+    nodes the results need."""
     nodes = tape.nodes
     uses = [0] * len(nodes)
     stack = [x.index for x in leaves if isinstance(x, Sym)]
@@ -331,6 +334,15 @@ def _emit(tape: _Tape, inputs: list[str], leaves: list) -> str:
             if isinstance(k, Sym):
                 uses[k.index] += template.count(f"{{{n}}}") if template != "atan2" else 1
                 stack.append(k.index)
+    return uses, seen
+
+
+def _emit(tape: _Tape, inputs: list[str], leaves: list) -> str:
+    """Python source of the straight-line function: only the nodes the results need,
+    in recording order, single-use ones inlined, the ``atan2`` of each depth as one
+    numpy call."""
+    nodes = tape.nodes
+    uses, seen = needed(tape, leaves)
     text: dict[int, str] = {}
     nest: dict[int, int] = {}
     inline: set[int] = set()
