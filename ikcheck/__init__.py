@@ -11,6 +11,8 @@ Python API (docs/api.md), SI units throughout::
 
 from __future__ import annotations
 
+import functools
+
 from .errors import IkcheckError
 from .model.kinematics import fk as _fk
 from .model.kinematics import pose_error
@@ -42,9 +44,16 @@ def fk(robot, q):
 def solve(robot, T, **options):
     """Every IK solution of pose(s) ``T`` (4, 4) or (N, 4, 4): a ``Solutions``
     (``solver.reference.solve``)."""
-    from .solver.reference import solve as _solve
+    return _reference().solve(load_robot(robot), T, **options)
 
-    return _solve(load_robot(robot), T, **options)
+
+@functools.cache
+def _reference():
+    """``solver.reference``, imported on first use (``import ikcheck`` stays light); cached,
+    as an import statement costs ~1 µs a call, a sixth of solving one pose."""
+    from .solver import reference
+
+    return reference
 
 
 def verify(robot, target, **options):

@@ -37,10 +37,11 @@ enum {
     OP_ISFINITE, OP_CEIL, OP_FLOOR, OP_NOT, OP_WHERE, OP_ATAN2, OP_COUNT
 };
 
-/* One operation: r[d] = op(r[a], r[b], r[c]); for OP_ATAN2, a is the group index. */
-typedef struct {
-    int32_t op, d, a, b, c;
-} Op;
+/* The program is a stream of runs: a header (opcode, n) and n operations of that opcode,
+ * each (d, a, b, c): r[d] = op(r[a], r[b], r[c]) (b and c unused by some). The
+ * operations of a run do not depend on each other (solver/kernel.py groups the
+ * operations of one dependency level by opcode), so one dispatch serves n of them.
+ * OP_ATAN2's header is (OP_ATAN2, group index), with no operations after it. */
 
 /* The arctan2 calls of one depth: y, x and result registers, and the numpy arrays
  * (n doubles each) they go through. */
@@ -57,8 +58,8 @@ static const int FLD_LEN[FLD_COUNT] = {8, 8, 8, 48, 8, 8, 4, 1, 1, 1};
 
 typedef struct {
     PyObject_HEAD
-    Op *ops;
-    Py_ssize_t n_ops, n_regs;
+    int32_t *code;
+    Py_ssize_t n_code, n_ops, n_regs;
     double *regs; /* constants in place; the rest overwritten by each run */
     int busy;     /* a run is under way (the registers are in use) */
     Group *groups;
@@ -115,7 +116,7 @@ Program_dealloc(Program *self)
         if (gr->bo.obj) PyBuffer_Release(&gr->bo);
     }
     PyMem_Free(self->groups);
-    PyMem_Free(self->ops);
+    PyMem_Free(self->code);
     PyMem_Free(self->regs);
     PyMem_Free(self->leaves);
     PyMem_Free(self->kinds);
@@ -159,16 +160,12 @@ Program_init(Program *self, PyObject *args, PyObject *kw)
     if (!PyArg_ParseTuple(args, "OOO!OOSO", &ops, &regs, &PyTuple_Type, &groups, &arctan2,
                           &leaves, &kinds, &finish))
         return -1;
-    if (self->ops) {
+    if (self->code) {
         PyErr_SetString(PyExc_RuntimeError, "Program already initialised");
         return -1;
     }
-    Py_ssize_t n;
-    int32_t *raw;
-    if (copy_ints(ops, &raw, &n) < 0)
+    if (copy_ints(ops, &self->code, &self->n_code) < 0)
         return -1;
-    self->ops = (Op *)raw;
-    self->n_ops = n / 5;
     Py_buffer b;
     if (PyObject_GetBuffer(regs, &b, PyBUF_SIMPLE) < 0)
         return -1;
@@ -219,25 +216,33 @@ Program_init(Program *self, PyObject *args, PyObject *kw)
             writable_doubles(PyTuple_GET_ITEM(t, 5), &gr->bo, ny) < 0)
             return -1;
     }
-    /* every register index in range, every opcode known */
-    for (Py_ssize_t i = 0; i < self->n_ops; i++) {
-        Op *o = &self->ops[i];
-        if (o->op < 0 || o->op >= OP_COUNT || o->d < 0 || o->d >= self->n_regs) {
-            PyErr_SetString(PyExc_ValueError, "bad operation");
+    /* every run complete, every opcode known, every register index in range */
+    self->n_ops = 0;
+    for (Py_ssize_t i = 0; i < self->n_code;) {
+        if (i + 2 > self->n_code) {
+            PyErr_SetString(PyExc_ValueError, "bad operation: truncated run");
             return -1;
         }
-        if (o->op == OP_ATAN2) {
-            if (o->a < 0 || o->a >= self->n_groups) {
+        int32_t op = self->code[i], n = self->code[i + 1];
+        i += 2;
+        if (op == OP_ATAN2) {
+            if (n < 0 || n >= self->n_groups) {
                 PyErr_SetString(PyExc_ValueError, "bad arctan2 group");
                 return -1;
             }
+            self->n_ops += self->groups[n].n;
             continue;
         }
-        if (o->a < 0 || o->a >= self->n_regs || o->b < 0 || o->b >= self->n_regs ||
-            o->c < 0 || o->c >= self->n_regs) {
-            PyErr_SetString(PyExc_ValueError, "bad operand");
+        if (op < 0 || op >= OP_COUNT || n < 0 || n > (self->n_code - i) / 4) {
+            PyErr_SetString(PyExc_ValueError, "bad operation");
             return -1;
         }
+        for (int32_t k = 0; k < 4 * n; k++, i++)
+            if (self->code[i] < 0 || self->code[i] >= self->n_regs) {
+                PyErr_SetString(PyExc_ValueError, "bad operand");
+                return -1;
+            }
+        self->n_ops += n;
     }
     for (Py_ssize_t g = 0; g < self->n_groups; g++)
         for (Py_ssize_t k = 0; k < self->groups[g].n; k++) {
@@ -305,50 +310,66 @@ Program_init(Program *self, PyObject *args, PyObject *kw)
 
 /* Run the program on registers r (inputs in r[0..11]). 0: done; 1: an arithmetic
  * exception (the pure-Python path takes the pose); -1: a Python error. */
+#define RUN(expr)                                                                          \
+    for (; x < next; x += 4) {                                                             \
+        double A = r[x[1]], B = r[x[2]];                                                   \
+        (void)B;                                                                           \
+        r[x[0]] = (expr);                                                                  \
+    }                                                                                      \
+    break;
+
 static int
 execute(Program *self, double *r)
 {
-    const Op *o = self->ops, *end = self->ops + self->n_ops;
-    for (; o < end; o++) {
-        double A = r[o->a], B = r[o->b];
-        switch (o->op) {
-        case OP_ADD: r[o->d] = A + B; break;
-        case OP_SUB: r[o->d] = A - B; break;
-        case OP_MUL: r[o->d] = A * B; break;
+    const int32_t *p = self->code, *end = self->code + self->n_code;
+    while (p < end) {
+        int32_t op = p[0], n = p[1];
+        const int32_t *x = p + 2, *next = op == OP_ATAN2 ? x : x + 4 * n;
+        p = next;
+        switch (op) {
+        case OP_ADD: RUN(A + B)
+        case OP_SUB: RUN(A - B)
+        case OP_MUL: RUN(A * B)
         case OP_DIV:
-            if (B == 0.0) return 1; /* Python: ZeroDivisionError */
-            r[o->d] = A / B;
+            for (; x < next; x += 4) {
+                double B = r[x[2]];
+                if (B == 0.0) return 1; /* Python: ZeroDivisionError */
+                r[x[0]] = r[x[1]] / B;
+            }
             break;
-        case OP_LT: r[o->d] = A < B; break;
-        case OP_LE: r[o->d] = A <= B; break;
-        case OP_GT: r[o->d] = A > B; break;
-        case OP_GE: r[o->d] = A >= B; break;
-        case OP_EQ: r[o->d] = A == B; break;
-        case OP_NE: r[o->d] = A != B; break;
-        case OP_AND: r[o->d] = A != 0.0 && B != 0.0; break;
-        case OP_OR: r[o->d] = A != 0.0 || B != 0.0; break;
-        case OP_BAND: r[o->d] = (double)((long long)A & (long long)B); break;
-        case OP_BOR: r[o->d] = (double)((long long)A | (long long)B); break;
+        case OP_LT: RUN(A < B)
+        case OP_LE: RUN(A <= B)
+        case OP_GT: RUN(A > B)
+        case OP_GE: RUN(A >= B)
+        case OP_EQ: RUN(A == B)
+        case OP_NE: RUN(A != B)
+        case OP_AND: RUN(A != 0.0 && B != 0.0)
+        case OP_OR: RUN(A != 0.0 || B != 0.0)
+        case OP_BAND: RUN((double)((long long)A & (long long)B))
+        case OP_BOR: RUN((double)((long long)A | (long long)B))
         /* numpy: NaN propagates, on a tie the second operand */
-        case OP_MAX: r[o->d] = (A > B || A != A) ? A : B; break;
-        case OP_MIN: r[o->d] = (A < B || A != A) ? A : B; break;
-        case OP_NEG: r[o->d] = -A; break;
-        case OP_ABS: r[o->d] = fabs(A); break;
+        case OP_MAX: RUN((A > B || A != A) ? A : B)
+        case OP_MIN: RUN((A < B || A != A) ? A : B)
+        case OP_NEG: RUN(-A)
+        case OP_ABS: RUN(fabs(A))
         case OP_SQRT:
-            if (A < 0.0) return 1; /* Python: ValueError (math domain error) */
-            r[o->d] = sqrt(A);
+            for (; x < next; x += 4) {
+                double A = r[x[1]];
+                if (A < 0.0) return 1; /* Python: ValueError (math domain error) */
+                r[x[0]] = sqrt(A);
+            }
             break;
-        case OP_ISFINITE: r[o->d] = isfinite(A) ? 1.0 : 0.0; break;
-        case OP_CEIL: r[o->d] = ceil(A); break;
-        case OP_FLOOR: r[o->d] = floor(A); break;
-        case OP_NOT: r[o->d] = A == 0.0; break;
-        case OP_WHERE: r[o->d] = A != 0.0 ? B : r[o->c]; break;
+        case OP_ISFINITE: RUN(isfinite(A) ? 1.0 : 0.0)
+        case OP_CEIL: RUN(ceil(A))
+        case OP_FLOOR: RUN(floor(A))
+        case OP_NOT: RUN(A == 0.0)
+        case OP_WHERE: RUN(A != 0.0 ? B : r[x[3]])
         case OP_ATAN2: {
-            Group *g = &self->groups[o->a];
-            double *y = g->by.buf, *x = g->bx.buf, *out = g->bo.buf;
+            Group *g = &self->groups[n];
+            double *y = g->by.buf, *xs = g->bx.buf, *out = g->bo.buf;
             for (Py_ssize_t k = 0; k < g->n; k++) {
                 y[k] = r[g->y[k]];
-                x[k] = r[g->x[k]];
+                xs[k] = r[g->x[k]];
             }
             PyObject *res = PyObject_CallFunctionObjArgs(self->arctan2, g->by.obj, g->bx.obj,
                                                          g->bo.obj, NULL);
@@ -361,6 +382,7 @@ execute(Program *self, double *r)
     }
     return 0;
 }
+#undef RUN
 
 /* The 16 doubles of a (4, 4) float64 buffer, row-major; 0 if obj is not one. */
 static int

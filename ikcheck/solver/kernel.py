@@ -41,7 +41,7 @@ from . import trace
 from .solutions import Solutions, Unreachable
 
 try:
-    from . import _kernel
+    from . import _kernel  # type: ignore[attr-defined]
 except ImportError:  # not built: the pure-Python path
     _kernel = None
 
@@ -87,10 +87,10 @@ def _constant(text: str) -> float:
 
 
 def assemble(compiled: trace.Compiled) -> tuple:
-    """The program of ``compiled``: (ops int32 bytes, registers float64 bytes, arctan2
-    groups, leaf registers int32 bytes, leaf kinds bytes), ``_kernel.Program``'s first
-    arguments but numpy's ``arctan2``. Registers: node i of the tape in register i (the
-    inputs first), then the constants."""
+    """The program of ``compiled``: (code int32 bytes: runs of one opcode, see
+    ``_kernel.c``; registers float64 bytes; arctan2 groups; leaf registers int32 bytes;
+    leaf kinds bytes), ``_kernel.Program``'s first arguments but numpy's ``arctan2``.
+    Registers: node i of the tape in register i (the inputs first), then the constants."""
     tape, leaves = compiled.tape, compiled.leaves
     nodes = tape.nodes
     _, seen = trace.needed(tape, leaves)
@@ -106,7 +106,7 @@ def assemble(compiled: trace.Compiled) -> tuple:
             values.append(_constant(text))
         return consts[text]
 
-    ops: list[int] = []
+    code: list[int] = []
     groups = []
     by_depth: dict[int, tuple[list, list]] = {}
     for i in sorted(seen):
@@ -121,20 +121,29 @@ def assemble(compiled: trace.Compiled) -> tuple:
             xs = [reg(nodes[i][1][1]) for i in atans]
             n = len(atans)
             groups.append((_ints(ys), _ints(xs), _ints(atans), *(np.zeros(n) for _ in "yxo")))
-            ops += [ATAN2, 0, len(groups) - 1, 0, 0]
+            code += [ATAN2, len(groups) - 1]
+        # Runs: the operations of one dependency level (none needs another of its level)
+        # grouped by opcode, so that one dispatch in C serves each run.
+        level: dict[int, int] = {}
+        runs: dict[tuple[int, int], list[int]] = {}
         for i in body:
             template, keys, _ = nodes[i]
             if template == _WHERE:  # keys (if true, condition, if false)
-                ops += [WHERE, i, reg(keys[1]), reg(keys[0]), reg(keys[2])]
-                continue
-            code = OPCODES[template]  # KeyError: an operation the kernel lacks
-            regs = [reg(k) for k in keys]
-            a, b = regs[0], regs[-1]
-            ops += [code, i, a, b, 0]
+                op, regs = WHERE, [reg(keys[1]), reg(keys[0]), reg(keys[2])]
+            else:
+                op = OPCODES[template]  # KeyError: an operation the kernel lacks
+                regs = [reg(k) for k in keys]
+                regs = [regs[0], regs[-1], 0]  # unary: b = a (read, unused)
+            level[i] = 1 + max(
+                (level.get(k.index, 0) for k in keys if isinstance(k, trace.Sym)), default=0
+            )
+            runs.setdefault((level[i], op), []).extend([i, *regs])
+        for (_, op), operands in sorted(runs.items()):
+            code += [op, len(operands) // 4, *operands]
     leaf_regs = [reg(x) for x in leaves]
     kinds = "".join(x.kind if isinstance(x, trace.Sym) else trace._kind(x) for x in leaves)
     registers = array("d", [0.0] * len(nodes) + values)
-    return _ints(ops), registers.tobytes(), tuple(groups), _ints(leaf_regs), kinds.encode()
+    return _ints(code), registers.tobytes(), tuple(groups), _ints(leaf_regs), kinds.encode()
 
 
 def _ints(values) -> bytes:

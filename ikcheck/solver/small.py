@@ -71,7 +71,6 @@ def _traced(robot, parallel: bool) -> trace.Compiled:
         c = trace.compile_formulas(
             lambda *e: fast.traced_results(fast.formulas, fm, *e), fast.POSE_ENTRIES
         )
-    assert isinstance(c.layout, dict)
     return c
 
 
@@ -80,6 +79,7 @@ def _compiled(robot, parallel: bool):
     """The fast path's formulas compiled for ``robot``, and where each result is in the
     flat tuple the compiled function returns (``_span``)."""
     c = _traced(robot, parallel)
+    assert isinstance(c.layout, dict)
     return c.function, {name: _span(idx) for name, idx in c.layout.items()}
 
 
