@@ -1,6 +1,7 @@
 """One pose per call: ``ikcheck.solve(robot, T)`` in a loop against EAIK's per-call IK.
 
     python benchmarks/bench_single.py [--robots puma560 ur5] [--poses 2000] [--runs 5]
+    python benchmarks/bench_single.py --parts [--poses 2000] [--runs 5]
     python benchmarks/bench_single.py --check [--poses 100000]
 
 The commonest use of a library: one pose at a time. For each robot, ``--poses``
@@ -10,6 +11,12 @@ one thread; reported: the median time per call (wall and process CPU time, the
 latter less sensitive to other load on a shared machine) and the ratio to EAIK
 in the same run. EAIK is ``eaik.IK_HP.HPRobot.IK`` (the pose as a 4x4 array), built
 as in ``peers.py``; without eaik installed only ikcheck is timed.
+
+``--parts``: where a call's time goes (CPU): the compiled kernel's program alone
+(``Program.run``: the formulas, their outputs as a tuple), the kernel's whole pose
+(``Program.solve``: pose checks, formulas, acceptance, flags, the ``Solutions``),
+``reference.solve`` (dispatch), ``ikcheck.solve`` (robot argument), the pure-Python path
+(``IKCHECK_KERNEL=0``'s), and EAIK, on the same poses, interleaved.
 
 ``--check``: instead of timing, ``solve`` of each pose alone (the small-batch path,
 ``solver.small``) against ``solve`` of all poses at once (the batch path), every
@@ -93,6 +100,45 @@ def bench(name: str, n: int, runs: int, seed: int) -> None:
         print(f"{label:16} {wall:13.1f} {cpu[label]:12.1f} {ratio:>14}")
 
 
+def parts(name: str, n: int, runs: int, seed: int) -> None:
+    from ikcheck.solver import kernel, reference, small
+
+    robot = ikcheck.load_robot(name)
+    poses = list(random_poses(robot, n, seed))
+    program = small.pose_program(robot)
+    if program is None or not kernel.ENABLED:
+        raise SystemExit("the compiled kernel is not built or is switched off")
+    declined = sum(program.solve(T) is None for T in poses)
+
+    def pure(T):
+        kernel.ENABLED = False
+        try:
+            return reference.solve(robot, T)
+        finally:
+            kernel.ENABLED = True
+
+    solvers = {
+        "Program.run": program.run,
+        "Program.solve": program.solve,
+        "reference.solve": lambda T: reference.solve(robot, T),
+        "ikcheck.solve": lambda T: ikcheck.solve(robot, T),
+        "pure Python": pure,
+    }
+    eaik = eaik_call(robot)
+    if eaik is not None:
+        solvers["EAIK IK"] = eaik
+    for call in solvers.values():
+        loop_seconds(call, poses[:50])
+    cpu: dict[str, list] = {k: [] for k in solvers}
+    for _ in range(runs):
+        for label, call in solvers.items():
+            cpu[label].append(loop_seconds(call, poses)[1] / n * 1e6)
+    print(f"\n{robot.name}: {n} poses ({declined} declined by the kernel: the Python path)")
+    print(f"{'part':16} {'CPU µs/call':>12}")
+    for label, v in cpu.items():
+        print(f"{label:16} {statistics.median(v):12.2f}")
+
+
 def check(name: str, n: int, seed: int) -> bool:
     from test_small_batch import PARALLEL, _same_solutions, hard_poses
 
@@ -132,7 +178,12 @@ def main() -> int:
     p.add_argument("--runs", type=int, default=5)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--check", action="store_true", help="compare with the batch path instead")
+    p.add_argument("--parts", action="store_true", help="time each part of a call")
     a = p.parse_args()
+    if a.parts:
+        for name in a.robots:
+            parts(name, a.poses or 2000, a.runs, a.seed)
+        return 0
     if a.check:
         results = [check(name, a.poses or 100_000, a.seed) for name in a.robots]
         return 0 if all(results) else 1
