@@ -6,12 +6,14 @@ samples, and returns one result per submission, sorted by name.
 
 Isolation between submissions
 -----------------------------
-Each submission is verified in its own *grading worker*: a fresh Python process in its own
-session (process group), started in its own empty temporary working directory (also its
+Each submission is verified in its own *grading worker*: a Python process in its own
+session (process group), in its own empty temporary working directory (also its
 ``TMPDIR`` and ``HOME``, removed afterwards), with ``PYTHONHASHSEED=0`` and one BLAS
-thread; it is started ahead, importing while earlier submissions are graded, and then
-given its one submission (``_Spare``), and gets the cases and reference solutions the
-grader computed once for all (``shared_cases``). Inside it, ``verify`` runs the tested
+thread, forked from the run's pre-imported template (``template.py``: milliseconds
+instead of an interpreter and ikcheck's imports) or, where there is none, a fresh
+interpreter started ahead, importing while earlier submissions are graded, and then given
+its one submission (``_Spare``); it gets the cases and reference solutions the grader
+computed once for all (``shared_cases``). Inside it, ``verify`` runs the tested
 code in the target worker of ``ikcheck.target`` (per-call time limit, restarts,
 ``RLIMIT_AS = memory_mb``, output drained and summarised). From outside, the grading
 process bounds the whole submission's wall time (``submission_timeout``) and then kills
@@ -87,6 +89,7 @@ from .files import (
 )
 from .results import error_object, report_object, scored, scrub_text
 from .rubric import Rubric
+from .template import Forked, Template, TemplateGone
 
 __all__ = ["GradeOptions", "GradeResult", "Submission", "discover", "grade"]
 
@@ -355,23 +358,33 @@ def _limit_self(memory_mb: int) -> None:
 
 
 def worker_main() -> None:
-    """Entry point of a grading worker: ``python -c '...worker_main()' CONTROL_DIR``.
+    """Entry point of a fresh grading worker: ``python -c '...worker_main()' CONTROL_DIR``.
 
     Imports what verifying needs, waits until the grader writes ``go`` on its stdin and
-    closes it (`_Spare`; it exits at once on an end of file without it), then reads
-    ``CONTROL_DIR/request.pkl`` (robot, target, options), runs ``verify`` and writes
-    ``CONTROL_DIR/result.json``: ``{"report": {...}}`` or ``{"error": "..."}``.
+    closes it (`_Spare`; it exits at once on an end of file without it), then runs the
+    request (`run_request`).
     """
     control = Path(sys.argv[1])
     from ..sandbox import target  # noqa: F401 - imported before the wait, see _Spare
     from ..solver import reference  # noqa: F401
-    from ..verification.run import verify
+    from ..verification.run import verify  # noqa: F401
 
     if sys.stdin.buffer.read() != b"go":  # the grader never gave it a submission
         os._exit(0)
     devnull = os.open(os.devnull, os.O_RDONLY)
     os.dup2(devnull, 0)  # nothing it starts inherits the grader's pipe
     os.close(devnull)
+    run_request(control)
+
+
+def run_request(control) -> None:
+    """Run the request in ``CONTROL_DIR/request.pkl`` (robot, target, options): the
+    worker's limits and isolation, then ``verify``; writes ``CONTROL_DIR/result.json``
+    (``{"report": {...}}`` or ``{"error": "..."}``) and ends the process. In a fresh
+    worker (`worker_main`) and in one forked by the template (``template.py``)."""
+    from ..verification.run import verify
+
+    control = Path(control)
     with open(control / "request.pkl", "rb") as fh:
         request = pickle.load(fh)
     _limit_self(request["verify"]["memory_mb"])
@@ -428,7 +441,7 @@ def worker_main() -> None:
 class _Job:
     sub: Submission
     key: str
-    proc: subprocess.Popen
+    proc: subprocess.Popen | Forked
     tmp: Path
     started: float
     stderr: IO[bytes]
@@ -494,20 +507,29 @@ class _Spare:
     are graded, then it waits on its stdin (``worker_main``) for ``_start`` to hand it a
     request. ``tmp`` holds its ``control`` and ``work`` folders."""
 
-    proc: subprocess.Popen
+    proc: subprocess.Popen | Forked | None
     tmp: Path
     stderr: IO[bytes]
 
     def discard(self) -> None:
         """Kill it and remove its folder."""
-        kill_tree(self.proc.pid)
-        self.proc.wait()
-        try:
-            self.proc.stdin.close()
-        except OSError:  # it died with bytes unread in the pipe
-            pass
+        if self.proc is not None:
+            kill_tree(self.proc.pid)
+            self.proc.wait()
+            try:
+                self.proc.stdin is not None and self.proc.stdin.close()
+            except OSError:  # it died with bytes unread in the pipe
+                pass
         self.stderr.close()
         shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+def _folders() -> _Spare:
+    """The folders of a worker that the template will fork (no process yet)."""
+    tmp = Path(tempfile.mkdtemp(prefix="ikcheck-grade-"))
+    (tmp / "control").mkdir()
+    (tmp / "work").mkdir()
+    return _Spare(None, tmp, open(tmp / "control" / "stderr.txt", "wb"))
 
 
 def _spawn() -> _Spare:
@@ -543,14 +565,19 @@ def _start(
     folder: Path,
     helpers=(),
     cases: bytes = b"",
-    spare: _Spare | None = None,
+    spare: _Spare | Template | None = None,
     expected: list | None = None,
 ) -> _Job:
-    """Start grading ``sub`` in ``spare`` (a live `_Spare`; None: a new one) (``cases``:
-    ``shared_cases``, or b"" for the worker to sample; ``expected``: see `_private_copy`).
-    Raises `NotStarted` (nothing is left behind then) when its files cannot be copied or
-    the worker cannot start."""
-    spare = spare if spare is not None else _spawn()
+    """Start grading ``sub`` in ``spare``: a live `_Spare`, a `Template` to fork a worker
+    from, or None (a new fresh worker) (``cases``: ``shared_cases``, or b"" for the worker
+    to sample; ``expected``: see `_private_copy`). Raises `NotStarted` (nothing is left
+    behind then) when its files cannot be copied or the worker cannot start, and
+    `TemplateGone` (nothing left behind either) when the template cannot fork."""
+    template = spare if isinstance(spare, Template) else None
+    if template is not None:
+        spare = _folders()
+    elif spare is None:
+        spare = _spawn()
     try:
         entry = _private_copy(sub, folder, spare.tmp / "src", helpers, expected)
         request = {
@@ -564,8 +591,12 @@ def _start(
         }
         with open(spare.tmp / "control" / "request.pkl", "wb") as fh:
             pickle.dump(request, fh)
-        spare.proc.stdin.write(b"go")
-        spare.proc.stdin.close()
+        if template is not None:
+            work = spare.tmp / "work"
+            spare.proc = template.fork(str(spare.tmp / "control"), str(work), _worker_env(work))
+        else:
+            spare.proc.stdin.write(b"go")
+            spare.proc.stdin.close()
     except OSError as exc:  # e.g. its files changed since they were hashed, or it died
         spare.discard()
         why = exc.strerror or exc
@@ -576,6 +607,24 @@ def _start(
         spare.discard()
         raise
     return _Job(sub, key, spare.proc, spare.tmp, time.monotonic(), spare.stderr)
+
+
+#: Set to 0 to start every grading worker as a fresh interpreter instead of forking it
+#: from the template (``template.py``; benchmarks and tests compare the two).
+TEMPLATE_ENV = "IKCHECK_GRADE_TEMPLATE"
+
+
+def _open_template() -> Template | None:
+    """A started `Template` (its imports run in the background), or None where there is
+    none (switched off, not Linux, no pidfds, it cannot start): fresh workers then."""
+    if os.environ.get(TEMPLATE_ENV, "1") == "0" or not hasattr(os, "pidfd_open"):
+        return None
+    tmp = Path(tempfile.mkdtemp(prefix="ikcheck-template-"))
+    try:
+        return Template(str(tmp), _worker_env(tmp))
+    except TemplateGone:
+        shutil.rmtree(tmp, ignore_errors=True)
+        return None
 
 
 def _spawn_spares(spares: list[_Spare], count: int) -> None:
@@ -676,9 +725,11 @@ def _stopped(
     return GradeResult(job.sub.name, obj, time.monotonic() - job.started, cacheable=cacheable)
 
 
-def _exited(proc: subprocess.Popen) -> bool:
+def _exited(proc: subprocess.Popen | Forked) -> bool:
     """Whether ``proc`` has ended, without reaping it: while it is a zombie its pid (and
     process group id) cannot be reused, so killing what it left behind is safe."""
+    if isinstance(proc, Forked):
+        return proc.ended()  # the template reaps it only when told (``wait``)
     try:
         return os.waitid(os.P_PID, proc.pid, os.WEXITED | os.WNOHANG | os.WNOWAIT) is not None
     except (ChildProcessError, AttributeError):
@@ -812,19 +863,25 @@ def grade(
             progress(result, len(results), total)
 
     running: list[_Job] = []
-    spares: list[_Spare] = []  # the next workers, importing while these run
+    spares: list[_Spare] = []  # the next fresh workers, importing while these run
+    template = _open_template() if todo else None  # None: fresh workers (started ahead)
     try:
-        _spawn_spares(spares, min(jobs, len(todo)))
-        try:  # (while the first workers import)
+        if template is None:
+            _spawn_spares(spares, min(jobs, len(todo)))
+        try:  # (while the first workers, or the template, import)
             cases = shared_cases(robot, options) if todo else b""
         except Exception:  # each worker samples, its row says what went wrong, as before
             cases = b""
         while todo or running:
             while todo and len(running) < jobs:
                 sub, key, rows = todo.pop(0)
+                args = (sub, key, robot, options, root, helpers, cases)
                 try:
-                    spare = _live_spare(spares)
-                    job = _start(sub, key, robot, options, root, helpers, cases, spare, rows)
+                    try:
+                        job = _start(*args, template or _live_spare(spares), rows)
+                    except TemplateGone:  # (it closed itself): fresh workers from now on
+                        template = None
+                        job = _start(*args, _live_spare(spares), rows)
                     running.append(job)
                 except NotStarted as exc:
                     obj = error_object(sub.name, robot, options, exc.args[0])
@@ -832,7 +889,8 @@ def grade(
                     continue
                 if on_start:
                     on_start(sub.name)
-            _spawn_spares(spares, min(jobs, len(todo)))
+            if template is None:
+                _spawn_spares(spares, min(jobs, len(todo)))
             time.sleep(POLL_SECONDS)
             for job in list(running):
                 if _exited(job.proc):
@@ -858,4 +916,6 @@ def grade(
             _cleanup(job)
         for spare in spares:
             spare.discard()
+        if template is not None:
+            template.close()
     return [results[s.name] for s in subs]
