@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import warnings
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -260,37 +262,176 @@ def test_rpy_round_trip_near_gimbal_lock_regression():
     np.testing.assert_allclose(rpy_to_matrix(matrix_to_rpy(R)), R, atol=ROUND_TOL)
 
 
-_STACKED_VS_ONE_GEMM = """
+# ---------------------------------------------------------------- FK without BLAS
+
+
+def _exact_chain(robot, q: np.ndarray) -> list:
+    """``B J_1 L_1 ... J_n L_n`` in exact rational arithmetic, from the chain's float
+    constants and numpy's float cos and sin of ``q`` (n,): the value the float program
+    rounds. Returns the 3x4 part as Fractions."""
+    B, L, prismatic = robot.chain
+    M = [[Fraction(v) for v in row] for row in B[:3].tolist()]
+    for k, qk in enumerate(q.tolist()):
+        if prismatic[k]:
+            for i in range(3):
+                M[i][3] += M[i][2] * Fraction(qk)
+        else:
+            c, s = Fraction(float(np.cos(qk))), Fraction(float(np.sin(qk)))
+            for row in M:
+                row[0], row[1] = c * row[0] + s * row[1], c * row[1] - s * row[0]
+        C = [[Fraction(v) for v in row] for row in L[k].tolist()]
+        M = [[sum(row[m] * C[m][j] for m in range(4)) for j in range(4)] for row in M]
+    return M
+
+
+#: Special joint values: exact zeros of both signs, quarter turns, half turns, the
+#: smallest numbers, large angles (cos/sin of 1e6 rad are numpy's all the same).
+SPECIAL_Q = [0.0, -0.0, math.pi / 2, -math.pi / 2, math.pi, -math.pi, 2 * math.pi, 1e-300,
+             5e-324, 1e-9, 1e6, -3e5]  # fmt: skip
+
+#: FK is within this many units of 2^-52 (relative to 1 for rotations, to the robot's
+#: reach for positions) of the exact product of its rounded inputs: ~35 roundings
+#: along the chain, each at most half a unit, mostly cancelling.
+FK_ULPS = 8
+
+
+@pytest.mark.parametrize("name", [*sorted(bundled_robots()), "urdf:ur5", "urdf:fanuc_lrmate200id"])
+def test_fk_is_within_a_few_ulp_of_the_exact_product(name):
+    from pathlib import Path
+
+    if name.startswith("urdf:"):
+        name = str(Path(__file__).parent / "urdf" / f"{name[5:]}.urdf")
+    robot = load_robot(name)
+    rng = np.random.default_rng(7)
+    q = rng.uniform(-np.pi, np.pi, (40, robot.n))
+    q = np.concatenate([q, rng.choice(SPECIAL_Q, (40, robot.n))])
+    T = fk(robot, q)
+    worst = 0.0
+    for qi, Ti in zip(q, T):
+        exact = _exact_chain(robot, qi)
+        reach = robot.size + np.abs(qi[~robot.revolute]).sum()  # a slide of 1e6 m: 1e6 m
+        for i in range(3):
+            for j in range(4):
+                scale = 1.0 if j < 3 else reach
+                worst = max(worst, abs(float(Fraction(Ti[i, j]) - exact[i][j])) / scale)
+    assert worst <= FK_ULPS * 2.0**-52, worst / 2.0**-52
+    np.testing.assert_array_equal(T[:, 3], np.broadcast_to([0.0, 0.0, 0.0, 1.0], (len(q), 4)))
+    assert not np.signbit(T[:, 3]).any()
+
+
+def _dh_loop_fk(robot, q) -> np.ndarray:
+    """An independent FK: the robot file's D-H matrices (Python floats, math.cos),
+    multiplied one vector at a time, base and tool included."""
+
+    def product(A, C):
+        return [[sum(A[i][m] * C[m][j] for m in range(4)) for j in range(4)] for i in range(4)]
+
+    T = robot.base.tolist()
+    for j, qi in zip(robot.joints, q.tolist()):
+        theta, d = (j.theta + qi, j.d) if j.revolute else (j.theta, j.d + qi)
+        ct, st, ca, sa = math.cos(theta), math.sin(theta), math.cos(j.alpha), math.sin(j.alpha)
+        if robot.convention == "dh":
+            A = [[ct, -st * ca, st * sa, j.a * ct], [st, ct * ca, -ct * sa, j.a * st],
+                 [0, sa, ca, d], [0, 0, 0, 1.0]]  # fmt: skip
+        else:
+            A = [[ct, -st, 0, j.a], [st * ca, ct * ca, -sa, -sa * d],
+                 [st * sa, ct * sa, ca, ca * d], [0, 0, 0, 1.0]]  # fmt: skip
+        T = product(T, A)
+    return np.array(product(T, robot.tool.tolist()))
+
+
+@pytest.mark.parametrize("name", sorted(bundled_robots()))
+def test_fk_agrees_with_a_plain_loop_of_dh_matrices(name):
+    # theta + q is rounded before its cosine here, not in the canonical chain: ~1e-16 rad
+    robot = load_robot(name)
+    q = np.random.default_rng(8).uniform(-np.pi, np.pi, (30, robot.n))
+    T = fk(robot, q)
+    for qi, Ti in zip(q, T):
+        np.testing.assert_allclose(Ti, _dh_loop_fk(robot, qi), rtol=0, atol=1e-14 * robot.size)
+
+
+def test_fk_of_one_vector_few_and_many_are_the_same_bits():
+    # one vector and small batches run the program on floats, larger ones on columns
+    from ikcheck.model.kinematics import FK_CHUNK, SMALL_FK, chain_end, chain_walk
+
+    for name in ("puma560", "stanford", "general6r_16"):
+        robot = load_robot(name)
+        q = np.random.default_rng(9).uniform(-3, 3, (FK_CHUNK + 5, robot.n))
+        T = fk(robot, q)
+        F = fk_frames(robot, q)
+        assert T.tobytes() == F[:, -1].tobytes()
+        for rows in (slice(0, 1), slice(3, 3 + SMALL_FK), slice(FK_CHUNK - 2, FK_CHUNK + 5)):
+            assert fk(robot, q[rows]).tobytes() == T[rows].tobytes()
+            assert fk_frames(robot, q[rows]).tobytes() == F[rows].tobytes()
+        assert fk(robot, q[5]).tobytes() == T[5].tobytes()
+        assert chain_end(robot, q[:40], 3).tobytes() == F[:40, 3].tobytes()
+        walked = list(chain_walk(robot, q[:30], 4, last_link=False))
+        assert len(walked) == 5
+        for i in range(4):
+            assert walked[i].tobytes() == F[:30, i].tobytes()
+        assert np.abs(walked[4] - F[:30, 4]).max() > 0  # F_3 J_4, not F_3 J_4 L_4
+
+
+def test_fk_turns_and_slides_a_prismatic_joint():
+    robot = load_robot("stanford")  # joint 3 slides
+    q = np.array([0.3, -0.4, 0.25, 0.1, 0.2, 0.3])
+    longer = q.copy()
+    longer[2] += 0.5
+    T, T2 = fk(robot, q), fk(robot, longer)
+    # sliding moves the TCP 0.5 m along joint 3's axis, the frame's orientation unchanged
+    axis = fk_frames(robot, q[None])[0, 2, :3, 2]
+    np.testing.assert_allclose(T2[:3, 3] - T[:3, 3], 0.5 * axis, atol=1e-15)
+    np.testing.assert_array_equal(T2[:3, :3], T[:3, :3])
+
+
+@pytest.mark.parametrize("n", [1, 40])  # the floats path and the columns path
+def test_fk_of_a_non_finite_joint_value_is_nan_from_that_joint_on(n):
+    robot = load_robot("stanford")
+    for bad in (np.nan, np.inf, -np.inf):
+        for joint in range(robot.n):
+            q = np.zeros((n, robot.n))
+            q[0, joint] = bad
+            with np.errstate(invalid="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # numpy's cos(inf)
+                T, F = fk(robot, q), fk_frames(robot, q)
+            assert np.isnan(T[0]).all()
+            assert np.isnan(F[0, joint + 1 :]).all()
+            assert np.isfinite(F[0, : joint + 1]).all()
+            assert np.isfinite(T[1:]).all() and np.isfinite(F[1:]).all()
+
+
+_FK_DIGEST = """
+import hashlib, sys
 import numpy as np, ikcheck
-from ikcheck.model.kinematics import fk, fk_frames, times_constant
+from ikcheck.model.kinematics import chain_end, chain_walk, fk, fk_frames
+digest = hashlib.sha256()
 rng = np.random.default_rng(0)
-links = [rng.normal(size=(4, 4))] + [L for n in ikcheck.bundled_robots()
-                                      for L in ikcheck.load_robot(n).chain[1]]
-for N in [*range(1, 20), 127, 4097]:
-    M = rng.normal(size=(N, 4, 4)) * rng.choice([1e-3, 1.0, 1e3], size=(N, 1, 1))
-    for L in links:
-        assert (M @ L).tobytes() == times_constant(M, L).tobytes(), N
-robot = ikcheck.load_robot("general6r_16")
-q = rng.uniform(-3, 3, (2100, 6))
-F = fk_frames(robot, q)
-assert F[:, -1].tobytes() == fk(robot, q).tobytes()
-assert (F[:, :, 3] == (0.0, 0.0, 0.0, 1.0)).all() and not np.signbit(F[:, :, 3]).any()
-print("ok")
+robots = [ikcheck.load_robot(name) for name in sorted(ikcheck.bundled_robots())]
+for robot in [*robots, ikcheck.load_robot(sys.argv[1])]:
+    q = rng.uniform(-3, 3, (5000, robot.n)) * rng.choice([1e-9, 1.0, 30.0], (5000, 1))
+    for part in (fk(robot, q), fk(robot, q[:7]), fk(robot, q[0]), fk_frames(robot, q[:4200]),
+                 chain_end(robot, q[:100], 3), *chain_walk(robot, q[:50], 4, last_link=False)):
+        digest.update(np.ascontiguousarray(part).tobytes())
+print(digest.hexdigest())
 """
 
 
-@pytest.mark.parametrize("kernel", ["Haswell", "SkylakeX", "Sandybridge", "Prescott"])
-def test_one_gemm_of_the_stack_has_the_bits_of_the_stacked_products(kernel):
-    # times_constant multiplies (4N, 4) x (4, 4) at once: each row must get the bits
-    # of its own 4x4 product, on every OpenBLAS kernel (FMA or not), and one or two
-    # threads; a kernel the machine cannot run falls back to one it can.
+def test_fk_bits_are_the_same_on_every_blas_kernel_and_thread_count():
+    # FK multiplies without BLAS: the same bytes whichever OpenBLAS kernel (FMA or not)
+    # and however many threads; a kernel the machine cannot run falls back to one it can.
     import os
     import subprocess
     import sys
+    from pathlib import Path
 
-    for threads in ("1", "2"):
-        env = {**os.environ, "OPENBLAS_CORETYPE": kernel, "OPENBLAS_NUM_THREADS": threads}
-        done = subprocess.run(
-            [sys.executable, "-c", _STACKED_VS_ONE_GEMM], env=env, capture_output=True, text=True
-        )
-        assert done.stdout.strip() == "ok", done.stderr[-2000:]
+    urdf = str(Path(__file__).parent / "urdf" / "kuka_kr6r900sixx.urdf")
+    digests = {}
+    for kernel in ("Haswell", "Sandybridge", "Prescott", "SkylakeX"):
+        for threads in ("1", "2"):
+            env = {**os.environ, "OPENBLAS_CORETYPE": kernel, "OPENBLAS_NUM_THREADS": threads}
+            done = subprocess.run(
+                [sys.executable, "-c", _FK_DIGEST, urdf], env=env, capture_output=True, text=True
+            )
+            assert done.returncode == 0, done.stderr[-2000:]
+            digests[kernel, threads] = done.stdout.strip()
+    assert len(set(digests.values())) == 1, digests

@@ -22,25 +22,27 @@ Conventions, stated once for the whole package:
 * Arrays are batch-first: a leading ``...`` or ``N`` axis, no Python loop over samples.
 * Batch independence: a row's result never depends on the batch it is in (its
   size, its other rows, where the row falls). Every product here is a stack of
-  per-row 4x4 (or 3x3) products or an elementwise expression. The one gemm over N
-  rows, ``times_constant`` ((4N, 4) x (4, 4): inner dimension 4, so every entry is one
-  4-term dot product), gives each row the bits of its own 4x4 product on every
-  OpenBLAS kernel (tested); a longer inner dimension or a gemm with the batch on the
-  inner side would round a row differently depending on where it falls in the
-  kernel's blocking, ~1e-16, enough to move a root across a threshold downstream.
-  The bits of a 4x4 product do depend on the kernel (FMA or not), as every BLAS
-  product's do.
-* ``chain_walk`` is the one FK kernel: ``fk``, ``fk_frames`` and the solver's and
-  sampling's partial chains all walk the chain through it, so they agree bit
-  for bit. (The solver's lean FK error check, ``solver.reference.fk_errors``,
-  is the one other evaluation: entry by entry with snapped constants, for speed.)
+  per-row 4x4 (or 3x3) products or an elementwise expression.
+* FK uses no BLAS: ``chain_program`` compiles the chain once per robot into
+  element-wise ``+ - *`` on contiguous columns (and the same program on one vector's
+  floats), in a fixed order, so its bits are the same on every BLAS kernel (FMA or
+  not), thread count and batch size (tested). The other 3x3/4x4 products here
+  (``pose_error``, ``transform_inverse``) still go through numpy's matmul/einsum.
+* The FK kernel is the compiled chain walk: ``fk``, ``fk_frames``, ``chain_walk`` and
+  ``chain_end`` (the solver's and sampling's partial chains) run the same operations,
+  so they agree bit for bit. (The solver's lean FK error check,
+  ``solver.reference.fk_errors``, is the one other evaluation: entry by entry with
+  snapped constants, for speed.)
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..errors import IkcheckError
+from .chain_program import chain_program
 
 __all__ = [
     "axis_angle_to_matrix",
@@ -60,7 +62,6 @@ __all__ = [
     "rotation_angle",
     "rpy_to_matrix",
     "transform_inverse",
-    "times_constant",
     "trans",
 ]
 
@@ -150,44 +151,6 @@ def rigid_defects(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 # ---------------------------------------------------------------- forward kinematics
 
 
-def _apply_joint(M: np.ndarray, q: np.ndarray, prismatic: bool) -> np.ndarray:
-    """``M @ J(q)`` for a batch: ``M`` (N, 4, 4), ``q`` (N,). Returns a new array."""
-    out = np.empty((len(q), 4, 4))
-    if prismatic:  # M @ Tz(q): the origin moves along the frame's z column
-        out[:, :, :3] = M[:, :, :3]
-        np.multiply(M[:, :, 2], q[:, None], out=out[:, :, 3])
-        out[:, :, 3] += M[:, :, 3]
-    else:  # M @ Rz(q): columns x and y turn (in place: the same roundings, no temporaries)
-        c, s = np.cos(q)[:, None], np.sin(q)[:, None]
-        out[:, :, 2:] = M[:, :, 2:]
-        x, y = out[:, :, 0], out[:, :, 1]
-        np.multiply(c, M[:, :, 0], out=x)
-        x += s * M[:, :, 1]
-        np.multiply(c, M[:, :, 1], out=y)
-        y -= s * M[:, :, 0]
-    return out
-
-
-def times_constant(M: np.ndarray, C: np.ndarray) -> np.ndarray:
-    """``M @ C`` for a stack ``M`` (N, 4, 4) and a constant ``C`` (4, 4), as one
-    (4N, 4) x (4, 4) product instead of N small ones (~10x faster). Every entry is one
-    dot product of 4 terms, computed as the stacked product computes it: the bits are
-    the same row by row, whatever N and the row's place (``tests/test_kinematics.py``
-    checks it on every OpenBLAS kernel it can select)."""
-    M = np.ascontiguousarray(M)
-    out = np.empty_like(M)
-    flat, dest = M.reshape(-1, 4), out.reshape(-1, 4)
-    for start in range(0, len(flat), _GEMM_ROWS):  # chunks, not a loop over poses
-        rows = slice(start, start + _GEMM_ROWS)
-        np.matmul(flat[rows], C, out=dest[rows])
-    return out
-
-
-#: Rows per gemm of ``times_constant``: small enough to stay in cache and below
-#: OpenBLAS's threading threshold (a multi-threaded gemm this thin only adds overhead).
-_GEMM_ROWS = 4 * 4096
-
-
 def _as_batch(robot, q) -> tuple[np.ndarray, bool]:
     """``q`` (n,) or (N, n) -> ((N, n) float array, whether it was one vector)."""
     q = np.asarray(q, dtype=float)
@@ -198,8 +161,61 @@ def _as_batch(robot, q) -> tuple[np.ndarray, bool]:
     return q2, single
 
 
+def _frames(program, q: np.ndarray) -> np.ndarray:
+    """The frames of a ``ChainProgram``: ``q`` (N, k >= count) -> (N, F, 4, 4).
+
+    A frame after a non-finite joint value is NaN in all 16 entries (the matrix
+    products spread the NaN through ``x * 0``, which the program leaves out)."""
+    q = q[:, : program.count]
+    out = np.empty((len(q), len(program.frames), 4, 4))
+    fill = _frames_floats if len(q) <= SMALL_FK else _frames_columns
+    if not fill(program, q, out):
+        finite = np.isfinite(q)
+        for f, i in enumerate(program.frames):
+            out[~finite[:, :i].all(axis=1), f] = np.nan
+    return out
+
+
+def _frames_columns(program, q: np.ndarray, out: np.ndarray) -> bool:
+    """``_frames`` on cache-sized chunks, each entry one contiguous column. Returns
+    whether every joint value was finite."""
+    F = len(program.frames)
+    block = np.empty((F, 16, min(FK_CHUNK, len(q))))  # frame f's entry (i, j): block[f, 4i + j]
+    block[:, 12:15] = 0.0
+    block[:, 15] = 1.0
+    computed = [block[f, k] for f in range(F) for k in range(12)]
+    flat = out.reshape(len(q), 16 * F)
+    finite = True
+    with np.errstate(invalid="ignore", over="ignore"):  # as one vector's floats: no warning
+        for start in range(0, len(q), FK_CHUNK):  # cache-sized chunks, not a loop over poses
+            qc = np.ascontiguousarray(q[start : start + FK_CHUNK].T)
+            m = qc.shape[1]
+            for row, value in zip(computed, program.columns(np.cos(qc), np.sin(qc), qc)):
+                row[:m] = value
+            flat[start : start + m] = block.reshape(16 * F, -1)[:, :m].T
+            finite = finite and bool(np.isfinite(qc).all())
+    return finite
+
+
+def _frames_floats(program, q: np.ndarray, out: np.ndarray) -> bool:
+    """``_frames`` for a few vectors: the program on each vector's floats (no array
+    set-up; numpy's cos and sin, as in the chunks). Returns whether every joint value
+    was finite."""
+    last_row = (0.0, 0.0, 0.0, 1.0)
+    entries: list[float] = []
+    finite = True
+    for c, s, qv in zip(np.cos(q).tolist(), np.sin(q).tolist(), q.tolist()):
+        values = program.columns_floats(c, s, qv)
+        for f in range(0, len(values), 12):
+            entries += values[f : f + 12]
+            entries += last_row
+        finite = finite and all(map(math.isfinite, qv))
+    out.reshape(-1)[:] = entries
+    return finite
+
+
 def chain_walk(robot, q, count: int | None = None, *, last_link: bool = True):
-    """The FK kernel: the frames along the canonical chain, one joint at a time.
+    """The frames along the canonical chain, one joint at a time.
 
     ``q`` shape (N, k), k >= ``count`` (default ``robot.n``) joint values (rad, m).
     Yields ``count + 1`` arrays of shape (N, 4, 4): ``F_0 = B``, then
@@ -207,22 +223,15 @@ def chain_walk(robot, q, count: int | None = None, *, last_link: bool = True):
     which joint i acts (its z axis is the joint's axis); ``F_n`` is the TCP pose.
     With ``last_link=False`` the last one stops after the joint: ``F_{count-1} J_count``.
     """
-    B, links, prismatic = robot.chain
-    count = robot.n if count is None else count
-    M = np.broadcast_to(B, (q.shape[0], 4, 4))
-    yield M
-    for i in range(count):
-        M = _apply_joint(M, q[:, i], bool(prismatic[i]))
-        if last_link or i + 1 < count:
-            M = times_constant(M, links[i])
-        yield M
+    program = chain_program(robot, count, last_link=last_link, every_frame=True)
+    frames = _frames(program, np.asarray(q, dtype=float))
+    for i in range(frames.shape[1]):
+        yield frames[:, i]
 
 
 def chain_end(robot, q, count: int | None = None) -> np.ndarray:
     """The last frame of ``chain_walk``: ``F_count`` (N, 4, 4)."""
-    for M in chain_walk(robot, q, count):  # noqa: B007 - only the last one is kept
-        pass
-    return M
+    return _frames(chain_program(robot, count), np.asarray(q, dtype=float))[:, 0]
 
 
 def fk(robot, q) -> np.ndarray:
@@ -241,11 +250,8 @@ def fk(robot, q) -> np.ndarray:
     Example: ``fk(load_robot("puma560"), np.zeros(6))`` is the zero pose.
     """
     q2, single = _as_batch(robot, q)
-    M = np.empty((len(q2), 4, 4))
-    for start in range(0, len(q2), FK_CHUNK):  # cache-sized chunks, not a loop over poses
-        rows = slice(start, start + FK_CHUNK)
-        M[rows] = chain_end(robot, q2[rows])
-    return M[0] if single else M
+    T = chain_end(robot, q2)
+    return T[0] if single else T
 
 
 def fk_frames(robot, q) -> np.ndarray:
@@ -256,17 +262,15 @@ def fk_frames(robot, q) -> np.ndarray:
     entry n is the TCP pose.
     """
     q2, _ = _as_batch(robot, q)
-    out = np.empty((q2.shape[0], robot.n + 1, 4, 4))
-    for start in range(0, len(q2), FK_CHUNK):  # cache-sized chunks, not a loop over poses
-        rows = slice(start, start + FK_CHUNK)
-        for i, M in enumerate(chain_walk(robot, q2[rows])):
-            out[rows, i] = M
-    return out
+    return _frames(chain_program(robot, every_frame=True), q2)
 
 
-#: Joint vectors per pass of ``fk`` / ``fk_frames``: the (N, 4, 4) frames of a chunk
-#: stay in cache while the chain is walked.
-FK_CHUNK = 2048
+#: Joint vectors per chunk of the columns: the program's live columns (~20 arrays of
+#: this many doubles) stay in cache.
+FK_CHUNK = 4096
+#: Up to this many joint vectors, the program runs on each vector's floats: cheaper than
+#: the chunk's array set-up (``benchmarks/bench_fk.py --small``).
+SMALL_FK = 16
 
 
 # ---------------------------------------------------------------- rotations
