@@ -14,6 +14,11 @@ limits):
 Reports the median over ``--runs`` of the time per vector, the ratio to the
 vectorized time, and the largest difference between the loop poses and the
 batch poses (they must agree to rounding).
+
+``--small``: instead, the CPU time of one ``ikcheck.fk`` call on 1, 2, 4, 8, ... 64
+vectors (the solver's acceptance, verify's last batches and ``ikcheck.testing`` call FK on
+a few rows; up to ``kinematics.SMALL_FK`` vectors run on floats, more on columns), median
+over ``--runs`` of the best of 3 loops.
 """
 
 from __future__ import annotations
@@ -85,18 +90,40 @@ def median_seconds(func, runs: int) -> tuple[float, np.ndarray]:
     return statistics.median(times), result
 
 
+def small_batches(robot, qs: np.ndarray, runs: int) -> None:
+    """CPU µs per ``fk`` call on a few vectors."""
+    print(f"{robot.name}: CPU time of one fk call, median of {runs} runs of the best of 3")
+    print(f"{'vectors':>8} {'per call':>12} {'per vector':>12}")
+    for n in (1, 2, 4, 8, 16, 32, 64):
+        q, loops = qs[:n], max(1, 4000 // n)
+        fk(robot, q)
+
+        def loop(q=q, loops=loops) -> float:
+            start = time.process_time()
+            for _ in range(loops):
+                fk(robot, q)
+            return (time.process_time() - start) / loops
+
+        t = statistics.median(min(loop() for _ in range(3)) for _ in range(runs)) * 1e6
+        print(f"{n:8d} {t:9.1f} us {t / n:9.2f} us")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="puma560")
     parser.add_argument("--n", type=int, default=100_000)
     parser.add_argument("--runs", type=int, default=5)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--small", action="store_true", help="time calls on 1 to 64 vectors")
     args = parser.parse_args()
 
     robot = ikcheck.load_robot(args.robot)
     lower = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
     upper = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
     qs = np.random.default_rng(args.seed).uniform(lower, upper, (args.n, robot.n))
+    if args.small:
+        small_batches(robot, qs, args.runs)
+        return
 
     t_vec, T_vec = median_seconds(lambda: fk(robot, qs), args.runs)
     rows = [("vectorized ikcheck.fk, one (N, n) call", t_vec, T_vec)]
