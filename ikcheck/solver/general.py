@@ -122,6 +122,9 @@ class _Elimination:
     W45: np.ndarray  # (9, 12): m45 * (1 + x4^2)(1 + x5^2) -> x4^i x5^j (i <= 2)
     offsets: tuple[float, float, float]
     reverse: bool  # the chain is the robot's reversed (T^-1, joints 6..1)
+    # (2, 24, 16) or None: orthonormal complements of the spurious roots' invariant
+    # subspace in the companion of the polynomial ([0]) and of the reversed one ([1])
+    deflate: np.ndarray | None
 
 
 @dataclass(frozen=True)
@@ -279,7 +282,42 @@ def _elimination(B, L, reverse, offsets, rng=None) -> _Elimination:
     W45 = np.einsum("ai,bj->abij", W4, W5).reshape(9, 3, 3)
     W45 = np.concatenate([W45, np.zeros((9, 1, 3))], 1).reshape(9, 12)
     P = _lhs_coefficients(dh)
-    return _Elimination(dh, B0, tool, P, _half_angle(offsets[0]), W45, offsets, reverse)
+    W3 = _half_angle(offsets[0])
+    return _Elimination(dh, B0, tool, P, W3, W45, offsets, reverse, _deflation(P, W3, W45))
+
+
+def _deflation(P: np.ndarray, W3: np.ndarray, W45: np.ndarray) -> np.ndarray | None:
+    """Bases (2, 24, 16) of what is left of the companion space without the roots x3 = +-i.
+
+    At x3 = i the factor 1 + x3^2 of the constant column vanishes, so ``M(i) v = 0``
+    depends on the robot only: ``S v = 0`` and ``S (x4 v) = 0`` with ``S`` the 14
+    equations' coefficient of e^{i th3} (before the left null space of Q, which only
+    combines rows). For a general arm this has a 4-dimensional null space ``N`` (12, 4):
+    the 8 spurious roots are semisimple, with eigenvectors ``[n; i n]`` of the
+    companion (``[n; -i n]`` of the reversed polynomial's), whose real and imaginary
+    parts span an invariant subspace ``Z`` (24, 8) for every pose. In an orthonormal
+    basis ``[Z, Zp]`` the companion is block triangular, so ``Zp^T K Zp`` (16, 16) has
+    exactly the 16 other eigenvalues. None when the null space is not clearly 4-dimensional.
+    """
+    w = W3 @ np.array([1.0, 1j, -1.0])  # (1, c3, s3)(1 + x3^2) at x3 = i
+    S = np.einsum("a,aej->ej", w, P) @ W45  # (14, 12)
+    shifted = np.zeros_like(S)
+    shifted[:, 3:] = S[:, :9]  # the equations times x4
+    _, sv, Vh = np.linalg.svd(np.concatenate([S, shifted]))
+    if sv[8] > SPURIOUS_NULL * sv[0] or sv[7] < SPURIOUS_GAP * sv[0]:
+        return None
+    N = Vh[8:].conj().T  # (12, 4)
+    out = []
+    for sign in (1.0, -1.0):  # eigenvectors [n; sign i n]
+        Z = np.block([[N.real, N.imag], [-sign * N.imag, sign * N.real]])  # (24, 8)
+        out.append(np.linalg.qr(Z, mode="complete")[0][:, 8:])
+    return np.array(out)
+
+
+#: The spurious null space: singular values below this (relative) are zero, and the
+#: 8th must be above ``SPURIOUS_GAP`` (a clear rank 8), else no deflation.
+SPURIOUS_NULL = 1e-11
+SPURIOUS_GAP = 1e-6
 
 
 # ---------------------------------------------------------------- the model
@@ -459,8 +497,9 @@ def _pencil(el: _Elimination, H: np.ndarray):
     return C, 1.0 / _cond(R, Rinv), (U, Rinv, Q[:, :, 0])
 
 
-def _companion(C: np.ndarray):
-    """Companion matrices (N, 24, 24) of the polynomials ``C`` (3, N, 12, 12).
+def _companion(C: np.ndarray, deflate: np.ndarray | None):
+    """Companion matrices (N, 24, 24) of the polynomials ``C`` (3, N, 12, 12), or their
+    deflation (N, 16, 16) without the spurious roots (``deflate``, see ``_deflation``).
 
     The leading coefficient C2 is inverted where its condition is at most
     ``COND_PICK``; elsewhere the better conditioned of C2 and C0 (C0: the reversed
@@ -482,9 +521,20 @@ def _companion(C: np.ndarray):
         cond[flip] = cond0[better]
         lead_inv[flip] = inv0[better]
         low[flip] = C[2][flip]
-    K = np.zeros((N, 24, 24))
-    K[:, :12, 12:] = np.eye(12)
-    K[:, 12:] = -lead_inv @ np.concatenate([low, C[1]], -1)
+    if deflate is None:
+        K = np.zeros((N, 24, 24))
+        K[:, :12, 12:] = np.eye(12)
+        K[:, 12:] = -lead_inv @ np.concatenate([low, C[1]], -1)
+        return K, flipped, cond
+    # K = [[0, I], [-L^-1 low, -L^-1 C1]] and Zp = [Za; Zb]:
+    # Zp^T K Zp = Za^T Zb - Zb^T L^-1 (low Za + C1 Zb)
+    K = np.empty((N, 16, 16))
+    for side in (False, True):
+        rows = np.flatnonzero(flipped == side)
+        if rows.size:
+            Za, Zb = deflate[int(side), :12], deflate[int(side), 12:]
+            G = low[rows] @ Za + C[1][rows] @ Zb  # (n, 12, 16)
+            K[rows] = Za.T @ Zb - Zb.T @ (lead_inv[rows] @ G)
     return K, flipped, cond
 
 
@@ -581,10 +631,11 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     """
     N = H.shape[0]
     C, rank_ratio, (U, Rinv, Q0) = _pencil(el, H)
-    K, flipped, cond = _companion(C)
+    K, flipped, cond = _companion(C, el.deflate)
     finite = np.isfinite(K).all(axis=(1, 2))
     K[~finite] = 0.0
-    vals = np.linalg.eigvals(K)  # (N, 24); eigenvectors below, for the candidates only
+    vals = np.linalg.eigvals(K)  # (N, R); eigenvectors below, for the candidates only
+    R = vals.shape[1]  # 16 roots (deflated), or 24 with the spurious +-i
     mag = 1.0 + np.abs(vals)
     cand = np.abs(vals.imag) <= IMAG_TOL * mag
     sure = np.abs(vals.imag) <= REAL_SURE * mag
@@ -594,7 +645,7 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     psi3 = np.where(flipped[:, None], 2 * np.arctan2(1.0, z), 2 * np.arctan(z))
     # near-equal real roots: their eigenvectors mix (the back substitution is unsure);
     # a pair whose imaginary parts are at rounding level may be two close real roots
-    zs = np.sort(np.where(sure, psi3, 10.0 + np.arange(24)), -1)
+    zs = np.sort(np.where(sure, psi3, 10.0 + np.arange(R)), -1)
     gaps = np.diff(zs, axis=-1)
     close = (gaps < ROOT_GAP).any(-1)
     suspect = (rank_ratio < RANK_TOL) | (cond > COND_MAX) | ~finite
@@ -619,7 +670,7 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     # Rz(th6) = M^-1 H: its first column is M's rotation transposed times H's
     c6s6 = np.einsum("mki,mk->mi", M[:, :3, :2], H[n, :3, 0])
     q6 = np.arctan2(c6s6[:, 1], c6s6[:, 0])
-    q = np.zeros((N, 24, 6))
+    q = np.zeros((N, R, 6))
     q[n, k] = np.stack([q1, q2, q3, q4, q5, q6], -1)
     return q, cand, sure, suspect, close
 
