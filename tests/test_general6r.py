@@ -179,10 +179,9 @@ def test_near_workspace_boundary():
     not near a fold) plus exactly the two twins, each where the expansion puts it. The
     search decides no count near q*: 256 starts miss a twin basin even at s = 1e-3 (seed
     22 of ``_fold_point``) and cannot tell twins below its SAME (1e-5) apart.
-    Within DUPLICATE_TOL of the fold the double root is found, but its count is not
-    asserted: along k the pose error grows as s^2, so copies up to
-    sqrt(ACCEPT_TRANSLATION) ~ 3e-5 from q* reach the pose within the acceptance and the
-    solver returns one to four of them (seeds 1, 4, 5).
+    Within DUPLICATE_TOL of the fold (s = 1e-7: twins 2e-7 apart, which rounding may
+    or may not resolve) the double root is found, but its count is not asserted; at the
+    exact fold (s = 0) it is one solution (test_exact_fold_double_root_once).
     """
     robot = _load("general6r_16")
     q_fold, k = _fold_point(robot)
@@ -209,6 +208,31 @@ def test_near_workspace_boundary():
         else:  # the double root is found; its count is not asserted (see the docstring)
             assert near.any()
             assert np.abs(wrap_angle(ours[near] - q_fold)).max() < 1e-4
+
+
+@pytest.mark.parametrize("name", ["general6r_16", "random0"])
+def test_exact_fold_double_root_once(name):
+    """At an exact fold (the pose of a point q* where J is singular: a double root) the
+    double root is one solution, for every fold point: before, the many-start search's
+    linearly converging copies (up to ~3e-5 rad from q*, each within the 1e-9 acceptance)
+    gave 1 to 4 of it depending on the starts and rounding (seeds 1, 4, 5, 8 of
+    general6r_16). The other solutions are the many-start search's, each once."""
+    robot = _load(name)
+    folds = [_fold_point(robot, seed) for seed in range(1, 13)]
+    q_fold = np.array([f[0] for f in folds])
+    T = fk(robot, q_fold)
+    qs, valid = solve_general(robot, T)
+    _check_solutions(robot, T, qs, valid, q_fold)
+    theirs = numeric_solutions(robot, T)
+    for qf, q_row, v_row, all_theirs in zip(q_fold, qs, valid, theirs, strict=True):
+        ours = q_row[v_row]
+        near = np.abs(wrap_angle(ours - qf)).max(-1) < 1e-3
+        assert near.sum() == 1
+        assert np.abs(wrap_angle(ours[near] - qf)).max() < 1e-6
+        far = all_theirs[np.abs(wrap_angle(all_theirs - qf)).max(-1) >= 1e-3]
+        d = np.abs(wrap_angle(ours[~near][:, None] - far[None])).max(-1)
+        assert len(ours[~near]) == len(far)
+        assert (d < 1e-6).sum(1).tolist() == [1] * len(far)
 
 
 def _jacobian(robot, q):

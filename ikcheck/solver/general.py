@@ -125,6 +125,9 @@ class _Elimination:
     # (2, 24, 16) or None: orthonormal complements of the spurious roots' invariant
     # subspace in the companion of the polynomial ([0]) and of the reversed one ([1])
     deflate: np.ndarray | None
+    PW: np.ndarray  # (14, 36): P, W3 and W45 in one map: rows e -> (x3^k, x4^i x5^j)
+    const: np.ndarray  # (3, 12): where Q's constant column goes (coefficient of 1 * 1 * 1)
+    P27: np.ndarray  # (27, 14): P with (1, c3, s3) x m45 flattened, for the back substitution
 
 
 @dataclass(frozen=True)
@@ -256,7 +259,8 @@ def _rhs_coefficients(dh: np.ndarray, H: np.ndarray) -> np.ndarray:
     Ainv = transform_inverse(A[:, 1]) @ transform_inverse(A[:, 0])  # (9, 4, 4)
     G = np.einsum("kij,njl->nkil", Ainv[:, :3, :], H[:, :, 2:])  # (N, 9, 3, 2)
     F = _fourteen(G[..., 0], G[..., 1])  # columns 3 and 4 of A2^-1 A1^-1 H
-    return np.einsum("nki,mk->nim", F, _NODE_INV)
+    N = H.shape[0]
+    return (np.swapaxes(F, 1, 2).reshape(N * 14, 9) @ _NODE_INV.T).reshape(N, 14, 9)
 
 
 def _half_angle(phi: float) -> np.ndarray:
@@ -283,7 +287,13 @@ def _elimination(B, L, reverse, offsets, rng=None) -> _Elimination:
     W45 = np.concatenate([W45, np.zeros((9, 1, 3))], 1).reshape(9, 12)
     P = _lhs_coefficients(dh)
     W3 = _half_angle(offsets[0])
-    return _Elimination(dh, B0, tool, P, W3, W45, offsets, reverse, _deflation(P, W3, W45))
+    # E_k = null^T (sum_a W3[a, k] P[a]) W45: one (14, 3 x 12) map for all poses
+    PW = np.einsum("ak,aej,jm->ekm", W3, P, W45).reshape(14, 36)
+    const = W3[0][:, None] * W45[0][None, :]
+    P27 = P.transpose(0, 2, 1).reshape(27, 14)
+    return _Elimination(
+        dh, B0, tool, P, W3, W45, offsets, reverse, _deflation(P, W3, W45), PW, const, P27
+    )
 
 
 def _deflation(P: np.ndarray, W3: np.ndarray, W45: np.ndarray) -> np.ndarray | None:
@@ -354,12 +364,13 @@ def _residual(T: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 
 def _polish(B, L, T, q, iterations):
-    """Damped Newton (Levenberg-Marquardt) on the full FK: ``q`` (M, 6) -> (M, 6).
+    """Damped Newton (Levenberg-Marquardt) on the full FK: ``q`` (M, 6) -> (M, 6), and
+    which rows converged (M,) bool.
 
     ``T`` (M, 4, 4). The damping shrinks with the error: Newton steps near a solution
     (quadratic convergence), short damped ones far away; steps are capped at 0.5 rad.
-    A row stops after a step of at most ``POLISHED`` rad on every joint (see there),
-    so most rows take 1-2 of the ``iterations``.
+    A row stops (converged) after a step of at most ``POLISHED`` rad on every joint
+    (see there), so most rows take 1-2 of the ``iterations``.
     """
     q = np.array(q, dtype=float)
     active = np.arange(q.shape[0])
@@ -378,7 +389,9 @@ def _polish(B, L, T, q, iterations):
         big = np.abs(step).max(-1, keepdims=True)
         q[active] += step * np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))
         active = active[big[:, 0] > POLISHED]
-    return q
+    converged = np.ones(q.shape[0], bool)
+    converged[active] = False
+    return q, converged
 
 
 #: A Newton step this small (rad, every joint) ends the polishing of a row: at a
@@ -479,19 +492,20 @@ def _pencil(el: _Elimination, H: np.ndarray):
     substitution)``: ``Q[:, :, 1:] = U[:, :, :8] R``, ``Rinv = R^-1`` (N, 8, 8), ``Q0``
     (N, 14) Q's constant column.
     """
+    N = H.shape[0]
     Q = _rhs_coefficients(el.dh, H)  # (N, 14, 9)
     # complete QR, not SVD (3.5x cheaper): the last 6 columns of U span the left null
     # space; R's Frobenius condition stands in for the singular value ratio
     U, R = np.linalg.qr(Q[:, :, 1:], mode="complete")  # U (N, 14, 14), R (N, 14, 8)
     R = R[:, :8]
     Rinv = _safe_inv(R)
-    null = U[:, :, 8:]  # (N, 14, 6): left null space of Q's 8 non-constant columns
-    Sig = np.einsum("nei,aej->naij", null, el.P)  # (N, 3, 6, 9)
+    null_t = np.ascontiguousarray(np.swapaxes(U[:, :, 8:], 1, 2))  # (N, 6, 14): left null space
+    # the 6 equations null^T (P(th3) m45 - Q m12) = 0 in (x3^k, x4^i x5^j): one product
+    E = (null_t.reshape(N * 6, 14) @ el.PW).reshape(N, 6, 3, 12)
     # the constant of the right side joins the left (coefficient of 1 * 1 * 1)
-    Sig[:, 0, :, 0] -= np.einsum("nei,ne->ni", null, Q[:, :, 0])
-    # (1, c3, s3) -> (1, x3, x3^2) first (all maps are linear: the order is free)
-    E = np.einsum("ak,naij->knij", el.W3, Sig) @ el.W45  # (3, N, 6, 12): x4^i x5^j
-    C = np.zeros((3, H.shape[0], 12, 12))
+    E -= (null_t @ Q[:, :, 0, None])[..., None] * el.const
+    E = E.transpose(2, 0, 1, 3)  # (3, N, 6, 12)
+    C = np.zeros((3, N, 12, 12))
     C[:, :, :6] = E
     C[:, :, 6:, 3:] = E[..., :9]  # times x4: x4^i x5^j -> x4^(i+1) x5^j
     return C, 1.0 / _cond(R, Rinv), (U, Rinv, Q[:, :, 0])
@@ -661,8 +675,9 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     pinv = Rinv[:, [0, 1, 2, 5], :] @ np.swapaxes(U[:, :, :8], 1, 2)  # (N, 4, 14)
     m45 = (_trig3(q4)[:, :, None] * _trig3(q5)[:, None, :]).reshape(-1, 9)
     # P(th3) m45 - q_const: the robot's P, and Q's constant column (m45[0] = t3[0] = 1)
-    rhs = np.einsum("ma,aej,mj->me", _trig3(q3), el.P, m45) - Q0[n]  # (M, 14)
-    m12 = np.einsum("mie,me->mi", pinv[n], rhs)
+    t3m45 = (_trig3(q3)[:, :, None] * m45[:, None, :]).reshape(-1, 27)
+    rhs = t3m45 @ el.P27 - Q0[n]  # (M, 14)
+    m12 = (pinv[n] @ rhs[:, :, None])[..., 0]
     q1 = np.arctan2(m12[:, 3], m12[:, 2])
     q2 = np.arctan2(m12[:, 1], m12[:, 0])
     A = _dh_links(el.dh, np.stack([q1, q2, q3, q4, q5], -1))  # (M, 5, 4, 4)
@@ -687,15 +702,31 @@ def _accepted(model: GeneralModel, T: np.ndarray, q: np.ndarray) -> np.ndarray:
 def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray, iterations: int):
     """Polish the masked candidates of ``q`` (N, K, 6) towards ``T`` (N, 4, 4), in place.
 
-    Returns the accepted mask (N, K).
+    Returns the accepted mask (N, K). A candidate that reaches the pose but has not
+    converged gets up to ``SETTLE_ITERATIONS`` more steps: near a double root (a fold:
+    Newton converges linearly there, halving the distance per step) points up to
+    ~sqrt(ACCEPT_TRANSLATION) ~ 3e-5 rad away reach the pose within the acceptance, and
+    without them one double root would be returned as several copies, their number
+    decided by the starts and by rounding. Settled, the copies are within ~1e-8 of the
+    root and merge (DUPLICATE_TOL) into one solution.
     """
     rows, cols = np.nonzero(mask)
     ok = np.zeros(mask.shape, bool)
     if rows.size:
-        qq = _polish(model.B, model.L, T[rows], q[rows, cols], iterations)
+        qq, converged = _polish(model.B, model.L, T[rows], q[rows, cols], iterations)
+        accepted = _accepted(model, T[rows], qq)
+        settle = np.flatnonzero(accepted & ~converged)
+        if settle.size:
+            qq[settle] = _polish(model.B, model.L, T[rows[settle]], qq[settle], SETTLE_ITERATIONS)[0]
+            accepted[settle] = _accepted(model, T[rows[settle]], qq[settle])
         q[rows, cols] = qq
-        ok[rows, cols] = _accepted(model, T[rows], qq)
+        ok[rows, cols] = accepted
     return ok
+
+
+#: Further Newton steps for an accepted candidate that was still moving (see
+#: ``_refine``): linear convergence from ~3e-5 rad to ~1e-8 takes ~12.
+SETTLE_ITERATIONS = 30
 
 
 def _from_elimination(model: GeneralModel, el: _Elimination, T: np.ndarray):
