@@ -62,6 +62,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import IkcheckError
+from ..model.angles import TWO_PI
 from ..model.kinematics import (
     pose_error,
     rot_x,
@@ -125,7 +126,7 @@ class _Elimination:
     # (2, 24, 16) or None: orthonormal complements of the spurious roots' invariant
     # subspace in the companion of the polynomial ([0]) and of the reversed one ([1])
     deflate: np.ndarray | None
-    PW: np.ndarray  # (14, 36): P, W3 and W45 in one map: rows e -> (x3^k, x4^i x5^j)
+    PW: np.ndarray  # (3, 14, 12): P, W3 and W45 in one map: equation e -> x3^k x4^i x5^j
     const: np.ndarray  # (3, 12): where Q's constant column goes (coefficient of 1 * 1 * 1)
     P27: np.ndarray  # (27, 14): P with (1, c3, s3) x m45 flattened, for the back substitution
 
@@ -288,7 +289,7 @@ def _elimination(B, L, reverse, offsets, rng=None) -> _Elimination:
     P = _lhs_coefficients(dh)
     W3 = _half_angle(offsets[0])
     # E_k = null^T (sum_a W3[a, k] P[a]) W45: one (14, 3 x 12) map for all poses
-    PW = np.einsum("ak,aej,jm->ekm", W3, P, W45).reshape(14, 36)
+    PW = np.einsum("ak,aej,jm->kem", W3, P, W45)
     const = W3[0][:, None] * W45[0][None, :]
     P27 = P.transpose(0, 2, 1).reshape(27, 14)
     return _Elimination(
@@ -334,18 +335,30 @@ SPURIOUS_GAP = 1e-6
 
 
 def _chain_fk(B: np.ndarray, L: np.ndarray, q: np.ndarray):
-    """TCP poses (M, 4, 4), joint axes (M, 6, 3) and points on them (M, 6, 3) for ``q`` (M, 6)."""
-    M = np.broadcast_to(B, (q.shape[0], 4, 4))
-    z = np.empty((q.shape[0], 6, 3))
-    o = np.empty((q.shape[0], 6, 3))
+    """TCP poses (M, 4, 4), joint axes (M, 6, 3) and points on them (M, 6, 3) for ``q`` (M, 6).
+
+    The frames are kept as their top 3 rows (M, 3, 4): each link is then one
+    (3M, 4) x (4, 4) product.
+    """
+    n = q.shape[0]
+    F = np.empty((n, 6, 3, 4))  # frame of joint i before its turn
+    F[:, 0] = B[:3]
     c, s = np.cos(q), np.sin(q)
+    J = np.empty((n, 3, 4))
     for i in range(6):
-        z[:, i], o[:, i] = M[:, :3, 2], M[:, :3, 3]
-        J = M.copy()  # M @ Rz(q_i): columns x and y turn
-        J[:, :, 0] = c[:, i, None] * M[:, :, 0] + s[:, i, None] * M[:, :, 1]
-        J[:, :, 1] = c[:, i, None] * M[:, :, 1] - s[:, i, None] * M[:, :, 0]
-        M = J @ L[i]
-    return M, z, o
+        M = F[:, i]
+        # M @ Rz(q_i): columns x and y turn
+        ci, si = c[:, i, None], s[:, i, None]
+        J[:, :, 0] = ci * M[:, :, 0] + si * M[:, :, 1]
+        J[:, :, 1] = ci * M[:, :, 1] - si * M[:, :, 0]
+        J[:, :, 2:] = M[:, :, 2:]
+        nxt = (J.reshape(3 * n, 4) @ L[i]).reshape(n, 3, 4)
+        if i < 5:
+            F[:, i + 1] = nxt
+    T = np.zeros((n, 4, 4))
+    T[:, :3] = nxt
+    T[:, 3, 3] = 1.0
+    return T, F[:, :, :, 2], F[:, :, :, 3]
 
 
 def _residual(T: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -355,7 +368,7 @@ def _residual(T: np.ndarray, F: np.ndarray) -> np.ndarray:
         [dR[:, 2, 1] - dR[:, 1, 2], dR[:, 0, 2] - dR[:, 2, 0], dR[:, 1, 0] - dR[:, 0, 1]], -1
     )
     cos = np.clip((np.trace(dR, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0)
-    sin = np.linalg.norm(w, axis=-1)
+    sin = np.sqrt((w * w).sum(-1))
     angle = np.arctan2(sin, cos)
     # w = sin(angle) axis; angle / sin -> 1 for small angles (near pi the direction is
     # rough, which only slows a far start; converging candidates are near 0)
@@ -379,13 +392,18 @@ def _polish(B, L, T, q, iterations):
             break
         F, z, o = _chain_fk(B, L, q[active])
         e = _residual(T[active], F)
-        err = np.linalg.norm(e, axis=-1)
-        Jv = np.cross(z, F[:, None, :3, 3] - o)
-        J = np.concatenate([Jv, z], -1).swapaxes(-1, -2)  # (M, 6, 6)
-        JtJ = np.swapaxes(J, -1, -2) @ J
+        err = np.sqrt((e * e).sum(-1))
+        # Jacobian rows (joint i): (z_i x (p - o_i), z_i), A (M, 6, 6) = J^T
+        r = F[:, None, :3, 3] - o
+        A = np.empty((len(active), 6, 6))
+        A[..., 0] = z[..., 1] * r[..., 2] - z[..., 2] * r[..., 1]
+        A[..., 1] = z[..., 2] * r[..., 0] - z[..., 0] * r[..., 2]
+        A[..., 2] = z[..., 0] * r[..., 1] - z[..., 1] * r[..., 0]
+        A[..., 3:] = z
+        JtJ = A @ np.swapaxes(A, -1, -2)
         lam = np.minimum(1e-1, err) ** 2 + 1e-15
         JtJ[:, range(6), range(6)] += lam[:, None]
-        step = np.linalg.solve(JtJ, np.einsum("mji,mj->mi", J, e)[..., None])[..., 0]
+        step = np.linalg.solve(JtJ, A @ e[..., None])[..., 0]
         big = np.abs(step).max(-1, keepdims=True)
         q[active] += step * np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))
         active = active[big[:, 0] > POLISHED]
@@ -419,7 +437,7 @@ def _probe(el: _Elimination) -> float:
         @ A[:, 4]
         @ _dh_links(np.zeros((1, 4)), q[:, 5:])[:, 0]
     )
-    C, rank_ratio, _ = _pencil(el, H)
+    C, _, rank_ratio, _ = _pencil(el, H)
     x = rng.uniform(-2, 2, 8)
     Mx = C[0] + C[1] * x[:, None, None] + C[2] * (x**2)[:, None, None]
     s = np.linalg.svd(Mx, compute_uv=False)
@@ -488,8 +506,9 @@ def _chain_h(el: _Elimination, T: np.ndarray) -> np.ndarray:
 def _pencil(el: _Elimination, H: np.ndarray):
     """The 12 x 12 polynomial ``C0 + C1 x3 + C2 x3^2`` for poses ``H`` (N, 4, 4).
 
-    Returns ``(C (3, N, 12, 12), rank ratio of Q (N,), (U, Rinv, Q0) for the back
-    substitution)``: ``Q[:, :, 1:] = U[:, :, :8] R``, ``Rinv = R^-1`` (N, 8, 8), ``Q0``
+    Returns ``(C (3, N, 12, 12), E (3, N, 6, 12): its first 6 rows (C's last 6 are
+    them times x4), rank ratio of Q (N,), (U, Rinv, Q0) for the back substitution)``:
+    ``Q[:, :, 1:] = U[:, :, :8] R``, ``Rinv = R^-1`` (N, 8, 8), ``Q0``
     (N, 14) Q's constant column.
     """
     N = H.shape[0]
@@ -500,15 +519,17 @@ def _pencil(el: _Elimination, H: np.ndarray):
     R = R[:, :8]
     Rinv = _safe_inv(R)
     null_t = np.ascontiguousarray(np.swapaxes(U[:, :, 8:], 1, 2))  # (N, 6, 14): left null space
-    # the 6 equations null^T (P(th3) m45 - Q m12) = 0 in (x3^k, x4^i x5^j): one product
-    E = (null_t.reshape(N * 6, 14) @ el.PW).reshape(N, 6, 3, 12)
-    # the constant of the right side joins the left (coefficient of 1 * 1 * 1)
-    E -= (null_t @ Q[:, :, 0, None])[..., None] * el.const
-    E = E.transpose(2, 0, 1, 3)  # (3, N, 6, 12)
+    # the 6 equations null^T (P(th3) m45 - Q m12) = 0 in (x3^k, x4^i x5^j), one product
+    # per k; the constant of the right side joins the left (coefficient of 1 * 1 * 1)
+    flat = null_t.reshape(N * 6, 14)
+    c0 = (null_t @ Q[:, :, 0, None]).reshape(N * 6, 1)
+    E = np.empty((3, N, 6, 12))
+    for k in range(3):
+        E[k] = (flat @ el.PW[k] - c0 * el.const[k]).reshape(N, 6, 12)
     C = np.zeros((3, N, 12, 12))
     C[:, :, :6] = E
     C[:, :, 6:, 3:] = E[..., :9]  # times x4: x4^i x5^j -> x4^(i+1) x5^j
-    return C, 1.0 / _cond(R, Rinv), (U, Rinv, Q[:, :, 0])
+    return C, E, 1.0 / _cond(R, Rinv), (U, Rinv, Q[:, :, 0])
 
 
 def _companion(C: np.ndarray, deflate: np.ndarray | None):
@@ -540,15 +561,17 @@ def _companion(C: np.ndarray, deflate: np.ndarray | None):
         K[:, :12, 12:] = np.eye(12)
         K[:, 12:] = -lead_inv @ np.concatenate([low, C[1]], -1)
         return K, flipped, cond
-    # K = [[0, I], [-L^-1 low, -L^-1 C1]] and Zp = [Za; Zb]:
+    # K = [[0, I], [-L^-1 low, -L^-1 C1]] and Zp = [Za; Zb] (deflate[flipped]):
     # Zp^T K Zp = Za^T Zb - Zb^T L^-1 (low Za + C1 Zb)
+    LC = np.concatenate([low, C[1]], -1)  # (N, 12, 24)
     K = np.empty((N, 16, 16))
-    for side in (False, True):
-        rows = np.flatnonzero(flipped == side)
-        if rows.size:
-            Za, Zb = deflate[int(side), :12], deflate[int(side), 12:]
-            G = low[rows] @ Za + C[1][rows] @ Zb  # (n, 12, 16)
-            K[rows] = Za.T @ Zb - Zb.T @ (lead_inv[rows] @ G)
+    for side, rows in enumerate((~flipped, flipped)):
+        if rows.any():
+            Zp = deflate[side]
+            G = (LC[rows].reshape(-1, 24) @ Zp).reshape(-1, 12, 16)
+            X = np.swapaxes(lead_inv[rows] @ G, 1, 2).reshape(-1, 12)  # rows of (L^-1 G)^T
+            ZbX = np.swapaxes((X @ Zp[12:]).reshape(-1, 16, 16), 1, 2)
+            K[rows] = Zp[:12].T @ Zp[12:] - ZbX
     return K, flipped, cond
 
 
@@ -588,19 +611,24 @@ def _ratio_angle(num: np.ndarray, den: np.ndarray, axis: tuple) -> np.ndarray:
     return np.where(np.abs(x) <= 1.0, 2 * np.arctan(x), 2 * np.arctan2(1.0, r))
 
 
-def _null_vectors(C: np.ndarray, n: np.ndarray, z: np.ndarray, flipped: np.ndarray) -> np.ndarray:
-    """Null vectors (M, 12) of the polynomials ``C`` (3, N, 12, 12) of rows ``n`` at roots ``z``.
+def _null_vectors(E: np.ndarray, n: np.ndarray, z: np.ndarray, flipped: np.ndarray) -> np.ndarray:
+    """Null vectors (M, 12) of the polynomials of rows ``n`` at roots ``z``.
 
-    ``z`` is x3, or 1/x3 where ``flipped``. ``INVERSE_STEPS`` of inverse iteration at
-    the root: cheaper than the 24 x 24 eigenvectors, and as accurate.
+    ``E`` (3, N, 6, 12): the 6 equations' coefficients of x3^k (``_pencil``: the
+    12 x 12 polynomial is them and them times x4). ``z`` is x3, or 1/x3 where
+    ``flipped``. ``INVERSE_STEPS`` of inverse iteration at the root: cheaper than the
+    companion's eigenvectors, and as accurate.
     """
-    one = np.ones_like(z)
-    w = np.stack([one, z, z * z])  # (3, M): weights of C0, C1, C2
-    w[:, flipped] = w[::-1][:, flipped]  # reversed polynomial: C2 + C1 z + C0 z^2
-    Mz = np.einsum("km,kmij->mij", w, C[:, n])
+    w = np.stack([np.ones_like(z), z, z * z])  # (3, M): weights of E0, E1, E2
+    w[:, flipped] = w[::-1][:, flipped]  # reversed polynomial: E2 + E1 z + E0 z^2
+    En = E[:, n]  # (3, M, 6, 12)
+    top = w[0, :, None, None] * En[0] + w[1, :, None, None] * En[1] + w[2, :, None, None] * En[2]
+    Mz = np.zeros((len(z), 12, 12))
+    Mz[:, :6] = top
+    Mz[:, 6:, 3:] = top[..., :9]
     # a shift at rounding level keeps the solve regular (some M(z) are exactly singular
     # in floating point) without moving the null direction
-    Mz[:, range(12), range(12)] += 1e-13 * np.abs(Mz).max(axis=(1, 2))[:, None]
+    Mz[:, range(12), range(12)] += 1e-13 * np.abs(top).max(axis=(1, 2))[:, None]
     v = np.broadcast_to(_START_VECTOR, (len(z), 12))[..., None]
     for _ in range(INVERSE_STEPS):
         v = _solve_or_null(Mz, v)
@@ -644,7 +672,7 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     end as that many distinct solutions (``solve_general``).
     """
     N = H.shape[0]
-    C, rank_ratio, (U, Rinv, Q0) = _pencil(el, H)
+    C, E, rank_ratio, (U, Rinv, Q0) = _pencil(el, H)
     K, flipped, cond = _companion(C, el.deflate)
     finite = np.isfinite(K).all(axis=(1, 2))
     K[~finite] = 0.0
@@ -666,7 +694,7 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     suspect |= (sure & (vals.imag != 0)).any(-1)
     # back substitution for the candidates only (flat: typically 4-8 of the 24)
     n, k = np.nonzero(cand)
-    v = _null_vectors(C, n, z[n, k], flipped[n]).reshape(-1, 4, 3)
+    v = _null_vectors(E, n, z[n, k], flipped[n]).reshape(-1, 4, 3)
     psi4 = _ratio_angle(v[:, 1:, :], v[:, :3, :], (-2, -1))
     psi5 = _ratio_angle(v[:, :, 1:], v[:, :, :2], (-2, -1))
     q3, q4, q5 = psi3[n, k] + el.offsets[0], psi4 + el.offsets[1], psi5 + el.offsets[2]
@@ -717,8 +745,9 @@ def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray,
         accepted = _accepted(model, T[rows], qq)
         settle = np.flatnonzero(accepted & ~converged)
         if settle.size:
-            qq[settle] = _polish(model.B, model.L, T[rows[settle]], qq[settle], SETTLE_ITERATIONS)[0]
-            accepted[settle] = _accepted(model, T[rows[settle]], qq[settle])
+            Ts = T[rows[settle]]
+            qq[settle] = _polish(model.B, model.L, Ts, qq[settle], SETTLE_ITERATIONS)[0]
+            accepted[settle] = _accepted(model, Ts, qq[settle])
         q[rows, cols] = qq
         ok[rows, cols] = accepted
     return ok
@@ -778,7 +807,9 @@ def _merge(q: np.ndarray, ok: np.ndarray):
     N, K, _ = q.shape
     far = np.zeros((N, K, K), bool)
     for j in range(6):  # joint by joint: (N, K, K) memory, not (N, K, K, 6)
-        far |= np.abs(wrap_angle(q[:, :, None, j] - q[:, None, :, j])) > DUPLICATE_TOL
+        # both in (-pi, pi]: the difference modulo 2 pi is |d| or 2 pi - |d|
+        d = np.abs(q[:, :, None, j] - q[:, None, :, j])
+        far |= (d > DUPLICATE_TOL) & (d < TWO_PI - DUPLICATE_TOL)
     same = ~far & ok[:, :, None] & ok[:, None, :]
     earlier = np.tril(same, -1).any(-1)  # (n, j): some accepted i < j equals j
     keep = ok & ~earlier
@@ -848,7 +879,7 @@ def solve_general(robot, T) -> tuple[np.ndarray, np.ndarray]:
 
 
 #: Poses solved together (memory locality only: results do not depend on it).
-BLOCK = 256
+BLOCK = 128
 
 
 def _solve_block(model: GeneralModel, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
