@@ -393,13 +393,7 @@ def _polish(B, L, T, q, iterations):
         F, z, o = _chain_fk(B, L, q[active])
         e = _residual(T[active], F)
         err = np.sqrt((e * e).sum(-1))
-        # Jacobian rows (joint i): (z_i x (p - o_i), z_i), A (M, 6, 6) = J^T
-        r = F[:, None, :3, 3] - o
-        A = np.empty((len(active), 6, 6))
-        A[..., 0] = z[..., 1] * r[..., 2] - z[..., 2] * r[..., 1]
-        A[..., 1] = z[..., 2] * r[..., 0] - z[..., 0] * r[..., 2]
-        A[..., 2] = z[..., 0] * r[..., 1] - z[..., 1] * r[..., 0]
-        A[..., 3:] = z
+        A = _jacobian_t(F, z, o)
         JtJ = A @ np.swapaxes(A, -1, -2)
         lam = np.minimum(1e-1, err) ** 2 + 1e-15
         JtJ[:, range(6), range(6)] += lam[:, None]
@@ -410,6 +404,55 @@ def _polish(B, L, T, q, iterations):
     converged = np.ones(q.shape[0], bool)
     converged[active] = False
     return q, converged
+
+
+def _jacobian_t(F: np.ndarray, z: np.ndarray, o: np.ndarray) -> np.ndarray:
+    """``J^T`` (M, 6, 6) from ``_chain_fk``'s output: row i is (z_i x (p - o_i), z_i)."""
+    r = F[:, None, :3, 3] - o
+    A = np.empty((len(F), 6, 6))
+    A[..., 0] = z[..., 1] * r[..., 2] - z[..., 2] * r[..., 1]
+    A[..., 1] = z[..., 2] * r[..., 0] - z[..., 0] * r[..., 2]
+    A[..., 2] = z[..., 0] * r[..., 1] - z[..., 1] * r[..., 0]
+    A[..., 3:] = z
+    return A
+
+
+def _settle(B, L, T, q):
+    """Gauss-Newton with J's pseudo-inverse for candidates ``q`` (M, 6) near a double
+    root, ``T`` (M, 4, 4): returns (M, 6).
+
+    At a (nearly) singular solution the damped step of ``_polish`` stalls once
+    sigma_min(J)^2 is below its damping floor, leaving points ~1e-6 rad apart that all
+    reach the pose within the acceptance. The undamped pseudo-inverse step (singular
+    values below ``SETTLE_RCOND`` of the largest dropped) halves the distance to a
+    double root per step until the residual is at rounding level; there the steps
+    are rounding noise over sigma_min, so each row returns its iterate of least
+    residual (the first to reach it). ``SETTLE_ITERATIONS`` at most, a row stops after
+    a step below ``POLISHED``, steps capped at 0.5 rad.
+    """
+    q = np.array(q, dtype=float)
+    best = q.copy()
+    least = np.full(q.shape[0], np.inf)
+    active = np.arange(q.shape[0])
+    for _ in range(SETTLE_ITERATIONS):
+        if not active.size:
+            break
+        F, z, o = _chain_fk(B, L, q[active])
+        e = _residual(T[active], F)
+        err = np.sqrt((e * e).sum(-1))
+        lower = err < least[active]
+        best[active[lower]] = q[active[lower]]
+        least[active[lower]] = err[lower]
+        J = np.swapaxes(_jacobian_t(F, z, o), -1, -2)
+        step = (np.linalg.pinv(J, rcond=SETTLE_RCOND) @ e[..., None])[..., 0]
+        big = np.abs(step).max(-1, keepdims=True)
+        q[active] += step * np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))
+        active = active[big[:, 0] > POLISHED]
+    return best
+
+
+#: Singular values of J below this (relative to the largest) are dropped in ``_settle``.
+SETTLE_RCOND = 1e-12
 
 
 #: A Newton step this small (rad, every joint) ends the polishing of a row: at a
@@ -705,14 +748,19 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     # P(th3) m45 - q_const: the robot's P, and Q's constant column (m45[0] = t3[0] = 1)
     t3m45 = (_trig3(q3)[:, :, None] * m45[:, None, :]).reshape(-1, 27)
     rhs = t3m45 @ el.P27 - Q0[n]  # (M, 14)
-    m12 = (pinv[n] @ rhs[:, :, None])[..., 0]
+    m12 = np.einsum("mie,me->mi", pinv[n], rhs)
     q1 = np.arctan2(m12[:, 3], m12[:, 2])
     q2 = np.arctan2(m12[:, 1], m12[:, 0])
-    A = _dh_links(el.dh, np.stack([q1, q2, q3, q4, q5], -1))  # (M, 5, 4, 4)
-    M = A[:, 0] @ A[:, 1] @ A[:, 2] @ A[:, 3] @ A[:, 4]
-    # Rz(th6) = M^-1 H: its first column is M's rotation transposed times H's
-    c6s6 = np.einsum("mki,mk->mi", M[:, :3, :2], H[n, :3, 0])
-    q6 = np.arctan2(c6s6[:, 1], c6s6[:, 0])
+    # Rz(th6) = (A1 ... A5)^-1 H: its first column is R5^T ... R1^T times H's, with
+    # R_i^T = Rx(alpha_i)^T Rz(th_i)^T applied in turn
+    v0, v1, v2 = H[n, 0, 0], H[n, 1, 0], H[n, 2, 0]
+    for i, qi in enumerate((q1, q2, q3, q4, q5)):
+        t = qi + el.dh[i, 0]
+        c, s = np.cos(t), np.sin(t)
+        ca, sa = np.cos(el.dh[i, 3]), np.sin(el.dh[i, 3])
+        v0, w1 = c * v0 + s * v1, c * v1 - s * v0
+        v1, v2 = ca * w1 + sa * v2, ca * v2 - sa * w1
+    q6 = np.arctan2(v1, v0)
     q = np.zeros((N, R, 6))
     q[n, k] = np.stack([q1, q2, q3, q4, q5, q6], -1)
     return q, cand, sure, suspect, close
@@ -731,12 +779,11 @@ def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray,
     """Polish the masked candidates of ``q`` (N, K, 6) towards ``T`` (N, 4, 4), in place.
 
     Returns the accepted mask (N, K). A candidate that reaches the pose but has not
-    converged gets up to ``SETTLE_ITERATIONS`` more steps: near a double root (a fold:
-    Newton converges linearly there, halving the distance per step) points up to
-    ~sqrt(ACCEPT_TRANSLATION) ~ 3e-5 rad away reach the pose within the acceptance, and
-    without them one double root would be returned as several copies, their number
-    decided by the starts and by rounding. Settled, the copies are within ~1e-8 of the
-    root and merge (DUPLICATE_TOL) into one solution.
+    converged is settled (``_settle``): near a double root (a fold) Newton converges
+    linearly, and points up to ~sqrt(ACCEPT_TRANSLATION) ~ 3e-5 rad away reach the pose
+    within the acceptance; unsettled, one double root would be returned as several
+    copies, their number decided by the starts and by rounding. Settled, the copies are
+    within ~1e-8 of the root and merge (DUPLICATE_TOL) into one solution.
     """
     rows, cols = np.nonzero(mask)
     ok = np.zeros(mask.shape, bool)
@@ -744,17 +791,17 @@ def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray,
         qq, converged = _polish(model.B, model.L, T[rows], q[rows, cols], iterations)
         accepted = _accepted(model, T[rows], qq)
         settle = np.flatnonzero(accepted & ~converged)
-        if settle.size:
+        if settle.size:  # a settled point that no longer passes keeps its place before
             Ts = T[rows[settle]]
-            qq[settle] = _polish(model.B, model.L, Ts, qq[settle], SETTLE_ITERATIONS)[0]
-            accepted[settle] = _accepted(model, Ts, qq[settle])
+            settled = _settle(model.B, model.L, Ts, qq[settle])
+            better = _accepted(model, Ts, settled)
+            qq[settle[better]] = settled[better]
         q[rows, cols] = qq
         ok[rows, cols] = accepted
     return ok
 
 
-#: Further Newton steps for an accepted candidate that was still moving (see
-#: ``_refine``): linear convergence from ~3e-5 rad to ~1e-8 takes ~12.
+#: Steps of ``_settle`` at most: halving from ~3e-5 rad to ~1e-8 takes ~12.
 SETTLE_ITERATIONS = 30
 
 
