@@ -260,8 +260,7 @@ def _rhs_coefficients(dh: np.ndarray, H: np.ndarray) -> np.ndarray:
     Ainv = transform_inverse(A[:, 1]) @ transform_inverse(A[:, 0])  # (9, 4, 4)
     G = np.einsum("kij,njl->nkil", Ainv[:, :3, :], H[:, :, 2:])  # (N, 9, 3, 2)
     F = _fourteen(G[..., 0], G[..., 1])  # columns 3 and 4 of A2^-1 A1^-1 H
-    N = H.shape[0]
-    return (np.swapaxes(F, 1, 2).reshape(N * 14, 9) @ _NODE_INV.T).reshape(N, 14, 9)
+    return np.einsum("nki,mk->nim", F, _NODE_INV)
 
 
 def _half_angle(phi: float) -> np.ndarray:
@@ -337,8 +336,9 @@ SPURIOUS_GAP = 1e-6
 def _chain_fk(B: np.ndarray, L: np.ndarray, q: np.ndarray):
     """TCP poses (M, 4, 4), joint axes (M, 6, 3) and points on them (M, 6, 3) for ``q`` (M, 6).
 
-    The frames are kept as their top 3 rows (M, 3, 4): each link is then one
-    (3M, 4) x (4, 4) product.
+    The frames are kept as their top 3 rows (M, 3, 4). Products are stacked (one
+    small product per row, never one large one across rows): a row's result then does
+    not depend on its batch.
     """
     n = q.shape[0]
     F = np.empty((n, 6, 3, 4))  # frame of joint i before its turn
@@ -352,7 +352,7 @@ def _chain_fk(B: np.ndarray, L: np.ndarray, q: np.ndarray):
         J[:, :, 0] = ci * M[:, :, 0] + si * M[:, :, 1]
         J[:, :, 1] = ci * M[:, :, 1] - si * M[:, :, 0]
         J[:, :, 2:] = M[:, :, 2:]
-        nxt = (J.reshape(3 * n, 4) @ L[i]).reshape(n, 3, 4)
+        nxt = J @ L[i]
         if i < 5:
             F[:, i + 1] = nxt
     T = np.zeros((n, 4, 4))
@@ -419,40 +419,60 @@ def _jacobian_t(F: np.ndarray, z: np.ndarray, o: np.ndarray) -> np.ndarray:
 
 def _settle(B, L, T, q):
     """Gauss-Newton with J's pseudo-inverse for candidates ``q`` (M, 6) near a double
-    root, ``T`` (M, 4, 4): returns (M, 6).
+    root, ``T`` (M, 4, 4): returns (M, 6), each row's residual no larger than before.
 
     At a (nearly) singular solution the damped step of ``_polish`` stalls once
     sigma_min(J)^2 is below its damping floor, leaving points ~1e-6 rad apart that all
     reach the pose within the acceptance. The undamped pseudo-inverse step (singular
     values below ``SETTLE_RCOND`` of the largest dropped) halves the distance to a
-    double root per step until the residual is at rounding level; there the steps
-    are rounding noise over sigma_min, so each row returns its iterate of least
-    residual (the first to reach it). ``SETTLE_ITERATIONS`` at most, a row stops after
-    a step below ``POLISHED``, steps capped at 0.5 rad.
+    double root per step. A step is taken only where it lowers the residual (halved up
+    to ``SETTLE_HALVINGS`` times, else the row stops): near a singular solution the
+    full step can overshoot along the near-null direction, and at rounding level it is
+    noise over sigma_min. ``SETTLE_ITERATIONS`` at most; a row also stops after a step
+    below ``POLISHED``.
     """
     q = np.array(q, dtype=float)
-    best = q.copy()
-    least = np.full(q.shape[0], np.inf)
     active = np.arange(q.shape[0])
+    F, z, o = _chain_fk(B, L, q)
+    e = _residual(T, F)
+    err = np.sqrt((e * e).sum(-1))
     for _ in range(SETTLE_ITERATIONS):
         if not active.size:
             break
-        F, z, o = _chain_fk(B, L, q[active])
-        e = _residual(T[active], F)
-        err = np.sqrt((e * e).sum(-1))
-        lower = err < least[active]
-        best[active[lower]] = q[active[lower]]
-        least[active[lower]] = err[lower]
         J = np.swapaxes(_jacobian_t(F, z, o), -1, -2)
         step = (np.linalg.pinv(J, rcond=SETTLE_RCOND) @ e[..., None])[..., 0]
-        big = np.abs(step).max(-1, keepdims=True)
-        q[active] += step * np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))
-        active = active[big[:, 0] > POLISHED]
-    return best
+        big = np.abs(step).max(-1)
+        step *= np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))[:, None]
+        moved = np.zeros(active.size, bool)
+        for _ in range(SETTLE_HALVINGS + 1):
+            rest = np.flatnonzero(~moved)
+            if not rest.size:
+                break
+            trial = q[active[rest]] + step[rest]
+            Ft, zt, ot = _chain_fk(B, L, trial)
+            et = _residual(T[active[rest]], Ft)
+            errt = np.sqrt((et * et).sum(-1))
+            down = errt < err[rest]
+            take = rest[down]
+            q[active[take]] = trial[down]
+            F[take], z[take], o[take], e[take], err[take] = (
+                Ft[down],
+                zt[down],
+                ot[down],
+                et[down],
+                errt[down],
+            )
+            moved[take] = True
+            step[rest[~down]] *= 0.5
+        keep = moved & (big > POLISHED)
+        active, F, z, o, e, err = (active[keep], F[keep], z[keep], o[keep], e[keep], err[keep])
+    return q
 
 
-#: Singular values of J below this (relative to the largest) are dropped in ``_settle``.
+#: Singular values of J below this (relative to the largest) are dropped in ``_settle``;
+#: a step that does not lower the residual is halved at most this many times.
 SETTLE_RCOND = 1e-12
+SETTLE_HALVINGS = 4
 
 
 #: A Newton step this small (rad, every joint) ends the polishing of a row: at a
@@ -564,11 +584,10 @@ def _pencil(el: _Elimination, H: np.ndarray):
     null_t = np.ascontiguousarray(np.swapaxes(U[:, :, 8:], 1, 2))  # (N, 6, 14): left null space
     # the 6 equations null^T (P(th3) m45 - Q m12) = 0 in (x3^k, x4^i x5^j), one product
     # per k; the constant of the right side joins the left (coefficient of 1 * 1 * 1)
-    flat = null_t.reshape(N * 6, 14)
-    c0 = (null_t @ Q[:, :, 0, None]).reshape(N * 6, 1)
+    c0 = null_t @ Q[:, :, 0, None]  # (N, 6, 1)
     E = np.empty((3, N, 6, 12))
     for k in range(3):
-        E[k] = (flat @ el.PW[k] - c0 * el.const[k]).reshape(N, 6, 12)
+        E[k] = null_t @ el.PW[k] - c0 * el.const[k]
     C = np.zeros((3, N, 12, 12))
     C[:, :, :6] = E
     C[:, :, 6:, 3:] = E[..., :9]  # times x4: x4^i x5^j -> x4^(i+1) x5^j
@@ -611,10 +630,8 @@ def _companion(C: np.ndarray, deflate: np.ndarray | None):
     for side, rows in enumerate((~flipped, flipped)):
         if rows.any():
             Zp = deflate[side]
-            G = (LC[rows].reshape(-1, 24) @ Zp).reshape(-1, 12, 16)
-            X = np.swapaxes(lead_inv[rows] @ G, 1, 2).reshape(-1, 12)  # rows of (L^-1 G)^T
-            ZbX = np.swapaxes((X @ Zp[12:]).reshape(-1, 16, 16), 1, 2)
-            K[rows] = Zp[:12].T @ Zp[12:] - ZbX
+            G = LC[rows] @ Zp  # (n, 12, 16)
+            K[rows] = Zp[:12].T @ Zp[12:] - Zp[12:].T @ (lead_inv[rows] @ G)
     return K, flipped, cond
 
 
@@ -747,7 +764,7 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     m45 = (_trig3(q4)[:, :, None] * _trig3(q5)[:, None, :]).reshape(-1, 9)
     # P(th3) m45 - q_const: the robot's P, and Q's constant column (m45[0] = t3[0] = 1)
     t3m45 = (_trig3(q3)[:, :, None] * m45[:, None, :]).reshape(-1, 27)
-    rhs = t3m45 @ el.P27 - Q0[n]  # (M, 14)
+    rhs = np.einsum("mk,ke->me", t3m45, el.P27) - Q0[n]  # (M, 14)
     m12 = np.einsum("mie,me->mi", pinv[n], rhs)
     q1 = np.arctan2(m12[:, 3], m12[:, 2])
     q2 = np.arctan2(m12[:, 1], m12[:, 0])
@@ -769,38 +786,46 @@ def _eliminate(el: _Elimination, H: np.ndarray):
 # ---------------------------------------------------------------- solve
 
 
-def _accepted(model: GeneralModel, T: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Which of ``q`` (M, 6) reach ``T`` (M, 4, 4) within the acceptance tolerances."""
+def _accepted(model: GeneralModel, T: np.ndarray, q: np.ndarray):
+    """Which of ``q`` (M, 6) reach ``T`` (M, 4, 4) within the acceptance tolerances, and
+    which of those are still above rounding level (``SETTLED``): both (M,) bool."""
     dt, dr = pose_error(T, _chain_fk(model.B, model.L, q)[0])
-    return (dt <= ACCEPT_TRANSLATION) & (dr <= ACCEPT_ROTATION)
+    ok = (dt <= ACCEPT_TRANSLATION) & (dr <= ACCEPT_ROTATION)
+    return ok, ok & ((dt > SETTLED * model.scale) | (dr > SETTLED))
 
 
 def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray, iterations: int):
     """Polish the masked candidates of ``q`` (N, K, 6) towards ``T`` (N, 4, 4), in place.
 
     Returns the accepted mask (N, K). A candidate that reaches the pose but has not
-    converged is settled (``_settle``): near a double root (a fold) Newton converges
-    linearly, and points up to ~sqrt(ACCEPT_TRANSLATION) ~ 3e-5 rad away reach the pose
-    within the acceptance; unsettled, one double root would be returned as several
-    copies, their number decided by the starts and by rounding. Settled, the copies are
-    within ~1e-8 of the root and merge (DUPLICATE_TOL) into one solution.
+    converged, or whose error is still above rounding level, is settled (``_settle``):
+    near a double root (a fold) Newton converges linearly and its damped step stalls,
+    and points up to ~sqrt(ACCEPT_TRANSLATION) ~ 3e-5 rad away reach the pose within
+    the acceptance; unsettled, one double root would be returned as several copies,
+    their number decided by the starts and by rounding. Settled, the copies are within
+    ~1e-7 of the root and merge (DUPLICATE_TOL) into one solution. A regular solution
+    is at ~1e-16 after its Newton step and is not touched.
     """
     rows, cols = np.nonzero(mask)
     ok = np.zeros(mask.shape, bool)
     if rows.size:
         qq, converged = _polish(model.B, model.L, T[rows], q[rows, cols], iterations)
-        accepted = _accepted(model, T[rows], qq)
-        settle = np.flatnonzero(accepted & ~converged)
+        accepted, rough = _accepted(model, T[rows], qq)
+        settle = np.flatnonzero(rough | (accepted & ~converged))
         if settle.size:  # a settled point that no longer passes keeps its place before
             Ts = T[rows[settle]]
             settled = _settle(model.B, model.L, Ts, qq[settle])
-            better = _accepted(model, Ts, settled)
+            better = _accepted(model, Ts, settled)[0]
             qq[settle[better]] = settled[better]
         q[rows, cols] = qq
         ok[rows, cols] = accepted
     return ok
 
 
+#: Pose error (m per m of arm size, and rad) above which an accepted candidate is not
+#: at a root to rounding: a regular root after one Newton step is at ~1e-16 (the
+#: random poses' worst is 3e-15).
+SETTLED = 1e-13
 #: Steps of ``_settle`` at most: halving from ~3e-5 rad to ~1e-8 takes ~12.
 SETTLE_ITERATIONS = 30
 
