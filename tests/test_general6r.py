@@ -243,15 +243,19 @@ def _jacobian(robot, q):
     return np.concatenate([np.cross(z, p - o), z], -1).T
 
 
-def test_batch_independent_and_one_pose():
-    robot = _random_robot(0)
-    q0 = np.random.default_rng(10).uniform(-np.pi, np.pi, (5, 6))
+@pytest.mark.parametrize("name", ["random0", "general6r_16"])
+def test_batch_independent_and_one_pose(name):
+    """A pose's answer is bit-identical alone and in a batch (docs/general6r.md): every
+    product is stacked per row, none spans rows (a BLAS kernel may sum a large one in
+    another order)."""
+    robot = _load(name)
+    q0 = np.random.default_rng(10).uniform(-np.pi, np.pi, (40, 6))
     T = fk(robot, q0)
     q, valid = solve_general(robot, T)
-    for i in range(5):
+    for i in range(len(T)):
         qi, vi = solve_general(robot, T[i : i + 1])
         np.testing.assert_array_equal(vi[0], valid[i])
-        np.testing.assert_allclose(qi[0][vi[0]], q[i][valid[i]], atol=1e-12)
+        np.testing.assert_array_equal(qi[0], q[i])
 
 
 def test_unreachable_pose_has_no_solution():

@@ -21,15 +21,22 @@ manipulators", IEEE T-RA 10(5), 1994), written from the papers' description:
    of the tangent away from th = pi) make them polynomial; the 6 equations and the same
    times ``x4`` are 12 linear equations in the 12 monomials ``x4^i x5^j`` (i <= 3,
    j <= 2): ``(C2 x3^2 + C1 x3 + C0) v = 0``, a 12 x 12 quadratic matrix polynomial.
-4. Its roots are the eigenvalues of the 24 x 24 companion matrix (``np.linalg.eigvals``,
-   stacked over the poses, in blocks of ``BLOCK``); the null vector of the 12 x 12
-   polynomial at the root (one inverse-iteration solve) gives ``v``, hence th4 and th5; the
-   ``m12`` least-squares solution gives th1 and th2, and ``A1 ... A5`` gives th6.
-   The polynomial has degree 24 in x3, of which 8 roots are the spurious ``x3 = +-i``:
-   at most 16 real solutions.
+4. The polynomial has degree 24 in x3, of which 8 roots are the spurious ``x3 = +-i``
+   (at most 16 real solutions). Their eigenvectors in the 24 x 24 companion matrix span
+   a subspace that depends on the robot only (``_deflation``), so the companion is
+   projected once per pose onto its complement: a 16 x 16 matrix whose eigenvalues are
+   the other 16 roots (``_companion``; ``np.linalg.eigvals``, stacked over the poses,
+   in blocks of ``BLOCK``). The null vector of the 12 x 12 polynomial at a root (one
+   inverse-iteration solve) gives ``v``, hence th4 and th5; the ``m12`` least-squares
+   solution gives th1 and th2, and ``A1 ... A5`` gives th6.
 5. Every candidate gets damped Newton steps on the full forward kinematics
    (``_polish``) and is kept when it reaches the pose within ``ACCEPT_TRANSLATION`` /
-   ``ACCEPT_ROTATION``; candidates equal within ``DUPLICATE_TOL`` (modulo 2 pi) are one.
+   ``ACCEPT_ROTATION``; one that is still moving or above rounding level is settled
+   first (``_settle``: a double root's linearly converging copies end at the root);
+   candidates equal within ``DUPLICATE_TOL`` (modulo 2 pi) are one.
+
+Every product over the poses is stacked (one small product per row): a pose's result
+does not depend on its batch, to the bit.
 
 Both the chain and its reverse (``T^-1``, joints 6 ... 1) are tried for each robot, and
 the better conditioned elimination is used (``general_model``). Rows whose elimination
@@ -787,17 +794,20 @@ def _eliminate(el: _Elimination, H: np.ndarray):
 
 
 def _accepted(model: GeneralModel, T: np.ndarray, q: np.ndarray):
-    """Which of ``q`` (M, 6) reach ``T`` (M, 4, 4) within the acceptance tolerances, and
-    which of those are still above rounding level (``SETTLED``): both (M,) bool."""
+    """Which of ``q`` (M, 6) reach ``T`` (M, 4, 4) within the acceptance tolerances,
+    which of those are still above rounding level (``SETTLED``), both (M,) bool, and
+    the error (M,): the larger of translation / arm size and rotation (rad)."""
     dt, dr = pose_error(T, _chain_fk(model.B, model.L, q)[0])
     ok = (dt <= ACCEPT_TRANSLATION) & (dr <= ACCEPT_ROTATION)
-    return ok, ok & ((dt > SETTLED * model.scale) | (dr > SETTLED))
+    err = np.maximum(dt / model.scale, dr)
+    return ok, ok & (err > SETTLED), err
 
 
 def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray, iterations: int):
     """Polish the masked candidates of ``q`` (N, K, 6) towards ``T`` (N, 4, 4), in place.
 
-    Returns the accepted mask (N, K). A candidate that reaches the pose but has not
+    Returns the error (N, K) of ``_accepted`` for the accepted candidates, inf for the
+    others (``np.isfinite`` is the accepted mask). A candidate that reaches the pose but has not
     converged, or whose error is still above rounding level, is settled (``_settle``):
     near a double root (a fold) Newton converges linearly and its damped step stalls,
     and points up to ~sqrt(ACCEPT_TRANSLATION) ~ 3e-5 rad away reach the pose within
@@ -807,19 +817,20 @@ def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray,
     is at ~1e-16 after its Newton step and is not touched.
     """
     rows, cols = np.nonzero(mask)
-    ok = np.zeros(mask.shape, bool)
+    out = np.full(mask.shape, np.inf)
     if rows.size:
         qq, converged = _polish(model.B, model.L, T[rows], q[rows, cols], iterations)
-        accepted, rough = _accepted(model, T[rows], qq)
+        accepted, rough, err = _accepted(model, T[rows], qq)
         settle = np.flatnonzero(rough | (accepted & ~converged))
         if settle.size:  # a settled point that no longer passes keeps its place before
             Ts = T[rows[settle]]
             settled = _settle(model.B, model.L, Ts, qq[settle])
-            better = _accepted(model, Ts, settled)[0]
+            better, _, err_settled = _accepted(model, Ts, settled)
             qq[settle[better]] = settled[better]
+            err[settle[better]] = err_settled[better]
         q[rows, cols] = qq
-        ok[rows, cols] = accepted
-    return ok
+        out[rows, cols] = np.where(accepted, err, np.inf)
+    return out
 
 
 #: Pose error (m per m of arm size, and rad) above which an accepted candidate is not
@@ -833,47 +844,54 @@ SETTLE_ITERATIONS = 30
 def _from_elimination(model: GeneralModel, el: _Elimination, T: np.ndarray):
     """Solutions from one elimination.
 
-    Returns (q (N, 24, 6), ok (N, 24), suspect (N,), close (N,): two real roots closer
-    than ``ROOT_GAP``, sure (N, 24): the candidates from clearly real roots).
+    Returns (q (N, R, 6), err (N, R): ``_refine``'s, inf where not a solution,
+    suspect (N,), close (N,): two real roots closer than ``ROOT_GAP``, sure (N, R):
+    the candidates from clearly real roots); R = 16 (24 without the deflation).
     """
     Tc = transform_inverse(T) if el.reverse else T
     q, cand, sure, suspect, close = _eliminate(el, _chain_h(el, Tc))
     if el.reverse:  # chain joint k is robot joint 7 - k, turned the other way
         q = -q[..., ::-1]
     q = np.ascontiguousarray(q)
-    ok = _refine(model, T, q, cand, POLISH_ITERATIONS if model.exact else SEED_ITERATIONS)
-    suspect = suspect | (sure & ~ok).any(-1)
-    return q, ok, suspect, close, sure & cand
+    err = _refine(model, T, q, cand, POLISH_ITERATIONS if model.exact else SEED_ITERATIONS)
+    suspect = suspect | (sure & ~np.isfinite(err)).any(-1)
+    return q, err, suspect, close, sure & cand
 
 
 def _many_start(model: GeneralModel, T: np.ndarray, seeds: np.ndarray, seeded: np.ndarray):
     """Levenberg-Marquardt from ``SEARCH_STARTS`` random starts plus ``seeds`` (N, K, 6).
 
-    ``seeded`` (N, K) marks the seeds to use. Returns (q (N, S + K, 6), ok (N, S + K)).
+    ``seeded`` (N, K) marks the seeds to use. Returns (q (N, S + K, 6), err (N, S + K):
+    ``_refine``'s).
     """
     N = T.shape[0]
     rng = np.random.default_rng(20240610)  # fixed: a pose's result does not vary by run
     starts = rng.uniform(-np.pi, np.pi, (SEARCH_STARTS, 6))
     q = np.concatenate([np.broadcast_to(starts, (N, SEARCH_STARTS, 6)), seeds], 1).copy()
     mask = np.concatenate([np.ones((N, SEARCH_STARTS), bool), seeded], 1)
-    ok = np.zeros(mask.shape, bool)
+    err = np.full(mask.shape, np.inf)
     chunk = max(1, 16384 // q.shape[1])
     for lo in range(0, N, chunk):  # bounded memory
         sl = slice(lo, lo + chunk)
         sub_q = q[sl]
-        ok[sl] = _refine(model, T[sl], sub_q, mask[sl], SEARCH_ITERATIONS)
+        err[sl] = _refine(model, T[sl], sub_q, mask[sl], SEARCH_ITERATIONS)
         q[sl] = sub_q
-    return q, ok
+    return q, err
 
 
-def _merge(q: np.ndarray, ok: np.ndarray):
+def _merge(q: np.ndarray, err: np.ndarray):
     """Distinct accepted solutions in ``SLOTS`` slots, sorted by q1 (then as found).
 
-    ``q`` (N, K, 6), ``ok`` (N, K). Returns (q (N, 16, 6) wrapped to (-pi, pi],
-    valid (N, 16), count (N,) of distinct solutions before the cut to 16).
+    ``q`` (N, K, 6), ``err`` (N, K): ``_refine``'s (inf: not a solution). Returns
+    (q (N, 16, 6) wrapped to (-pi, pi], valid (N, 16), count (N,) of distinct solutions
+    before the cut to 16). Candidates are taken by increasing error, each dropped when
+    it equals (``DUPLICATE_TOL``) one taken before: near a fold the least-squares point
+    between two close twins can reach the pose within the acceptance too, and taken
+    first it would stand for both twins.
     """
-    # accepted candidates first, the rest cut: pairwise work on the few that count
-    first = np.argsort(~ok, axis=1, kind="stable")[:, : max(1, int(ok.sum(1).max(initial=0)))]
+    ok = np.isfinite(err)
+    # accepted candidates first, by error, the rest cut: pairwise work on the few that count
+    first = np.argsort(err, axis=1, kind="stable")[:, : max(1, int(ok.sum(1).max(initial=0)))]
     q = wrap_angle(np.take_along_axis(q, first[..., None], 1))
     ok = np.take_along_axis(ok, first, 1)
     N, K, _ = q.shape
@@ -956,37 +974,36 @@ BLOCK = 128
 
 def _solve_block(model: GeneralModel, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``solve_general`` for the poses ``T`` (N, 4, 4) of one block."""
-    q, ok, suspect, close, sure = _from_elimination(model, model.main, T)
-    out = _merge(q, ok)
+    q, err, suspect, close, sure = _from_elimination(model, model.main, T)
+    out = _merge(q, err)
     count = out[2]
     # close real roots may have mixed eigenvectors: harmless when every clearly real
     # root still ended as its own solution (no two of their seeds merged into one)
     rows = np.flatnonzero(close & ~suspect)
     if rows.size:
-        distinct = _merge(q[rows], ok[rows] & sure[rows])[2]
+        distinct = _merge(q[rows], np.where(sure[rows], err[rows], np.inf))[2]
         suspect[rows] = distinct < sure[rows].sum(-1)
     if not model.exact:  # the two perturbed arms must agree; their union is the answer
-        q2, ok2 = _from_elimination(model, model.retry, T)[:2]
-        _, _, count2 = _merge(q2, ok2)
-        q, ok = np.concatenate([q, q2], 1), np.concatenate([ok, ok2], 1)
-        _, _, union = _merge(q, ok)
+        q2, err2 = _from_elimination(model, model.retry, T)[:2]
+        _, _, count2 = _merge(q2, err2)
+        q, err = np.concatenate([q, q2], 1), np.concatenate([err, err2], 1)
+        _, _, union = _merge(q, err)
         suspect = (count != union) | (count2 != union) | (union == 0)
         count = union
     suspect |= count % 2 == 1  # complex roots pair up: an odd count hints at a loss
-    out_q, out_valid = out[:2] if model.exact else _merge(q, ok)[:2]
+    out_q, out_valid = out[:2] if model.exact else _merge(q, err)[:2]
     rows = np.flatnonzero(suspect)
     if rows.size:
-        parts_q, parts_ok = [q[rows]], [ok[rows]]
+        parts_q, parts_err = [q[rows]], [err[rows]]
         if model.exact:
-            q2, ok2 = _from_elimination(model, model.retry, T[rows])[:2]
+            q2, err2 = _from_elimination(model, model.retry, T[rows])[:2]
             parts_q.append(q2)
-            parts_ok.append(ok2)
-        q3, ok3 = _many_start(
-            model, T[rows], np.concatenate(parts_q, 1), np.concatenate(parts_ok, 1)
-        )
+            parts_err.append(err2)
+        seeds, seeds_err = np.concatenate(parts_q, 1), np.concatenate(parts_err, 1)
+        q3, err3 = _many_start(model, T[rows], seeds, np.isfinite(seeds_err))
         parts_q.append(q3)
-        parts_ok.append(ok3)
+        parts_err.append(err3)
         out_q[rows], out_valid[rows], _ = _merge(
-            np.concatenate(parts_q, 1), np.concatenate(parts_ok, 1)
+            np.concatenate(parts_q, 1), np.concatenate(parts_err, 1)
         )
     return out_q, out_valid
