@@ -1,10 +1,12 @@
 """Benchmark: the general 6R solver against ssik and ik-geo's general solver (script).
 
-Usage (one thread; the peers need the peers venv)::
+Usage (one thread; the peers, ssik and ik-geo, are optional)::
 
-    PYTHONPATH=$PWD /work/peers-venv/bin/python benchmarks/bench_general6r.py [--robot NAME_OR_FILE]
+    PYTHONPATH=$PWD python benchmarks/bench_general6r.py [--robot NAME_OR_FILE]
 
-Per-pose time (median of 5 runs) for batches of 1,000 and 10,000 random poses (FK of
+``PYTHONPATH=OTHER_TREE`` measures another checkout's ikcheck with the same script and
+poses (before/after a change in one run). Per-pose CPU time (``time.process_time``:
+the machine is shared; median of 5 runs) for batches of 1,000 and 10,000 random poses (FK of
 random joint vectors) of one arm, and the solutions each solver found, counted as
 distinct joint vectors that reach the pose within 1e-9 m / 1e-9 rad (ikcheck's own FK
 judges every solver). ssik (pure Python) and ik-geo (one Rust call per pose) run on
@@ -53,11 +55,12 @@ def count_good(robot, T, sols) -> np.ndarray:
 
 
 def timed(fn, repeats: int) -> tuple[float, object]:
+    """Median CPU seconds of ``repeats`` calls of ``fn``, and its last result."""
     times, result = [], None
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         result = fn()
-        times.append(time.perf_counter() - t0)
+        times.append(time.process_time() - t0)
     return statistics.median(times), result
 
 
@@ -110,9 +113,12 @@ def main() -> None:
     args = ap.parse_args()
     robot = load_robot(args.robot)
     model = general_model(robot)
+    import ikcheck
+
     print(
         f"robot {robot.name}: elimination"
-        f" {'exact' if model.exact else 'perturbed (degenerate arm)'}"
+        f" {'exact' if model.exact else 'perturbed (degenerate arm)'};"
+        f" ikcheck from {Path(ikcheck.__file__).parent}"
     )
     rng = np.random.default_rng(0)
     sizes = [int(s) for s in args.sizes.split(",")]

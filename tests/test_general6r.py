@@ -105,6 +105,30 @@ def test_random_poses_general_arms(name):
     _assert_counts_match_numeric(robot, T, valid)
 
 
+@pytest.mark.parametrize("name", ["general6r_16", "random0", "random1"])
+def test_deflation_keeps_the_16_roots(name):
+    """The 16 x 16 deflated companion has exactly the eigenvalues of the 24 x 24 one
+    other than the 8 spurious x3 = +-i (for the polynomial and its reverse)."""
+    robot = _load(name)
+    el = general.general_model(robot).main
+    assert el.deflate is not None
+    q0 = np.random.default_rng(12).uniform(-np.pi, np.pi, (40, 6))
+    T = fk(robot, q0)
+    H = general._chain_h(el, general.transform_inverse(T) if el.reverse else T)
+    C = general._pencil(el, H)[0]
+    K24, flipped, _ = general._companion(C, None)
+    K16, flipped16, _ = general._companion(C, el.deflate)
+    np.testing.assert_array_equal(flipped, flipped16)
+    assert flipped.any() and not flipped.all()  # both bases are exercised
+    for a, b in zip(np.linalg.eigvals(K24), np.linalg.eigvals(K16), strict=True):
+        spurious = np.abs(a * a + 1) < 1e-6
+        assert spurious.sum() == 8
+        a = a[~spurious]
+        d = np.abs(a[:, None] - b[None])
+        tol = 1e-7 * (1 + np.abs(a))
+        assert (d.min(1) < tol).all() and (d.min(0) < tol[d.argmin(0)]).all()
+
+
 @pytest.mark.parametrize("name", ["ur5", "puma560", "general6r"])
 def test_degenerate_arms(name):
     """Three parallel axes, spherical wrists: perturbed eliminations seed Newton."""
