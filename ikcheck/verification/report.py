@@ -107,9 +107,9 @@ def _histogram(e_t: np.ndarray, e_r: np.ndarray) -> dict:
     return out
 
 
-def _kind_counts(cases: Cases, c: Checks, sel: np.ndarray) -> dict:
-    """What grade's score weighs, for the cases ``sel`` (N,) bool (docs/grade.md): counts of
-    what was asked (whatever the call did) and of what the tested IK got right (ints).
+def _kind_counts(cases: Cases, c: Checks) -> dict:
+    """What grade's score weighs (docs/grade.md), per case (N,) int, for ``_kind_sums``: counts
+    of what was asked (whatever the call did) and of what the tested IK got right.
 
     ``configurations``/``configurations_found`` in-limit reference configurations to return
     and returned (those that rounding decides, a note, are left out of both); ``originals``/
@@ -129,29 +129,33 @@ def _kind_counts(cases: Cases, c: Checks, sel: np.ndarray) -> dict:
     noted_original = (c.notes & (NOTE_ORIGINAL | NOTE_NO_SOLUTION)) != 0
     original = c.original_expected & ~(noted_original & ~c.original_missing)
     lost = c.missing | c.absent
-    poses = sel & c.required
-    unreachable = sel & ~cases.reachable
-    return {
-        "configurations": int(asked[sel].sum()),
-        "configurations_found": int((asked & okq & ~lost)[sel].sum()),
-        "configurations_failed": int((asked & ~okq)[sel].sum()),
-        "originals": int(original[sel].sum()),
-        "originals_found": int(
-            (original & ok & ~c.original_missing & ~c.original_absent)[sel].sum()
-        ),
-        "originals_failed": int((original & ~ok)[sel].sum()),
-        "poses": int(poses.sum()),
-        "poses_answered": int((poses & ok & (c.count > 0)).sum()),
-        "poses_solved": int((poses & c.solved).sum()),
-        "poses_failed": int((poses & ~ok).sum()),
-        "rows": int(c.count[sel & ok].sum()),
-        "wrong_rows": int(c.wrong_count[sel].sum()),
-        "duplicate_rows": int(c.duplicates[sel].sum()),
-        "unreachable": int(unreachable.sum()),
-        "unreachable_answered": int((unreachable & c.unreachable_with_solutions).sum()),
-        "unanswered": int((sel & ~ok).sum()),
-        "notes": int(np.count_nonzero(c.notes[sel])),
+    poses = c.required
+    unreachable = ~cases.reachable
+    per_case = {
+        "configurations": asked.sum(axis=1),
+        "configurations_found": (asked & okq & ~lost).sum(axis=1),
+        "configurations_failed": (asked & ~okq).sum(axis=1),
+        "originals": original,
+        "originals_found": original & ok & ~c.original_missing & ~c.original_absent,
+        "originals_failed": original & ~ok,
+        "poses": poses,
+        "poses_answered": poses & ok & (c.count > 0),
+        "poses_solved": poses & c.solved,
+        "poses_failed": poses & ~ok,
+        "rows": np.where(ok, c.count, 0),
+        "wrong_rows": c.wrong_count,
+        "duplicate_rows": c.duplicates,
+        "unreachable": unreachable,
+        "unreachable_answered": unreachable & c.unreachable_with_solutions,
+        "unanswered": ~ok,
+        "notes": c.notes != 0,
     }
+    return {k: np.asarray(v).astype(np.int64) for k, v in per_case.items()}
+
+
+def _kind_sums(per_case: dict, sel: np.ndarray) -> dict:
+    """``_kind_counts`` summed over the cases ``sel`` (N,) bool (ints)."""
+    return {k: int(v[sel].sum()) for k, v in per_case.items()}
 
 
 def _check_rows(cases: Cases, c: Checks, one: bool = False) -> list[dict]:
@@ -441,6 +445,7 @@ def build_report(
         if one:
             quadrants[-1].update(_success(c, sel))
     kinds = []
+    per_case = _kind_counts(cases, c)
     for kind in KINDS:
         sel = cases.kind == kind
         kinds.append(
@@ -448,7 +453,7 @@ def build_report(
                 "kind": kind,
                 "cases": int(sel.sum()),
                 "failures": int((sel & c.failed).sum()),
-                **_kind_counts(cases, c, sel),
+                **_kind_sums(per_case, sel),
             }
         )
         if one:
