@@ -8,8 +8,11 @@ least-squares dropped): ~20 µs a call, so nearly all of the run is ikcheck's sa
 reference, checks, report and the worker's start. Each run is the CLI,
 ``python -m ikcheck verify ROBOT --ik FILE:ik --samples N --timings --json -``, in a
 fresh interpreter (the interpreter's own start is not in ``timing``); printed per run:
-``timing``'s total, tested code, ikcheck and ``ikcheck_fraction``, and the split of
-ikcheck's part; then the medians. Without eaik installed it says so and exits 0.
+``timing``'s total, tested code, ikcheck and ``ikcheck_fraction`` (wall times), the CPU
+time of the whole command (``cpu``: ikcheck's interpreter with its imports, the worker
+and the tested code; wall times on a shared machine vary by tens of percent, CPU much
+less), and the split of ikcheck's part; then the medians. Without eaik installed it says
+so and exits 0.
 
 Set ``PYTHONPATH`` to another checkout to time that one (before/after in the same
 minutes: alternate the two).
@@ -19,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import statistics
 import subprocess
 import sys
@@ -57,10 +61,14 @@ def run_once(robot: str, target: str, samples: int) -> dict:
     """``timing`` of one ``verify --timings --json -`` run in a fresh interpreter."""
     cmd = [sys.executable, "-m", "ikcheck", "verify", robot, "--ik", target]
     cmd += ["--samples", str(samples), "--timings", "--json", "-"]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     done = subprocess.run(cmd, capture_output=True, text=True)
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode not in (0, 1):
         raise SystemExit(f"verify failed:\n{done.stderr}")
-    return json.loads(done.stdout)["timing"]
+    timing = json.loads(done.stdout)["timing"]
+    timing["cpu"] = after.ru_utime + after.ru_stime - before.ru_utime - before.ru_stime
+    return timing
 
 
 def main() -> int:
@@ -79,7 +87,7 @@ def main() -> int:
         path.write_text(TARGET.format(benchmarks=str(HERE), robot=args.robot))
         print(f"{args.robot}, samples {args.samples}: verify --timings of EAIK's per-call IK")
         head = " ".join(f"{k.replace('_seconds', ''):>9.9s}" for k in SPLIT)
-        print(f"{'total':>6} {'tested':>6} {'ikchk':>6} {'fraction':>8}  {head}")
+        print(f"{'total':>6} {'tested':>6} {'ikchk':>6} {'fraction':>8} {'cpu':>6}  {head}")
         runs = []
         for _ in range(args.repeat):
             t = run_once(args.robot, f"{path}:ik", args.samples)
@@ -87,12 +95,12 @@ def main() -> int:
             split = " ".join(f"{t.get(k, 0.0):9.3f}" for k in SPLIT)
             print(
                 f"{t['total_seconds']:6.3f} {t['tested_code_seconds']:6.3f}"
-                f" {t['ikcheck_seconds']:6.3f} {t['ikcheck_fraction']:8.3f}  {split}"
+                f" {t['ikcheck_seconds']:6.3f} {t['ikcheck_fraction']:8.3f} {t['cpu']:6.3f}  {split}"
             )
     med = {k: statistics.median(r.get(k, 0.0) for r in runs) for k in runs[0]}
     print(
         f"median: total {med['total_seconds']:.3f} s, tested {med['tested_code_seconds']:.3f} s,"
-        f" ikcheck_fraction {med['ikcheck_fraction']:.3f}"
+        f" ikcheck_fraction {med['ikcheck_fraction']:.3f}, cpu {med['cpu']:.3f} s"
     )
     return 0
 

@@ -363,7 +363,9 @@ def _fold_offsets(robot, q: np.ndarray, use: np.ndarray) -> np.ndarray:
     spherical = robot_geometry(robot).kind is IkClass.SPHERICAL_WRIST
     if spherical:
         bits = np.ascontiguousarray(q[..., :3]).view(np.int64)
-        same = (bits[:, :, None, :] == bits[:, None, :, :]).all(axis=3) & use[:, None, :]
+        same = np.repeat(use[:, None, :], S, axis=1)
+        for j in range(3):
+            same &= bits[:, :, None, j] == bits[:, None, :, j]
         first = np.argmax(same, axis=2)  # the first used vector of the case with that arm
         rows = np.flatnonzero(use & (first == np.arange(S)))
         arms = np.zeros((len(rows), n))
@@ -372,10 +374,14 @@ def _fold_offsets(robot, q: np.ndarray, use: np.ndarray) -> np.ndarray:
         rows = np.flatnonzero(use)
         arms = q.reshape(N * S, n)[rows]
     offset = np.full(len(rows), np.inf)
-    for start in range(0, len(rows), FOLD_CHUNK):
-        part = np.arange(start, min(start + FOLD_CHUNK, len(rows)))
-        if spherical:
-            part = part[~_off_fold(robot, arms[part])]
+    near = np.ones(len(rows), dtype=bool)
+    if spherical:
+        for start in range(0, len(rows), FOLD_CHUNK):
+            part = slice(start, start + FOLD_CHUNK)
+            near[part] = ~_off_fold(robot, arms[part])
+    near = np.flatnonzero(near)
+    for start in range(0, len(near), FOLD_CHUNK):
+        part = near[start : start + FOLD_CHUNK]
         offset[part] = _boundary_offset(robot, arms[part])
     out.reshape(-1)[rows] = offset
     if spherical:

@@ -1,0 +1,100 @@
+"""CPU time of each part of ``verify``'s own work, without a worker: where ikcheck's time goes.
+
+    python benchmarks/bench_verify_parts.py [--robot puma560] [--samples 100] [--repeat 5]
+
+The parts of one run, each timed with ``time.process_time`` (CPU of this process: a
+shared machine inflates wall times by tens of percent, CPU times much less), median of
+``--repeat`` runs, for answers equal to the reference's (a correct IK, as the ``lookup``
+target of ``bench_verify.py``):
+
+* ``sampling``: ``build_cases``; ``reference``: ``solve`` of every case;
+* ``judging``: what the checks need whatever the answers (``_StreamingChecks``'s set-up:
+  the cases' families, fold offsets, required slots; before the calls);
+* ``batches``: the checks of the answers, batch by batch as during the calls
+  (``CHECK_BATCH`` calls each); ``finish``: the last batch and joining them;
+* ``report``: ``build_report`` (with the diagnosis).
+
+The sum is ikcheck's own CPU per run apart from the worker and the transport (those are
+in ``bench_verify.py``'s ``per call``); per case it is what each call costs beyond the
+tested code. Set ``PYTHONPATH`` to another checkout to time that one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import ikcheck
+from ikcheck.sandbox.results import CallOutcome, OutputSummary, TargetRun
+from ikcheck.solver.reference import solve
+from ikcheck.verification import checks
+from ikcheck.verification.report import build_report, call_time_us
+from ikcheck.verification.sampling import build_cases
+from ikcheck.verification.starts import parse_start
+
+PARTS = ("sampling", "reference", "judging", "batches", "finish", "report")
+
+
+def one_run(robot, samples: int, seed: int) -> dict:
+    """CPU seconds of each part of one run (``PARTS``)."""
+    out = {}
+    t = time.process_time()
+    cases = build_cases(robot, samples, seed)
+    out["sampling"] = time.process_time() - t
+    t = time.process_time()
+    ref = solve(robot, cases.T)
+    out["reference"] = time.process_time() - t
+    outcomes = [CallOutcome("ok", ref.q[i][ref.valid[i]], seconds=1e-5) for i in range(len(cases))]
+    t = time.process_time()
+    streaming = checks._StreamingChecks(robot, cases, ref, 1e-6, 1e-6)
+    out["judging"] = time.process_time() - t
+    t = time.process_time()
+    for done in range(checks.CHECK_BATCH, len(cases), checks.CHECK_BATCH):
+        streaming.update(done, outcomes)
+    out["batches"] = time.process_time() - t
+    t = time.process_time()
+    c = streaming.finish(outcomes)
+    out["finish"] = time.process_time() - t
+    run = TargetRun(
+        outcomes=outcomes,
+        stdout=OutputSummary(),
+        stderr=OutputSummary(),
+        restarts=0,
+        seconds_in_target=0.0,
+        seconds_total=0.0,
+        seconds_load=0.0,
+        isolation={},
+    )
+    t = time.process_time()
+    build_report(
+        robot, cases, ref, run, c, samples=samples, seed=seed, tol_translation=1e-6,
+        tol_rotation=1e-6, timing={}, strict=False, solutions="all",
+        start=parse_start("random"), starts=None, min_success=1.0,
+        call_time=call_time_us(outcomes), case=None,
+    )  # fmt: skip
+    out["report"] = time.process_time() - t
+    out["cases"] = len(cases)
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="puma560")
+    parser.add_argument("--samples", type=int, default=100)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--repeat", type=int, default=5)
+    args = parser.parse_args()
+    robot = ikcheck.load_robot(args.robot)
+    one_run(robot, 2, args.seed)  # warm-up: imports, compiled formulas
+    runs = [one_run(robot, args.samples, args.seed) for _ in range(args.repeat)]
+    med = {k: statistics.median(r[k] for r in runs) for k in PARTS}
+    total = sum(med.values())
+    N = runs[0]["cases"]
+    print(f"{robot.name}: {N} cases (samples {args.samples}); CPU s, median of {args.repeat}")
+    print(" ".join(f"{k:>9}" for k in (*PARTS, "total", "us/case")))
+    print(" ".join(f"{med[k]:9.4f}" for k in PARTS) + f" {total:9.4f} {total / N * 1e6:9.1f}")
+
+
+if __name__ == "__main__":
+    main()
