@@ -34,11 +34,18 @@ Which structural case applies is decided once per robot (``arm_model``):
       f(q3) = |r'|^2 C1^2 - 4 (a'.r') C1 C2 + 4 |a'|^2 C2^2 - 4 (a' x r')^2 rho = 0
 
   (primes: x-y parts; ``C1``, ``C2`` the right-hand sides above, ``rho`` =
-  ``u_x^2 + u_y^2``), a trigonometric polynomial of degree 2 in q3: with
-  ``z = exp(i q3)`` a quartic in z, solved by the eigenvalues of its companion
-  matrix (no tan-half-angle singularity at q3 = pi), roots on the unit circle
-  kept and Newton-polished; q2 from the 2x2 linear system, q1 by atan2. Up to
-  4 solutions. A prismatic joint 3 makes f an ordinary quartic in q3.
+  ``u_x^2 + u_y^2``), a trigonometric polynomial of degree 2 in q3 whose
+  coefficients are quadratic in ``(|p|^2, p_z)`` (``pieper_table``, once per
+  robot). With ``q3 = phi + 2 atan(t)`` it is a real quartic in t, ``phi`` chosen
+  per pose so that the leading coefficient is large (no root near t = inf, no
+  special case at q3 = pi); its roots come from ``quartic.quartic_roots``
+  (Ferrari, element-wise). Real roots are kept and Newton-polished. A pose near
+  a double root (two roots within ``NEAR_DOUBLE``, or a complex pair that close to
+  real: the workspace boundary, W on axis 1) takes the roots of
+  ``z = exp(i q3)`` from the eigenvalues of the companion matrix instead, whose
+  rounding decides there which of the two merging branches are listed.
+  q2 from the 2x2 linear system, q1 by atan2. Up to 4 solutions. A prismatic
+  joint 3 makes f an ordinary quartic in q3 (fitted on 5 nodes), solved alike.
 
 q1 always follows from ``Rz(q1) v_xy = p_xy`` by atan2. If W is on axis 1
 (``p_xy = 0``) q1 is free: the atan2 of zeros (or of W's rounding-level offset)
@@ -59,6 +66,7 @@ import numpy as np
 
 from ..errors import IkcheckError
 from .limits import wrap_angle
+from .quartic import quartic_roots
 
 __all__ = [
     "ArmModel",
@@ -88,11 +96,25 @@ ROOT_MERGE_TOL = 1e-7
 #: clamped root then misses the pose by ~1e-12 m, far inside the acceptance test.
 DISCRIMINANT_TOL = 1e-12
 #: Roots of the general quartic in z = exp(i q3) with | |z| - 1 | below this are
-#: candidates for real solutions. Simple real roots come out of the eigenvalue
-#: solver within ~1e-12 of the circle; a double root (workspace boundary) splits
-#: into a pair ~sqrt(1e-16) = 1e-8 off it. Newton polish and the final FK check
-#: decide; a generous bound only costs a few candidates that the check rejects.
+#: candidates for real solutions. The closed form returns simple real roots exactly on
+#: the circle; an eigenvalue solver puts them within ~1e-12 of it, and splits a
+#: double root (workspace boundary) into a pair ~sqrt(1e-16) = 1e-8 off it. Newton
+#: polish and the final FK check decide; a generous bound only costs a few candidates
+#: that the check rejects.
 CIRCLE_TOL = 1e-5
+#: A pose whose quartic has two roots closer than this (rad, or m / scale for a slide),
+#: or a complex pair this close to real (``| log |exp(i q3)| |``), is near a double root
+#: (workspace boundary, W on axis 1, and up to ~1e-9 m from them). There rounding decides
+#: which branches are listed (two merging roots kept apart or merged, a pair within
+#: CIRCLE_TOL or not), whatever the method; the eigenvalues of the companion matrix
+#: (``_eig_roots``) decide it, so that these poses keep the solutions, flags and names
+#: the eigenvalue solver gives them. Elsewhere the closed form's roots are clearly real
+#: or clearly complex and the two methods list the same solutions. Two roots of a random
+#: pose are this close for ~0.1% of poses (0.05-0.2% on the arms tried).
+NEAR_DOUBLE = 1e-3
+#: A closed-form factorization whose residual (on the scaled quartic, coefficients <= 1)
+#: exceeds this also goes to the eigenvalues (never seen; a guard).
+FACTOR_RESIDUAL = 1e-12
 #: An arm solution must carry W to p within this (m) after the polish: the same bound
 #: the reference promises for the TCP. Spurious roots (eigenvalues near the circle,
 #: clamped discriminants just outside the workspace) miss by far more.
@@ -124,6 +146,8 @@ class ArmModel:
     h: float
     prismatic3: bool
     scale: float
+    #: ``pieper_table(model)`` for the ``general`` case with a revolute joint 3, else None.
+    pieper: tuple | None = None
 
     @property
     def U(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -204,7 +228,10 @@ def arm_model(robot, w_arm: np.ndarray) -> ArmModel:
     gap = np.linalg.norm(t1h + s * n)
     if gap < STRUCTURE_TOL * scale:
         return _replace(model, case="intersecting", t1=t1h, h=h)
-    return _replace(model, case="general", t1=t1h, h=h)
+    general = _replace(model, case="general", t1=t1h, h=h)
+    if p3:
+        return general
+    return _replace(general, pieper=pieper_table(general))
 
 
 def _check_rank(model: ArmModel) -> None:
@@ -480,11 +507,47 @@ def _pieper_f(model: ArmModel, p: np.ndarray, q3: np.ndarray) -> np.ndarray:
 def _solve_general(model: ArmModel, p: np.ndarray):
     N = p.shape[0]
     if model.prismatic3:
-        # f is a real quartic in q3: fit it on 5 Chebyshev nodes, then companion eigenvalues.
-        nodes = model.scale * 2.0 * np.cos(np.pi * (np.arange(5) + 0.5) / 5)
-        vals = _pieper_f(model, p[:, None, :], np.broadcast_to(nodes, (N, 5)))
-        V = np.vander(nodes, 5)  # columns x^4 .. x^0
-        coef = rows_times(vals, np.linalg.inv(V).T)  # (N, 5), highest first
+        coef = _poly_coefficients(model, p)
+        re, im, residual = quartic_roots(*coef.T)  # leading coefficient r_x^2 + r_y^2 > 0
+        cand = np.abs(im) < CIRCLE_TOL * (1 + np.abs(re))
+        hard = _near_double(re / model.scale, re, im, None, residual)
+        q3 = _newton_f(model, p, re)
+    else:
+        trig = _trig_coefficients(model, p)
+        q3, cand, hard = _trig_roots4(trig)
+        q3 = _newton_trig(trig, q3)
+    rows = np.nonzero(hard)[0]
+    if rows.size:  # near a double root: the eigenvalues decide (NEAR_DOUBLE)
+        q3[rows], cand[rows] = _eig_roots(model, p[rows])
+    # q2 from the 2x2 system [[A1, B1], [A2, B2]] (c2, s2) = (C1, C2)
+    (A1, B1, C1), (A2, B2, C2), u = _pieper_terms(model, p[:, None, :], q3)
+    det = A1 * B2 - A2 * B1
+    c2 = C1 * B2 - C2 * B1
+    s2 = A1 * C2 - A2 * C1
+    sgn = np.where(det < 0, -1.0, 1.0)
+    q2 = np.arctan2(sgn * s2, sgn * c2)
+    v = _v(model, q2, q3)
+    q1 = _q1_from(v, p[:, None, :])
+    q = np.stack([q1, q2, q3], -1)
+    return q, cand, np.zeros(N, bool)
+
+
+def _poly_coefficients(model: ArmModel, p: np.ndarray) -> np.ndarray:
+    """f as an ordinary quartic in a sliding q3, (N, 5) highest first: fitted on 5
+    Chebyshev nodes (exact for a quartic, to rounding)."""
+    N = p.shape[0]
+    nodes = model.scale * 2.0 * np.cos(np.pi * (np.arange(5) + 0.5) / 5)
+    vals = _pieper_f(model, p[:, None, :], np.broadcast_to(nodes, (N, 5)))
+    V = np.vander(nodes, 5)  # columns x^4 .. x^0
+    return rows_times(vals, np.linalg.inv(V).T)
+
+
+def _eig_roots(model: ArmModel, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Roots q3 (N, 4) of f and the candidates (N, 4) by the eigenvalues of the companion
+    matrix, Newton-polished: for the poses near a double root (``NEAR_DOUBLE``)."""
+    N = p.shape[0]
+    if model.prismatic3:
+        coef = _poly_coefficients(model, p)
         lead = coef[:, :1]
         comp = np.zeros((N, 4, 4))
         comp[:, 0, :] = -coef[:, 1:] / lead
@@ -506,18 +569,154 @@ def _solve_general(model: ArmModel, p: np.ndarray):
         roots = np.linalg.eigvals(comp)
         cand = np.abs(np.abs(roots) - 1) < CIRCLE_TOL
         q3 = np.angle(roots)
-    q3 = _newton_f(model, p, q3)
-    # q2 from the 2x2 system [[A1, B1], [A2, B2]] (c2, s2) = (C1, C2)
-    (A1, B1, C1), (A2, B2, C2), u = _pieper_terms(model, p[:, None, :], q3)
-    det = A1 * B2 - A2 * B1
-    c2 = C1 * B2 - C2 * B1
-    s2 = A1 * C2 - A2 * C1
-    sgn = np.where(det < 0, -1.0, 1.0)
-    q2 = np.arctan2(sgn * s2, sgn * c2)
-    v = _v(model, q2, q3)
-    q1 = _q1_from(v, p[:, None, :])
-    q = np.stack([q1, q2, q3], -1)
-    return q, cand, np.zeros(N, bool)
+    return _newton_f(model, p, q3), cand
+
+
+def _lin_times(x, y) -> np.ndarray:
+    """The product of two forms ``x0 + x1 cos q + x2 sin q`` (3,) as the coefficients (5,)
+    of ``1, cos q, sin q, cos 2q, sin 2q``."""
+    return np.array(
+        [
+            x[0] * y[0] + 0.5 * (x[1] * y[1] + x[2] * y[2]),
+            x[0] * y[1] + x[1] * y[0],
+            x[0] * y[2] + x[2] * y[0],
+            0.5 * (x[1] * y[1] - x[2] * y[2]),
+            0.5 * (x[1] * y[2] + x[2] * y[1]),
+        ]
+    )
+
+
+def pieper_table(model: ArmModel) -> tuple[np.ndarray, tuple[float, float, float]]:
+    """The eliminant f of the module docstring as a function of the pose (revolute joint 3).
+
+    With ``P2 = |p|^2`` and ``z = p_z - t1_z`` (the only ways p enters E1, E2):
+    ``C1 = P2 - K1(q3)``, ``C2 = z - K2(q3)`` with K1, K2 of degree 1 in (cos, sin) q3,
+    so ``f = F0 + P2 F1 + z F2 + rr P2^2 - 4 ar P2 z + 4 aa z^2``, F0 of degree 2. Returns
+    ``(F (3, 5), (rr, ar, aa))``: rows F0, F1, F2 as coefficients of ``1, cos q3,
+    sin q3, cos 2q3, sin 2q3``. The degree-2 coefficients do not depend on the pose.
+    """
+    U0, U1, U2 = model.U
+    t1 = model.t1
+    a = model.R1.T @ t1
+    r = model.R1[2, :]
+    rr, ar, aa = r[0] ** 2 + r[1] ** 2, a[0] * r[0] + a[1] * r[1], a[0] ** 2 + a[1] ** 2
+    axr = a[0] * r[1] - a[1] * r[0]
+    uz = np.array([U0[2], U1[2], U2[2]])
+    # |u|^2 = |U0|^2 + |U1|^2 + 2 U0.U1 cos + 2 U0.U2 sin (|U1| = |U2|, U1 . U2 = 0)
+    uu = np.array([U0 @ U0 + U1 @ U1, 2 * U0 @ U1, 2 * U0 @ U2])
+    K1 = uu + 2 * a[2] * uz + np.array([t1 @ t1, 0.0, 0.0])
+    K2 = r[2] * uz
+    ux, uy = np.array([U0[0], U1[0], U2[0]]), np.array([U0[1], U1[1], U2[1]])
+    rho = _lin_times(ux, ux) + _lin_times(uy, uy)  # u_x^2 + u_y^2
+    F0 = (
+        rr * _lin_times(K1, K1)
+        - 4 * ar * _lin_times(K1, K2)
+        + 4 * aa * _lin_times(K2, K2)
+        - 4 * axr * axr * rho
+    )
+    F1 = np.concatenate([-2 * rr * K1 + 4 * ar * K2, [0.0, 0.0]])
+    F2 = np.concatenate([4 * ar * K1 - 8 * aa * K2, [0.0, 0.0]])
+    return np.stack([F0, F1, F2]), (float(rr), float(ar), float(aa))
+
+
+def _trig_coefficients(model: ArmModel, p: np.ndarray) -> tuple:
+    """f(q3) = A0 + A1 cos q3 + B1 sin q3 + A2 cos 2q3 + B2 sin 2q3 for points p (N, 3):
+    ``(A0, A1, B1, A2, B2)``, each (N,) (A2, B2 do not depend on p)."""
+    assert model.pieper is not None  # the general case with a revolute joint 3
+    F, (rr, ar, aa) = model.pieper
+    P2 = p[:, 0] * p[:, 0] + p[:, 1] * p[:, 1] + p[:, 2] * p[:, 2]
+    z = p[:, 2] - model.t1[2]
+    A0 = F[0, 0] + P2 * F[1, 0] + z * F[2, 0] + (rr * P2 - 4 * ar * z) * P2 + 4 * aa * z * z
+    A1 = F[0, 1] + P2 * F[1, 1] + z * F[2, 1]
+    B1 = F[0, 2] + P2 * F[1, 2] + z * F[2, 2]
+    A2 = np.full_like(A0, F[0, 3])
+    B2 = np.full_like(A0, F[0, 4])
+    return A0, A1, B1, A2, B2
+
+
+#: Sample angles of f (rad): the one where |f| is largest becomes t = tan(.../2) = inf.
+_SAMPLES = 2 * np.pi * np.arange(5) / 5
+_SAMPLE_TRIG = np.stack(
+    [np.cos(_SAMPLES), np.sin(_SAMPLES), np.cos(2 * _SAMPLES), np.sin(2 * _SAMPLES)]
+)
+
+
+def _trig_roots4(coef: tuple) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The (near-)real roots q3 of the trigonometric quartic ``coef`` (``_trig_coefficients``).
+
+    With ``q3 = phi + 2 atan(t)`` f is ``P(t) / (1 + t^2)^2`` for a real quartic P whose
+    leading coefficient is ``f(phi + pi)``. ``phi + pi`` is the sample of ``_SAMPLES``
+    where |f| is largest: by Parseval over the 5 samples that is at least the size of
+    f's coefficients, so P keeps degree 4 and no root is near ``t = inf`` (q3 = pi is
+    no special case). Returns ``(q3 (N, 4), candidate (N, 4))``: each root's real part
+    and whether it is within ``CIRCLE_TOL`` of real (``| |exp(i q3)| - 1 |``, as for the
+    roots in z = exp(i q3)), a double root as two candidates.
+    """
+    A0, A1, B1, A2, B2 = coef
+    cs, sn, c2, s2 = _SAMPLE_TRIG
+    vals = A0[:, None] + A1[:, None] * cs + B1[:, None] * sn + A2[:, None] * c2 + B2[:, None] * s2
+    j = np.argmax(np.abs(vals), axis=1)
+    cphi, sphi = -cs[j], -sn[j]  # phi = sample - pi
+    c2phi, s2phi = c2[j], s2[j]
+    A1r = A1 * cphi + B1 * sphi
+    B1r = B1 * cphi - A1 * sphi
+    A2r = A2 * c2phi + B2 * s2phi
+    B2r = B2 * c2phi - A2 * s2phi
+    lead = A0 - A1r + A2r
+    good = lead != 0  # f identically 0: no isolated root
+    re, im, residual = quartic_roots(
+        np.where(good, lead, 1.0),
+        2 * B1r - 4 * B2r,
+        2 * A0 - 6 * A2r,
+        2 * B1r + 4 * B2r,
+        A0 + A1r + A2r,
+    )
+    # exp(i (q3 - phi)) = (1 + i t) / (1 - i t): its modulus and angle for t = re + i im
+    mod = np.sqrt(((1 - im) ** 2 + re * re) / ((1 + im) ** 2 + re * re))
+    cand = (np.abs(mod - 1) < CIRCLE_TOL) & good[:, None]
+    phi = _SAMPLES[j] - np.pi
+    q3 = phi[:, None] + np.arctan2(2 * re, 1 - re * re - im * im)
+    return q3, cand, _near_double(q3, re, im, mod, residual)
+
+
+def _near_double(x, re, im, mod, residual) -> np.ndarray:
+    """(N,) the poses whose roots x (N, 4) have two closer than ``NEAR_DOUBLE`` or a
+    complex pair (``mod`` = |exp(i x)|, or None for a real variable) within it of real."""
+    if mod is None:
+        off = np.abs(im) / (1 + np.abs(re))
+    else:
+        off = np.abs(np.log(mod))
+    hard = ((im != 0) & (off < NEAR_DOUBLE)).any(-1) | ~(residual <= FACTOR_RESIDUAL)
+    real = im == 0
+    for i in range(4):  # the 6 pairs of 4 roots, not a loop over poses
+        for j in range(i + 1, 4):
+            d = x[:, j] - x[:, i] if mod is None else wrap_angle(x[:, j] - x[:, i])
+            hard |= real[:, i] & real[:, j] & (np.abs(d) < NEAR_DOUBLE)
+    return hard
+
+
+def _newton_trig(coef: tuple, q3: np.ndarray) -> np.ndarray:
+    """Two Newton steps on the trigonometric quartic ``coef`` for roots q3 (N, 4), each
+    clipped to 0.1 rad and kept only where it does not increase |f|: at a double root
+    (workspace boundary, shoulder singularity) both f and f' are rounding noise there,
+    and their ratio is no step."""
+    A0, A1, B1, A2, B2 = (x[:, None] for x in coef)
+
+    def f_and_df(q):
+        c, s = np.cos(q), np.sin(q)
+        c2, s2 = c * c - s * s, 2 * c * s
+        f = A0 + A1 * c + B1 * s + A2 * c2 + B2 * s2
+        return f, B1 * c - A1 * s + 2 * (B2 * c2 - A2 * s2)
+
+    f, df = f_and_df(q3)
+    for _ in range(2):
+        dq = np.divide(f, df, out=np.zeros_like(f), where=np.abs(df) > 0)
+        q_new = q3 - np.clip(dq, -0.1, 0.1)
+        f_new, df_new = f_and_df(q_new)
+        better = np.abs(f_new) <= np.abs(f)
+        q3 = np.where(better, q_new, q3)
+        f, df = np.where(better, f_new, f), np.where(better, df_new, df)
+    return q3
 
 
 def rows_times(X: np.ndarray, C: np.ndarray) -> np.ndarray:
