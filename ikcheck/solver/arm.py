@@ -321,15 +321,19 @@ def solve_arm(model: ArmModel, p: np.ndarray) -> ArmSolutions:
     p = np.asarray(p, float)
     axis1 = np.hypot(p[:, 0], p[:, 1])
     ph = p - np.array([0.0, 0.0, model.h])
-    solver = {
-        "q1-first": _solve_q1_first,
-        "intersecting": _solve_intersecting,
-        "parallel": _solve_parallel,
-        "general": _solve_general,
-    }[model.case]
-    q, ok, boundary = solver(model, ph)
-    q = np.where(ok[..., None], q, np.nan)
-    q, residual = _polish(model, ph, q, ok)
+    if model.case == "general":
+        q, ok, boundary, near = _solve_general(model, ph)
+        q = np.where(ok[..., None], q, np.nan)
+        q, residual = _polish_general(model, ph, q, ok, near)
+    else:
+        solver = {
+            "q1-first": _solve_q1_first,
+            "intersecting": _solve_intersecting,
+            "parallel": _solve_parallel,
+        }[model.case]
+        q, ok, boundary = solver(model, ph)
+        q = np.where(ok[..., None], q, np.nan)
+        q, residual = _polish(model, ph, q, ok)
     ok = ok & (residual <= ARM_ACCEPT)
     if not model.prismatic3:
         q[..., 2] = wrap_angle(q[..., 2])
@@ -529,7 +533,7 @@ def _solve_general(model: ArmModel, p: np.ndarray):
     v = _v(model, q2, q3)
     q1 = _q1_from(v, p[:, None, :])
     q = np.stack([q1, q2, q3], -1)
-    return q, cand, np.zeros(N, bool)
+    return q, cand, np.zeros(N, bool), hard
 
 
 def _poly_coefficients(model: ArmModel, p: np.ndarray) -> np.ndarray:
@@ -809,6 +813,105 @@ def _polish(
         W[act], z[act], o[act] = arm_forward(model, qs[act])
     residual[idx] = np.linalg.norm(W - target, axis=-1)
     q[idx] = qs
+    return q, residual
+
+
+def _forward_lean(model: ArmModel, q1, q2, q3):
+    """W and the arm Jacobian of joint values q1, q2, q3 (each (M,)), element-wise:
+    ``(W, J)`` with W a list of 3 arrays (frame B, axis-1 shift) and ``J[i][j]`` = d W_i /
+    d q_j: the quantities of ``arm_forward`` and ``_polish``'s cross products, computed in
+    the frame after J1 on 1-D arrays (no stacks of 3x3 products), then turned by Rz(q1)."""
+    R1, t1, R2, t2, w = model.R1, model.t1, model.R2, model.t2, model.w
+    if model.prismatic3:
+        wl = [w[0], w[1], w[2] + q3]
+    else:
+        c3, s3 = np.cos(q3), np.sin(q3)
+        wl = [c3 * w[0] - s3 * w[1], s3 * w[0] + c3 * w[1], w[2]]
+    u = [R2[i, 0] * wl[0] + R2[i, 1] * wl[1] + R2[i, 2] * wl[2] + t2[i] for i in range(3)]
+    c2, s2 = np.cos(q2), np.sin(q2)
+
+    def r1_rz2(x, shift):  # R1 Rz(q2) x + shift
+        y = [c2 * x[0] - s2 * x[1], s2 * x[0] + c2 * x[1], x[2]]
+        return [R1[i, 0] * y[0] + R1[i, 1] * y[1] + R1[i, 2] * y[2] + shift[i] for i in range(3)]
+
+    v = r1_rz2(u, t1)  # W in the frame after J1
+    z3 = r1_rz2(R2[:, 2], (0.0, 0.0, 0.0))
+    col2 = _cross(R1[:, 2], [v[i] - t1[i] for i in range(3)])  # axis 2 through t1
+    if model.prismatic3:
+        col3 = z3
+    else:
+        o3 = r1_rz2(t2, t1)
+        col3 = _cross(z3, [v[i] - o3[i] for i in range(3)])
+    c1, s1 = np.cos(q1), np.sin(q1)
+    W = [c1 * v[0] - s1 * v[1], s1 * v[0] + c1 * v[1], v[2]]
+    cols = [
+        [-W[1], W[0], 0.0],  # e3 x W
+        [c1 * col2[0] - s1 * col2[1], s1 * col2[0] + c1 * col2[1], col2[2]],
+        [c1 * col3[0] - s1 * col3[1], s1 * col3[0] + c1 * col3[1], col3[2]],
+    ]
+    return W, [[cols[j][i] for j in range(3)] for i in range(3)]
+
+
+def _cross(a, b):
+    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+
+
+def _solve3(J, r):
+    """``J^-1 r`` for 3x3 systems given entry by entry (``J[i][j]``, ``r[i]`` arrays) by
+    the adjugate; 0 where J is singular."""
+    C = [
+        [
+            J[(i + 1) % 3][(j + 1) % 3] * J[(i + 2) % 3][(j + 2) % 3]
+            - J[(i + 1) % 3][(j + 2) % 3] * J[(i + 2) % 3][(j + 1) % 3]
+            for j in range(3)
+        ]
+        for i in range(3)
+    ]  # cofactors
+    det = J[0][0] * C[0][0] + J[0][1] * C[0][1] + J[0][2] * C[0][2]
+    inv = np.divide(1.0, det, out=np.zeros_like(det), where=det != 0)
+    return [(C[0][j] * r[0] + C[1][j] * r[1] + C[2][j] * r[2]) * inv for j in range(3)]
+
+
+def _polish_general(model: ArmModel, p, q, ok, near):
+    """``_polish`` for the general case: the poses ``near`` (N,) a double root (their roots
+    from the eigenvalues, ``NEAR_DOUBLE``) with ``arm_forward``, the others with
+    ``_polish_lean``. Returns the polished q and |W(q) - p| (N, 4)."""
+    q, residual = _polish_lean(model, p, q, ok & ~near[:, None])
+    rows = np.nonzero(near)[0]
+    if rows.size:
+        q[rows], residual[rows] = _polish(model, p[rows], q[rows], ok[rows])
+    return q, residual
+
+
+def _polish_lean(
+    model: ArmModel, p: np.ndarray, q: np.ndarray, ok: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """``_polish`` for arms whose roots are well separated (a regular arm Jacobian: the
+    general case away from double roots), element-wise: Newton steps ``J^-1 (p - W)`` on
+    the roots not yet at full precision. Returns the polished q and |W(q) - p| (N, 4),
+    inf where not ok."""
+    q = q.copy()
+    residual = np.full(ok.shape, np.inf)
+    idx = np.nonzero(ok)
+    if idx[0].size == 0:
+        return q, residual
+    qs = [q[idx][:, j] for j in range(3)]
+    target = p[idx[0]].T
+    W, J = _forward_lean(model, *qs)
+    for k in range(POLISH_ITERATIONS):
+        d = [target[i] - W[i] for i in range(3)]
+        dist = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+        # Every root takes the first step: from the closed form's few ulps it lands on
+        # the rounding of W itself (cheap here, unlike a stacked forward).
+        act = dist > (0.0 if k == 0 else POLISH_DONE * model.scale)
+        if not act.any():
+            break
+        step = _solve3(J, d)
+        qs = [np.where(act, qs[j] + step[j], qs[j]) for j in range(3)]
+        W, J = _forward_lean(model, *qs)
+    d = [target[i] - W[i] for i in range(3)]
+    residual[idx] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    q[idx] = np.stack(qs, -1)
     return q, residual
 
 
