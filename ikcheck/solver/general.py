@@ -21,15 +21,22 @@ manipulators", IEEE T-RA 10(5), 1994), written from the papers' description:
    of the tangent away from th = pi) make them polynomial; the 6 equations and the same
    times ``x4`` are 12 linear equations in the 12 monomials ``x4^i x5^j`` (i <= 3,
    j <= 2): ``(C2 x3^2 + C1 x3 + C0) v = 0``, a 12 x 12 quadratic matrix polynomial.
-4. Its roots are the eigenvalues of the 24 x 24 companion matrix (``np.linalg.eigvals``,
-   stacked over the poses, in blocks of ``BLOCK``); the null vector of the 12 x 12
-   polynomial at the root (one inverse-iteration solve) gives ``v``, hence th4 and th5; the
-   ``m12`` least-squares solution gives th1 and th2, and ``A1 ... A5`` gives th6.
-   The polynomial has degree 24 in x3, of which 8 roots are the spurious ``x3 = +-i``:
-   at most 16 real solutions.
+4. The polynomial has degree 24 in x3, of which 8 roots are the spurious ``x3 = +-i``
+   (at most 16 real solutions). Their eigenvectors in the 24 x 24 companion matrix span
+   a subspace that depends on the robot only (``_deflation``), so the companion is
+   projected once per pose onto its complement: a 16 x 16 matrix whose eigenvalues are
+   the other 16 roots (``_companion``; ``np.linalg.eigvals``, stacked over the poses,
+   in blocks of ``BLOCK``). The null vector of the 12 x 12 polynomial at a root (one
+   inverse-iteration solve) gives ``v``, hence th4 and th5; the ``m12`` least-squares
+   solution gives th1 and th2, and ``A1 ... A5`` gives th6.
 5. Every candidate gets damped Newton steps on the full forward kinematics
    (``_polish``) and is kept when it reaches the pose within ``ACCEPT_TRANSLATION`` /
-   ``ACCEPT_ROTATION``; candidates equal within ``DUPLICATE_TOL`` (modulo 2 pi) are one.
+   ``ACCEPT_ROTATION``; one that is still moving or above rounding level is settled
+   first (``_settle``: a double root's linearly converging copies end at the root);
+   candidates equal within ``DUPLICATE_TOL`` (modulo 2 pi) are one.
+
+Every product over the poses is stacked (one small product per row): a pose's result
+does not depend on its batch, to the bit.
 
 Both the chain and its reverse (``T^-1``, joints 6 ... 1) are tried for each robot, and
 the better conditioned elimination is used (``general_model``). Rows whose elimination
@@ -62,6 +69,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import IkcheckError
+from ..model.angles import TWO_PI
 from ..model.kinematics import (
     pose_error,
     rot_x,
@@ -122,6 +130,12 @@ class _Elimination:
     W45: np.ndarray  # (9, 12): m45 * (1 + x4^2)(1 + x5^2) -> x4^i x5^j (i <= 2)
     offsets: tuple[float, float, float]
     reverse: bool  # the chain is the robot's reversed (T^-1, joints 6..1)
+    # (2, 24, 16) or None: orthonormal complements of the spurious roots' invariant
+    # subspace in the companion of the polynomial ([0]) and of the reversed one ([1])
+    deflate: np.ndarray | None
+    PW: np.ndarray  # (3, 14, 12): P, W3 and W45 in one map: equation e -> x3^k x4^i x5^j
+    const: np.ndarray  # (3, 12): where Q's constant column goes (coefficient of 1 * 1 * 1)
+    P27: np.ndarray  # (27, 14): P with (1, c3, s3) x m45 flattened, for the back substitution
 
 
 @dataclass(frozen=True)
@@ -279,25 +293,79 @@ def _elimination(B, L, reverse, offsets, rng=None) -> _Elimination:
     W45 = np.einsum("ai,bj->abij", W4, W5).reshape(9, 3, 3)
     W45 = np.concatenate([W45, np.zeros((9, 1, 3))], 1).reshape(9, 12)
     P = _lhs_coefficients(dh)
-    return _Elimination(dh, B0, tool, P, _half_angle(offsets[0]), W45, offsets, reverse)
+    W3 = _half_angle(offsets[0])
+    # E_k = null^T (sum_a W3[a, k] P[a]) W45: one (14, 3 x 12) map for all poses
+    PW = np.einsum("ak,aej,jm->kem", W3, P, W45)
+    const = W3[0][:, None] * W45[0][None, :]
+    P27 = P.transpose(0, 2, 1).reshape(27, 14)
+    return _Elimination(
+        dh, B0, tool, P, W3, W45, offsets, reverse, _deflation(P, W3, W45), PW, const, P27
+    )
+
+
+def _deflation(P: np.ndarray, W3: np.ndarray, W45: np.ndarray) -> np.ndarray | None:
+    """Bases (2, 24, 16) of what is left of the companion space without the roots x3 = +-i.
+
+    At x3 = i the factor 1 + x3^2 of the constant column vanishes, so ``M(i) v = 0``
+    depends on the robot only: ``S v = 0`` and ``S (x4 v) = 0`` with ``S`` the 14
+    equations' coefficient of e^{i th3} (before the left null space of Q, which only
+    combines rows). For a general arm this has a 4-dimensional null space ``N`` (12, 4):
+    the 8 spurious roots are semisimple, with eigenvectors ``[n; i n]`` of the
+    companion (``[n; -i n]`` of the reversed polynomial's), whose real and imaginary
+    parts span an invariant subspace ``Z`` (24, 8) for every pose. In an orthonormal
+    basis ``[Z, Zp]`` the companion is block triangular, so ``Zp^T K Zp`` (16, 16) has
+    exactly the 16 other eigenvalues. None when the null space is not clearly 4-dimensional.
+    """
+    w = W3 @ np.array([1.0, 1j, -1.0])  # (1, c3, s3)(1 + x3^2) at x3 = i
+    S = np.einsum("a,aej->ej", w, P) @ W45  # (14, 12)
+    shifted = np.zeros_like(S)
+    shifted[:, 3:] = S[:, :9]  # the equations times x4
+    _, sv, Vh = np.linalg.svd(np.concatenate([S, shifted]))
+    if sv[8] > SPURIOUS_NULL * sv[0] or sv[7] < SPURIOUS_GAP * sv[0]:
+        return None
+    N = Vh[8:].conj().T  # (12, 4)
+    out = []
+    for sign in (1.0, -1.0):  # eigenvectors [n; sign i n]
+        Z = np.block([[N.real, N.imag], [-sign * N.imag, sign * N.real]])  # (24, 8)
+        out.append(np.linalg.qr(Z, mode="complete")[0][:, 8:])
+    return np.array(out)
+
+
+#: The spurious null space: singular values below this (relative) are zero, and the
+#: 8th must be above ``SPURIOUS_GAP`` (a clear rank 8), else no deflation.
+SPURIOUS_NULL = 1e-11
+SPURIOUS_GAP = 1e-6
 
 
 # ---------------------------------------------------------------- the model
 
 
 def _chain_fk(B: np.ndarray, L: np.ndarray, q: np.ndarray):
-    """TCP poses (M, 4, 4), joint axes (M, 6, 3) and points on them (M, 6, 3) for ``q`` (M, 6)."""
-    M = np.broadcast_to(B, (q.shape[0], 4, 4))
-    z = np.empty((q.shape[0], 6, 3))
-    o = np.empty((q.shape[0], 6, 3))
+    """TCP poses (M, 4, 4), joint axes (M, 6, 3) and points on them (M, 6, 3) for ``q`` (M, 6).
+
+    The frames are kept as their top 3 rows (M, 3, 4). Products are stacked (one
+    small product per row, never one large one across rows): a row's result then does
+    not depend on its batch.
+    """
+    n = q.shape[0]
+    F = np.empty((n, 6, 3, 4))  # frame of joint i before its turn
+    F[:, 0] = B[:3]
     c, s = np.cos(q), np.sin(q)
+    J = np.empty((n, 3, 4))
     for i in range(6):
-        z[:, i], o[:, i] = M[:, :3, 2], M[:, :3, 3]
-        J = M.copy()  # M @ Rz(q_i): columns x and y turn
-        J[:, :, 0] = c[:, i, None] * M[:, :, 0] + s[:, i, None] * M[:, :, 1]
-        J[:, :, 1] = c[:, i, None] * M[:, :, 1] - s[:, i, None] * M[:, :, 0]
-        M = J @ L[i]
-    return M, z, o
+        M = F[:, i]
+        # M @ Rz(q_i): columns x and y turn
+        ci, si = c[:, i, None], s[:, i, None]
+        J[:, :, 0] = ci * M[:, :, 0] + si * M[:, :, 1]
+        J[:, :, 1] = ci * M[:, :, 1] - si * M[:, :, 0]
+        J[:, :, 2:] = M[:, :, 2:]
+        nxt = J @ L[i]
+        if i < 5:
+            F[:, i + 1] = nxt
+    T = np.zeros((n, 4, 4))
+    T[:, :3] = nxt
+    T[:, 3, 3] = 1.0
+    return T, F[:, :, :, 2], F[:, :, :, 3]
 
 
 def _residual(T: np.ndarray, F: np.ndarray) -> np.ndarray:
@@ -307,7 +375,7 @@ def _residual(T: np.ndarray, F: np.ndarray) -> np.ndarray:
         [dR[:, 2, 1] - dR[:, 1, 2], dR[:, 0, 2] - dR[:, 2, 0], dR[:, 1, 0] - dR[:, 0, 1]], -1
     )
     cos = np.clip((np.trace(dR, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0)
-    sin = np.linalg.norm(w, axis=-1)
+    sin = np.sqrt((w * w).sum(-1))
     angle = np.arctan2(sin, cos)
     # w = sin(angle) axis; angle / sin -> 1 for small angles (near pi the direction is
     # rough, which only slows a far start; converging candidates are near 0)
@@ -316,12 +384,13 @@ def _residual(T: np.ndarray, F: np.ndarray) -> np.ndarray:
 
 
 def _polish(B, L, T, q, iterations):
-    """Damped Newton (Levenberg-Marquardt) on the full FK: ``q`` (M, 6) -> (M, 6).
+    """Damped Newton (Levenberg-Marquardt) on the full FK: ``q`` (M, 6) -> (M, 6), and
+    which rows converged (M,) bool.
 
     ``T`` (M, 4, 4). The damping shrinks with the error: Newton steps near a solution
     (quadratic convergence), short damped ones far away; steps are capped at 0.5 rad.
-    A row stops after a step of at most ``POLISHED`` rad on every joint (see there),
-    so most rows take 1-2 of the ``iterations``.
+    A row stops (converged) after a step of at most ``POLISHED`` rad on every joint
+    (see there), so most rows take 1-2 of the ``iterations``.
     """
     q = np.array(q, dtype=float)
     active = np.arange(q.shape[0])
@@ -330,17 +399,87 @@ def _polish(B, L, T, q, iterations):
             break
         F, z, o = _chain_fk(B, L, q[active])
         e = _residual(T[active], F)
-        err = np.linalg.norm(e, axis=-1)
-        Jv = np.cross(z, F[:, None, :3, 3] - o)
-        J = np.concatenate([Jv, z], -1).swapaxes(-1, -2)  # (M, 6, 6)
-        JtJ = np.swapaxes(J, -1, -2) @ J
+        err = np.sqrt((e * e).sum(-1))
+        A = _jacobian_t(F, z, o)
+        JtJ = A @ np.swapaxes(A, -1, -2)
         lam = np.minimum(1e-1, err) ** 2 + 1e-15
         JtJ[:, range(6), range(6)] += lam[:, None]
-        step = np.linalg.solve(JtJ, np.einsum("mji,mj->mi", J, e)[..., None])[..., 0]
+        step = np.linalg.solve(JtJ, A @ e[..., None])[..., 0]
         big = np.abs(step).max(-1, keepdims=True)
         q[active] += step * np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))
         active = active[big[:, 0] > POLISHED]
+    converged = np.ones(q.shape[0], bool)
+    converged[active] = False
+    return q, converged
+
+
+def _jacobian_t(F: np.ndarray, z: np.ndarray, o: np.ndarray) -> np.ndarray:
+    """``J^T`` (M, 6, 6) from ``_chain_fk``'s output: row i is (z_i x (p - o_i), z_i)."""
+    r = F[:, None, :3, 3] - o
+    A = np.empty((len(F), 6, 6))
+    A[..., 0] = z[..., 1] * r[..., 2] - z[..., 2] * r[..., 1]
+    A[..., 1] = z[..., 2] * r[..., 0] - z[..., 0] * r[..., 2]
+    A[..., 2] = z[..., 0] * r[..., 1] - z[..., 1] * r[..., 0]
+    A[..., 3:] = z
+    return A
+
+
+def _settle(B, L, T, q):
+    """Gauss-Newton with J's pseudo-inverse for candidates ``q`` (M, 6) near a double
+    root, ``T`` (M, 4, 4): returns (M, 6), each row's residual no larger than before.
+
+    At a (nearly) singular solution the damped step of ``_polish`` stalls once
+    sigma_min(J)^2 is below its damping floor, leaving points ~1e-6 rad apart that all
+    reach the pose within the acceptance. The undamped pseudo-inverse step (singular
+    values below ``SETTLE_RCOND`` of the largest dropped) halves the distance to a
+    double root per step. A step is taken only where it lowers the residual (halved up
+    to ``SETTLE_HALVINGS`` times, else the row stops): near a singular solution the
+    full step can overshoot along the near-null direction, and at rounding level it is
+    noise over sigma_min. ``SETTLE_ITERATIONS`` at most; a row also stops after a step
+    below ``POLISHED``.
+    """
+    q = np.array(q, dtype=float)
+    active = np.arange(q.shape[0])
+    F, z, o = _chain_fk(B, L, q)
+    e = _residual(T, F)
+    err = np.sqrt((e * e).sum(-1))
+    for _ in range(SETTLE_ITERATIONS):
+        if not active.size:
+            break
+        J = np.swapaxes(_jacobian_t(F, z, o), -1, -2)
+        step = (np.linalg.pinv(J, rcond=SETTLE_RCOND) @ e[..., None])[..., 0]
+        big = np.abs(step).max(-1)
+        step *= np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))[:, None]
+        moved = np.zeros(active.size, bool)
+        for _ in range(SETTLE_HALVINGS + 1):
+            rest = np.flatnonzero(~moved)
+            if not rest.size:
+                break
+            trial = q[active[rest]] + step[rest]
+            Ft, zt, ot = _chain_fk(B, L, trial)
+            et = _residual(T[active[rest]], Ft)
+            errt = np.sqrt((et * et).sum(-1))
+            down = errt < err[rest]
+            take = rest[down]
+            q[active[take]] = trial[down]
+            F[take], z[take], o[take], e[take], err[take] = (
+                Ft[down],
+                zt[down],
+                ot[down],
+                et[down],
+                errt[down],
+            )
+            moved[take] = True
+            step[rest[~down]] *= 0.5
+        keep = moved & (big > POLISHED)
+        active, F, z, o, e, err = (active[keep], F[keep], z[keep], o[keep], e[keep], err[keep])
     return q
+
+
+#: Singular values of J below this (relative to the largest) are dropped in ``_settle``;
+#: a step that does not lower the residual is halved at most this many times.
+SETTLE_RCOND = 1e-12
+SETTLE_HALVINGS = 4
 
 
 #: A Newton step this small (rad, every joint) ends the polishing of a row: at a
@@ -368,7 +507,7 @@ def _probe(el: _Elimination) -> float:
         @ A[:, 4]
         @ _dh_links(np.zeros((1, 4)), q[:, 5:])[:, 0]
     )
-    C, rank_ratio, _ = _pencil(el, H)
+    C, _, rank_ratio, _ = _pencil(el, H)
     x = rng.uniform(-2, 2, 8)
     Mx = C[0] + C[1] * x[:, None, None] + C[2] * (x**2)[:, None, None]
     s = np.linalg.svd(Mx, compute_uv=False)
@@ -437,30 +576,34 @@ def _chain_h(el: _Elimination, T: np.ndarray) -> np.ndarray:
 def _pencil(el: _Elimination, H: np.ndarray):
     """The 12 x 12 polynomial ``C0 + C1 x3 + C2 x3^2`` for poses ``H`` (N, 4, 4).
 
-    Returns ``(C (3, N, 12, 12), rank ratio of Q (N,), (U, Rinv, Q0) for the back
-    substitution)``: ``Q[:, :, 1:] = U[:, :, :8] R``, ``Rinv = R^-1`` (N, 8, 8), ``Q0``
+    Returns ``(C (3, N, 12, 12), E (3, N, 6, 12): its first 6 rows (C's last 6 are
+    them times x4), rank ratio of Q (N,), (U, Rinv, Q0) for the back substitution)``:
+    ``Q[:, :, 1:] = U[:, :, :8] R``, ``Rinv = R^-1`` (N, 8, 8), ``Q0``
     (N, 14) Q's constant column.
     """
+    N = H.shape[0]
     Q = _rhs_coefficients(el.dh, H)  # (N, 14, 9)
     # complete QR, not SVD (3.5x cheaper): the last 6 columns of U span the left null
     # space; R's Frobenius condition stands in for the singular value ratio
     U, R = np.linalg.qr(Q[:, :, 1:], mode="complete")  # U (N, 14, 14), R (N, 14, 8)
     R = R[:, :8]
     Rinv = _safe_inv(R)
-    null = U[:, :, 8:]  # (N, 14, 6): left null space of Q's 8 non-constant columns
-    Sig = np.einsum("nei,aej->naij", null, el.P)  # (N, 3, 6, 9)
-    # the constant of the right side joins the left (coefficient of 1 * 1 * 1)
-    Sig[:, 0, :, 0] -= np.einsum("nei,ne->ni", null, Q[:, :, 0])
-    # (1, c3, s3) -> (1, x3, x3^2) first (all maps are linear: the order is free)
-    E = np.einsum("ak,naij->knij", el.W3, Sig) @ el.W45  # (3, N, 6, 12): x4^i x5^j
-    C = np.zeros((3, H.shape[0], 12, 12))
+    null_t = np.ascontiguousarray(np.swapaxes(U[:, :, 8:], 1, 2))  # (N, 6, 14): left null space
+    # the 6 equations null^T (P(th3) m45 - Q m12) = 0 in (x3^k, x4^i x5^j), one product
+    # per k; the constant of the right side joins the left (coefficient of 1 * 1 * 1)
+    c0 = null_t @ Q[:, :, 0, None]  # (N, 6, 1)
+    E = np.empty((3, N, 6, 12))
+    for k in range(3):
+        E[k] = null_t @ el.PW[k] - c0 * el.const[k]
+    C = np.zeros((3, N, 12, 12))
     C[:, :, :6] = E
     C[:, :, 6:, 3:] = E[..., :9]  # times x4: x4^i x5^j -> x4^(i+1) x5^j
-    return C, 1.0 / _cond(R, Rinv), (U, Rinv, Q[:, :, 0])
+    return C, E, 1.0 / _cond(R, Rinv), (U, Rinv, Q[:, :, 0])
 
 
-def _companion(C: np.ndarray):
-    """Companion matrices (N, 24, 24) of the polynomials ``C`` (3, N, 12, 12).
+def _companion(C: np.ndarray, deflate: np.ndarray | None):
+    """Companion matrices (N, 24, 24) of the polynomials ``C`` (3, N, 12, 12), or their
+    deflation (N, 16, 16) without the spurious roots (``deflate``, see ``_deflation``).
 
     The leading coefficient C2 is inverted where its condition is at most
     ``COND_PICK``; elsewhere the better conditioned of C2 and C0 (C0: the reversed
@@ -482,9 +625,20 @@ def _companion(C: np.ndarray):
         cond[flip] = cond0[better]
         lead_inv[flip] = inv0[better]
         low[flip] = C[2][flip]
-    K = np.zeros((N, 24, 24))
-    K[:, :12, 12:] = np.eye(12)
-    K[:, 12:] = -lead_inv @ np.concatenate([low, C[1]], -1)
+    if deflate is None:
+        K = np.zeros((N, 24, 24))
+        K[:, :12, 12:] = np.eye(12)
+        K[:, 12:] = -lead_inv @ np.concatenate([low, C[1]], -1)
+        return K, flipped, cond
+    # K = [[0, I], [-L^-1 low, -L^-1 C1]] and Zp = [Za; Zb] (deflate[flipped]):
+    # Zp^T K Zp = Za^T Zb - Zb^T L^-1 (low Za + C1 Zb)
+    LC = np.concatenate([low, C[1]], -1)  # (N, 12, 24)
+    K = np.empty((N, 16, 16))
+    for side, rows in enumerate((~flipped, flipped)):
+        if rows.any():
+            Zp = deflate[side]
+            G = LC[rows] @ Zp  # (n, 12, 16)
+            K[rows] = Zp[:12].T @ Zp[12:] - Zp[12:].T @ (lead_inv[rows] @ G)
     return K, flipped, cond
 
 
@@ -524,19 +678,24 @@ def _ratio_angle(num: np.ndarray, den: np.ndarray, axis: tuple) -> np.ndarray:
     return np.where(np.abs(x) <= 1.0, 2 * np.arctan(x), 2 * np.arctan2(1.0, r))
 
 
-def _null_vectors(C: np.ndarray, n: np.ndarray, z: np.ndarray, flipped: np.ndarray) -> np.ndarray:
-    """Null vectors (M, 12) of the polynomials ``C`` (3, N, 12, 12) of rows ``n`` at roots ``z``.
+def _null_vectors(E: np.ndarray, n: np.ndarray, z: np.ndarray, flipped: np.ndarray) -> np.ndarray:
+    """Null vectors (M, 12) of the polynomials of rows ``n`` at roots ``z``.
 
-    ``z`` is x3, or 1/x3 where ``flipped``. ``INVERSE_STEPS`` of inverse iteration at
-    the root: cheaper than the 24 x 24 eigenvectors, and as accurate.
+    ``E`` (3, N, 6, 12): the 6 equations' coefficients of x3^k (``_pencil``: the
+    12 x 12 polynomial is them and them times x4). ``z`` is x3, or 1/x3 where
+    ``flipped``. ``INVERSE_STEPS`` of inverse iteration at the root: cheaper than the
+    companion's eigenvectors, and as accurate.
     """
-    one = np.ones_like(z)
-    w = np.stack([one, z, z * z])  # (3, M): weights of C0, C1, C2
-    w[:, flipped] = w[::-1][:, flipped]  # reversed polynomial: C2 + C1 z + C0 z^2
-    Mz = np.einsum("km,kmij->mij", w, C[:, n])
+    w = np.stack([np.ones_like(z), z, z * z])  # (3, M): weights of E0, E1, E2
+    w[:, flipped] = w[::-1][:, flipped]  # reversed polynomial: E2 + E1 z + E0 z^2
+    En = E[:, n]  # (3, M, 6, 12)
+    top = w[0, :, None, None] * En[0] + w[1, :, None, None] * En[1] + w[2, :, None, None] * En[2]
+    Mz = np.zeros((len(z), 12, 12))
+    Mz[:, :6] = top
+    Mz[:, 6:, 3:] = top[..., :9]
     # a shift at rounding level keeps the solve regular (some M(z) are exactly singular
     # in floating point) without moving the null direction
-    Mz[:, range(12), range(12)] += 1e-13 * np.abs(Mz).max(axis=(1, 2))[:, None]
+    Mz[:, range(12), range(12)] += 1e-13 * np.abs(top).max(axis=(1, 2))[:, None]
     v = np.broadcast_to(_START_VECTOR, (len(z), 12))[..., None]
     for _ in range(INVERSE_STEPS):
         v = _solve_or_null(Mz, v)
@@ -580,11 +739,12 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     end as that many distinct solutions (``solve_general``).
     """
     N = H.shape[0]
-    C, rank_ratio, (U, Rinv, Q0) = _pencil(el, H)
-    K, flipped, cond = _companion(C)
+    C, E, rank_ratio, (U, Rinv, Q0) = _pencil(el, H)
+    K, flipped, cond = _companion(C, el.deflate)
     finite = np.isfinite(K).all(axis=(1, 2))
     K[~finite] = 0.0
-    vals = np.linalg.eigvals(K)  # (N, 24); eigenvectors below, for the candidates only
+    vals = np.linalg.eigvals(K)  # (N, R); eigenvectors below, for the candidates only
+    R = vals.shape[1]  # 16 roots (deflated), or 24 with the spurious +-i
     mag = 1.0 + np.abs(vals)
     cand = np.abs(vals.imag) <= IMAG_TOL * mag
     sure = np.abs(vals.imag) <= REAL_SURE * mag
@@ -594,14 +754,14 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     psi3 = np.where(flipped[:, None], 2 * np.arctan2(1.0, z), 2 * np.arctan(z))
     # near-equal real roots: their eigenvectors mix (the back substitution is unsure);
     # a pair whose imaginary parts are at rounding level may be two close real roots
-    zs = np.sort(np.where(sure, psi3, 10.0 + np.arange(24)), -1)
+    zs = np.sort(np.where(sure, psi3, 10.0 + np.arange(R)), -1)
     gaps = np.diff(zs, axis=-1)
     close = (gaps < ROOT_GAP).any(-1)
     suspect = (rank_ratio < RANK_TOL) | (cond > COND_MAX) | ~finite
     suspect |= (sure & (vals.imag != 0)).any(-1)
     # back substitution for the candidates only (flat: typically 4-8 of the 24)
     n, k = np.nonzero(cand)
-    v = _null_vectors(C, n, z[n, k], flipped[n]).reshape(-1, 4, 3)
+    v = _null_vectors(E, n, z[n, k], flipped[n]).reshape(-1, 4, 3)
     psi4 = _ratio_angle(v[:, 1:, :], v[:, :3, :], (-2, -1))
     psi5 = _ratio_angle(v[:, :, 1:], v[:, :, :2], (-2, -1))
     q3, q4, q5 = psi3[n, k] + el.offsets[0], psi4 + el.offsets[1], psi5 + el.offsets[2]
@@ -610,16 +770,22 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     pinv = Rinv[:, [0, 1, 2, 5], :] @ np.swapaxes(U[:, :, :8], 1, 2)  # (N, 4, 14)
     m45 = (_trig3(q4)[:, :, None] * _trig3(q5)[:, None, :]).reshape(-1, 9)
     # P(th3) m45 - q_const: the robot's P, and Q's constant column (m45[0] = t3[0] = 1)
-    rhs = np.einsum("ma,aej,mj->me", _trig3(q3), el.P, m45) - Q0[n]  # (M, 14)
+    t3m45 = (_trig3(q3)[:, :, None] * m45[:, None, :]).reshape(-1, 27)
+    rhs = np.einsum("mk,ke->me", t3m45, el.P27) - Q0[n]  # (M, 14)
     m12 = np.einsum("mie,me->mi", pinv[n], rhs)
     q1 = np.arctan2(m12[:, 3], m12[:, 2])
     q2 = np.arctan2(m12[:, 1], m12[:, 0])
-    A = _dh_links(el.dh, np.stack([q1, q2, q3, q4, q5], -1))  # (M, 5, 4, 4)
-    M = A[:, 0] @ A[:, 1] @ A[:, 2] @ A[:, 3] @ A[:, 4]
-    # Rz(th6) = M^-1 H: its first column is M's rotation transposed times H's
-    c6s6 = np.einsum("mki,mk->mi", M[:, :3, :2], H[n, :3, 0])
-    q6 = np.arctan2(c6s6[:, 1], c6s6[:, 0])
-    q = np.zeros((N, 24, 6))
+    # Rz(th6) = (A1 ... A5)^-1 H: its first column is R5^T ... R1^T times H's, with
+    # R_i^T = Rx(alpha_i)^T Rz(th_i)^T applied in turn
+    v0, v1, v2 = H[n, 0, 0], H[n, 1, 0], H[n, 2, 0]
+    for i, qi in enumerate((q1, q2, q3, q4, q5)):
+        t = qi + el.dh[i, 0]
+        c, s = np.cos(t), np.sin(t)
+        ca, sa = np.cos(el.dh[i, 3]), np.sin(el.dh[i, 3])
+        v0, w1 = c * v0 + s * v1, c * v1 - s * v0
+        v1, v2 = ca * w1 + sa * v2, ca * v2 - sa * w1
+    q6 = np.arctan2(v1, v0)
+    q = np.zeros((N, R, 6))
     q[n, k] = np.stack([q1, q2, q3, q4, q5, q6], -1)
     return q, cand, sure, suspect, close
 
@@ -627,76 +793,113 @@ def _eliminate(el: _Elimination, H: np.ndarray):
 # ---------------------------------------------------------------- solve
 
 
-def _accepted(model: GeneralModel, T: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Which of ``q`` (M, 6) reach ``T`` (M, 4, 4) within the acceptance tolerances."""
+def _accepted(model: GeneralModel, T: np.ndarray, q: np.ndarray):
+    """Which of ``q`` (M, 6) reach ``T`` (M, 4, 4) within the acceptance tolerances,
+    which of those are still above rounding level (``SETTLED``), both (M,) bool, and
+    the error (M,): the larger of translation / arm size and rotation (rad)."""
     dt, dr = pose_error(T, _chain_fk(model.B, model.L, q)[0])
-    return (dt <= ACCEPT_TRANSLATION) & (dr <= ACCEPT_ROTATION)
+    ok = (dt <= ACCEPT_TRANSLATION) & (dr <= ACCEPT_ROTATION)
+    err = np.maximum(dt / model.scale, dr)
+    return ok, ok & (err > SETTLED), err
 
 
 def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray, iterations: int):
     """Polish the masked candidates of ``q`` (N, K, 6) towards ``T`` (N, 4, 4), in place.
 
-    Returns the accepted mask (N, K).
+    Returns the error (N, K) of ``_accepted`` for the accepted candidates, inf for the
+    others (``np.isfinite`` is the accepted mask). A candidate that reaches the pose but has not
+    converged, or whose error is still above rounding level, is settled (``_settle``):
+    near a double root (a fold) Newton converges linearly and its damped step stalls,
+    and points up to ~sqrt(ACCEPT_TRANSLATION) ~ 3e-5 rad away reach the pose within
+    the acceptance; unsettled, one double root would be returned as several copies,
+    their number decided by the starts and by rounding. Settled, the copies are within
+    ~1e-7 of the root and merge (DUPLICATE_TOL) into one solution. A regular solution
+    is at ~1e-16 after its Newton step and is not touched.
     """
     rows, cols = np.nonzero(mask)
-    ok = np.zeros(mask.shape, bool)
+    out = np.full(mask.shape, np.inf)
     if rows.size:
-        qq = _polish(model.B, model.L, T[rows], q[rows, cols], iterations)
+        qq, converged = _polish(model.B, model.L, T[rows], q[rows, cols], iterations)
+        accepted, rough, err = _accepted(model, T[rows], qq)
+        settle = np.flatnonzero(rough | (accepted & ~converged))
+        if settle.size:  # a settled point that no longer passes keeps its place before
+            Ts = T[rows[settle]]
+            settled = _settle(model.B, model.L, Ts, qq[settle])
+            better, _, err_settled = _accepted(model, Ts, settled)
+            qq[settle[better]] = settled[better]
+            err[settle[better]] = err_settled[better]
         q[rows, cols] = qq
-        ok[rows, cols] = _accepted(model, T[rows], qq)
-    return ok
+        out[rows, cols] = np.where(accepted, err, np.inf)
+    return out
+
+
+#: Pose error (m per m of arm size, and rad) above which an accepted candidate is not
+#: at a root to rounding: a regular root after one Newton step is at ~1e-16 (the
+#: random poses' worst is 3e-15).
+SETTLED = 1e-13
+#: Steps of ``_settle`` at most: halving from ~3e-5 rad to ~1e-8 takes ~12.
+SETTLE_ITERATIONS = 30
 
 
 def _from_elimination(model: GeneralModel, el: _Elimination, T: np.ndarray):
     """Solutions from one elimination.
 
-    Returns (q (N, 24, 6), ok (N, 24), suspect (N,), close (N,): two real roots closer
-    than ``ROOT_GAP``, sure (N, 24): the candidates from clearly real roots).
+    Returns (q (N, R, 6), err (N, R): ``_refine``'s, inf where not a solution,
+    suspect (N,), close (N,): two real roots closer than ``ROOT_GAP``, sure (N, R):
+    the candidates from clearly real roots); R = 16 (24 without the deflation).
     """
     Tc = transform_inverse(T) if el.reverse else T
     q, cand, sure, suspect, close = _eliminate(el, _chain_h(el, Tc))
     if el.reverse:  # chain joint k is robot joint 7 - k, turned the other way
         q = -q[..., ::-1]
     q = np.ascontiguousarray(q)
-    ok = _refine(model, T, q, cand, POLISH_ITERATIONS if model.exact else SEED_ITERATIONS)
-    suspect = suspect | (sure & ~ok).any(-1)
-    return q, ok, suspect, close, sure & cand
+    err = _refine(model, T, q, cand, POLISH_ITERATIONS if model.exact else SEED_ITERATIONS)
+    suspect = suspect | (sure & ~np.isfinite(err)).any(-1)
+    return q, err, suspect, close, sure & cand
 
 
 def _many_start(model: GeneralModel, T: np.ndarray, seeds: np.ndarray, seeded: np.ndarray):
     """Levenberg-Marquardt from ``SEARCH_STARTS`` random starts plus ``seeds`` (N, K, 6).
 
-    ``seeded`` (N, K) marks the seeds to use. Returns (q (N, S + K, 6), ok (N, S + K)).
+    ``seeded`` (N, K) marks the seeds to use. Returns (q (N, S + K, 6), err (N, S + K):
+    ``_refine``'s).
     """
     N = T.shape[0]
     rng = np.random.default_rng(20240610)  # fixed: a pose's result does not vary by run
     starts = rng.uniform(-np.pi, np.pi, (SEARCH_STARTS, 6))
     q = np.concatenate([np.broadcast_to(starts, (N, SEARCH_STARTS, 6)), seeds], 1).copy()
     mask = np.concatenate([np.ones((N, SEARCH_STARTS), bool), seeded], 1)
-    ok = np.zeros(mask.shape, bool)
+    err = np.full(mask.shape, np.inf)
     chunk = max(1, 16384 // q.shape[1])
     for lo in range(0, N, chunk):  # bounded memory
         sl = slice(lo, lo + chunk)
         sub_q = q[sl]
-        ok[sl] = _refine(model, T[sl], sub_q, mask[sl], SEARCH_ITERATIONS)
+        err[sl] = _refine(model, T[sl], sub_q, mask[sl], SEARCH_ITERATIONS)
         q[sl] = sub_q
-    return q, ok
+    return q, err
 
 
-def _merge(q: np.ndarray, ok: np.ndarray):
+def _merge(q: np.ndarray, err: np.ndarray):
     """Distinct accepted solutions in ``SLOTS`` slots, sorted by q1 (then as found).
 
-    ``q`` (N, K, 6), ``ok`` (N, K). Returns (q (N, 16, 6) wrapped to (-pi, pi],
-    valid (N, 16), count (N,) of distinct solutions before the cut to 16).
+    ``q`` (N, K, 6), ``err`` (N, K): ``_refine``'s (inf: not a solution). Returns
+    (q (N, 16, 6) wrapped to (-pi, pi], valid (N, 16), count (N,) of distinct solutions
+    before the cut to 16). Candidates are taken by increasing error, each dropped when
+    it equals (``DUPLICATE_TOL``) one taken before: near a fold the least-squares point
+    between two close twins can reach the pose within the acceptance too, and taken
+    first it would stand for both twins.
     """
-    # accepted candidates first, the rest cut: pairwise work on the few that count
-    first = np.argsort(~ok, axis=1, kind="stable")[:, : max(1, int(ok.sum(1).max(initial=0)))]
+    ok = np.isfinite(err)
+    # accepted candidates first, by error, the rest cut: pairwise work on the few that count
+    first = np.argsort(err, axis=1, kind="stable")[:, : max(1, int(ok.sum(1).max(initial=0)))]
     q = wrap_angle(np.take_along_axis(q, first[..., None], 1))
     ok = np.take_along_axis(ok, first, 1)
     N, K, _ = q.shape
     far = np.zeros((N, K, K), bool)
     for j in range(6):  # joint by joint: (N, K, K) memory, not (N, K, K, 6)
-        far |= np.abs(wrap_angle(q[:, :, None, j] - q[:, None, :, j])) > DUPLICATE_TOL
+        # both in (-pi, pi]: the difference modulo 2 pi is |d| or 2 pi - |d|
+        d = np.abs(q[:, :, None, j] - q[:, None, :, j])
+        far |= (d > DUPLICATE_TOL) & (d < TWO_PI - DUPLICATE_TOL)
     same = ~far & ok[:, :, None] & ok[:, None, :]
     earlier = np.tril(same, -1).any(-1)  # (n, j): some accepted i < j equals j
     keep = ok & ~earlier
@@ -766,42 +969,41 @@ def solve_general(robot, T) -> tuple[np.ndarray, np.ndarray]:
 
 
 #: Poses solved together (memory locality only: results do not depend on it).
-BLOCK = 256
+BLOCK = 128
 
 
 def _solve_block(model: GeneralModel, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``solve_general`` for the poses ``T`` (N, 4, 4) of one block."""
-    q, ok, suspect, close, sure = _from_elimination(model, model.main, T)
-    out = _merge(q, ok)
+    q, err, suspect, close, sure = _from_elimination(model, model.main, T)
+    out = _merge(q, err)
     count = out[2]
     # close real roots may have mixed eigenvectors: harmless when every clearly real
     # root still ended as its own solution (no two of their seeds merged into one)
     rows = np.flatnonzero(close & ~suspect)
     if rows.size:
-        distinct = _merge(q[rows], ok[rows] & sure[rows])[2]
+        distinct = _merge(q[rows], np.where(sure[rows], err[rows], np.inf))[2]
         suspect[rows] = distinct < sure[rows].sum(-1)
     if not model.exact:  # the two perturbed arms must agree; their union is the answer
-        q2, ok2 = _from_elimination(model, model.retry, T)[:2]
-        _, _, count2 = _merge(q2, ok2)
-        q, ok = np.concatenate([q, q2], 1), np.concatenate([ok, ok2], 1)
-        _, _, union = _merge(q, ok)
+        q2, err2 = _from_elimination(model, model.retry, T)[:2]
+        _, _, count2 = _merge(q2, err2)
+        q, err = np.concatenate([q, q2], 1), np.concatenate([err, err2], 1)
+        _, _, union = _merge(q, err)
         suspect = (count != union) | (count2 != union) | (union == 0)
         count = union
     suspect |= count % 2 == 1  # complex roots pair up: an odd count hints at a loss
-    out_q, out_valid = out[:2] if model.exact else _merge(q, ok)[:2]
+    out_q, out_valid = out[:2] if model.exact else _merge(q, err)[:2]
     rows = np.flatnonzero(suspect)
     if rows.size:
-        parts_q, parts_ok = [q[rows]], [ok[rows]]
+        parts_q, parts_err = [q[rows]], [err[rows]]
         if model.exact:
-            q2, ok2 = _from_elimination(model, model.retry, T[rows])[:2]
+            q2, err2 = _from_elimination(model, model.retry, T[rows])[:2]
             parts_q.append(q2)
-            parts_ok.append(ok2)
-        q3, ok3 = _many_start(
-            model, T[rows], np.concatenate(parts_q, 1), np.concatenate(parts_ok, 1)
-        )
+            parts_err.append(err2)
+        seeds, seeds_err = np.concatenate(parts_q, 1), np.concatenate(parts_err, 1)
+        q3, err3 = _many_start(model, T[rows], seeds, np.isfinite(seeds_err))
         parts_q.append(q3)
-        parts_ok.append(ok3)
+        parts_err.append(err3)
         out_q[rows], out_valid[rows], _ = _merge(
-            np.concatenate(parts_q, 1), np.concatenate(parts_ok, 1)
+            np.concatenate(parts_q, 1), np.concatenate(parts_err, 1)
         )
     return out_q, out_valid
