@@ -509,6 +509,10 @@ def _pieper_f(model: ArmModel, p: np.ndarray, q3: np.ndarray) -> np.ndarray:
 
 
 def _solve_general(model: ArmModel, p: np.ndarray):
+    """The general case (module docstring) for points p (N, 3): ``(q (N, 4, 3), candidate
+    (N, 4), boundary (N,) all false, near_double (N,))``. q3 from the closed-form roots, or
+    for the poses near a double root from the companion-matrix eigenvalues (``NEAR_DOUBLE``);
+    q2 from the 2x2 system, q1 by atan2."""
     N = p.shape[0]
     if model.prismatic3:
         coef = _poly_coefficients(model, p)
