@@ -180,19 +180,16 @@ def _frames_columns(program, q: np.ndarray, out: np.ndarray) -> bool:
     """``_frames`` on cache-sized chunks, each entry one contiguous column. Returns
     whether every joint value was finite."""
     F = len(program.frames)
-    block = np.empty((F, 16, min(FK_CHUNK, len(q))))  # frame f's entry (i, j): block[f, 4i + j]
-    block[:, 12:15] = 0.0
-    block[:, 15] = 1.0
-    computed = [block[f, k] for f in range(F) for k in range(12)]
+    out[:, :, 3] = (0.0, 0.0, 0.0, 1.0)
     flat = out.reshape(len(q), 16 * F)
+    entries = [16 * f + k for f in range(F) for k in range(12)]  # frame f's entry (i < 3, j)
     finite = True
     with np.errstate(invalid="ignore", over="ignore"):  # as one vector's floats: no warning
         for start in range(0, len(q), FK_CHUNK):  # cache-sized chunks, not a loop over poses
             qc = np.ascontiguousarray(q[start : start + FK_CHUNK].T)
-            m = qc.shape[1]
-            for row, value in zip(computed, program.columns(np.cos(qc), np.sin(qc), qc)):
-                row[:m] = value
-            flat[start : start + m] = block.reshape(16 * F, -1)[:, :m].T
+            part = flat[start : start + qc.shape[1]]
+            for k, value in zip(entries, program.columns(np.cos(qc), np.sin(qc), qc)):
+                part[:, k] = value
             finite = finite and bool(np.isfinite(qc).all())
     return finite
 
