@@ -105,6 +105,30 @@ def test_random_poses_general_arms(name):
     _assert_counts_match_numeric(robot, T, valid)
 
 
+@pytest.mark.parametrize("name", ["general6r_16", "random0", "random1"])
+def test_deflation_keeps_the_16_roots(name):
+    """The 16 x 16 deflated companion has exactly the eigenvalues of the 24 x 24 one
+    other than the 8 spurious x3 = +-i (for the polynomial and its reverse)."""
+    robot = _load(name)
+    el = general.general_model(robot).main
+    assert el.deflate is not None
+    q0 = np.random.default_rng(12).uniform(-np.pi, np.pi, (40, 6))
+    T = fk(robot, q0)
+    H = general._chain_h(el, general.transform_inverse(T) if el.reverse else T)
+    C = general._pencil(el, H)[0]
+    K24, flipped, _ = general._companion(C, None)
+    K16, flipped16, _ = general._companion(C, el.deflate)
+    np.testing.assert_array_equal(flipped, flipped16)
+    assert flipped.any() and not flipped.all()  # both bases are exercised
+    for a, b in zip(np.linalg.eigvals(K24), np.linalg.eigvals(K16), strict=True):
+        spurious = np.abs(a * a + 1) < 1e-6
+        assert spurious.sum() == 8
+        a = a[~spurious]
+        d = np.abs(a[:, None] - b[None])
+        tol = 1e-7 * (1 + np.abs(a))
+        assert (d.min(1) < tol).all() and (d.min(0) < tol[d.argmin(0)]).all()
+
+
 @pytest.mark.parametrize("name", ["ur5", "puma560", "general6r"])
 def test_degenerate_arms(name):
     """Three parallel axes, spherical wrists: perturbed eliminations seed Newton."""
@@ -179,10 +203,9 @@ def test_near_workspace_boundary():
     not near a fold) plus exactly the two twins, each where the expansion puts it. The
     search decides no count near q*: 256 starts miss a twin basin even at s = 1e-3 (seed
     22 of ``_fold_point``) and cannot tell twins below its SAME (1e-5) apart.
-    Within DUPLICATE_TOL of the fold the double root is found, but its count is not
-    asserted: along k the pose error grows as s^2, so copies up to
-    sqrt(ACCEPT_TRANSLATION) ~ 3e-5 from q* reach the pose within the acceptance and the
-    solver returns one to four of them (seeds 1, 4, 5).
+    Within DUPLICATE_TOL of the fold (s = 1e-7: twins 2e-7 apart, which rounding may
+    or may not resolve) the double root is found, but its count is not asserted; at the
+    exact fold (s = 0) it is one solution (test_exact_fold_double_root_once).
     """
     robot = _load("general6r_16")
     q_fold, k = _fold_point(robot)
@@ -211,6 +234,31 @@ def test_near_workspace_boundary():
             assert np.abs(wrap_angle(ours[near] - q_fold)).max() < 1e-4
 
 
+@pytest.mark.parametrize("name", ["general6r_16", "random0"])
+def test_exact_fold_double_root_once(name):
+    """At an exact fold (the pose of a point q* where J is singular: a double root) the
+    double root is one solution, for every fold point: before, the many-start search's
+    linearly converging copies (up to ~3e-5 rad from q*, each within the 1e-9 acceptance)
+    gave 1 to 4 of it depending on the starts and rounding (seeds 1, 4, 5, 8 of
+    general6r_16). The other solutions are the many-start search's, each once."""
+    robot = _load(name)
+    folds = [_fold_point(robot, seed) for seed in range(1, 13)]
+    q_fold = np.array([f[0] for f in folds])
+    T = fk(robot, q_fold)
+    qs, valid = solve_general(robot, T)
+    _check_solutions(robot, T, qs, valid, q_fold)
+    theirs = numeric_solutions(robot, T)
+    for qf, q_row, v_row, all_theirs in zip(q_fold, qs, valid, theirs, strict=True):
+        ours = q_row[v_row]
+        near = np.abs(wrap_angle(ours - qf)).max(-1) < 1e-3
+        assert near.sum() == 1
+        assert np.abs(wrap_angle(ours[near] - qf)).max() < 1e-6
+        far = all_theirs[np.abs(wrap_angle(all_theirs - qf)).max(-1) >= 1e-3]
+        d = np.abs(wrap_angle(ours[~near][:, None] - far[None])).max(-1)
+        assert len(ours[~near]) == len(far)
+        assert (d < 1e-6).sum(1).tolist() == [1] * len(far)
+
+
 def _jacobian(robot, q):
     from ikcheck.model.kinematics import fk_frames
 
@@ -219,15 +267,19 @@ def _jacobian(robot, q):
     return np.concatenate([np.cross(z, p - o), z], -1).T
 
 
-def test_batch_independent_and_one_pose():
-    robot = _random_robot(0)
-    q0 = np.random.default_rng(10).uniform(-np.pi, np.pi, (5, 6))
+@pytest.mark.parametrize("name", ["random0", "general6r_16"])
+def test_batch_independent_and_one_pose(name):
+    """A pose's answer is bit-identical alone and in a batch (docs/general6r.md): every
+    product is stacked per row, none spans rows (a BLAS kernel may sum a large one in
+    another order)."""
+    robot = _load(name)
+    q0 = np.random.default_rng(10).uniform(-np.pi, np.pi, (40, 6))
     T = fk(robot, q0)
     q, valid = solve_general(robot, T)
-    for i in range(5):
+    for i in range(len(T)):
         qi, vi = solve_general(robot, T[i : i + 1])
         np.testing.assert_array_equal(vi[0], valid[i])
-        np.testing.assert_allclose(qi[0][vi[0]], q[i][valid[i]], atol=1e-12)
+        np.testing.assert_array_equal(qi[0], q[i])
 
 
 def test_unreachable_pose_has_no_solution():
