@@ -342,12 +342,14 @@ def _dh_loop_fk(robot, q) -> np.ndarray:
 
 @pytest.mark.parametrize("name", sorted(bundled_robots()))
 def test_fk_agrees_with_a_plain_loop_of_dh_matrices(name):
-    # theta + q is rounded before its cosine here, not in the canonical chain: ~1e-16 rad
+    # other operations (theta + q rounded before its cosine, other products): the two
+    # differ by rounding only, at most 2.5 units of 2^-52 x size on these robots
     robot = load_robot(name)
     q = np.random.default_rng(8).uniform(-np.pi, np.pi, (30, robot.n))
     T = fk(robot, q)
+    tol = FK_ULPS * 2.0**-52 * robot.size
     for qi, Ti in zip(q, T):
-        np.testing.assert_allclose(Ti, _dh_loop_fk(robot, qi), rtol=0, atol=1e-14 * robot.size)
+        np.testing.assert_allclose(Ti, _dh_loop_fk(robot, qi), rtol=0, atol=tol)
 
 
 def test_fk_of_one_vector_few_and_many_are_the_same_bits():
