@@ -32,11 +32,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Union
 
 __all__ = ["ChainProgram", "chain_program"]
 
 #: A symbolic value: a known float, or ``(sign, name)``: +-1 times a named column.
-Value = float | tuple[int, str]
+Value = Union[float, tuple[int, str]]  # noqa: UP007 - evaluated at run time (Python 3.9)
 
 
 @dataclass(frozen=True)
