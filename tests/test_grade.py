@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import os
@@ -23,6 +24,7 @@ from ikcheck.grading.cache import GradeCache, grade_key
 from ikcheck.grading.results import COUNTERS, CSV_COLUMNS
 from ikcheck.grading.run import GradeOptions, discover
 from ikcheck.sandbox.proctree import descendants, kill_tree
+from ikcheck.verification.options import VerifyOptions
 
 SUBMISSIONS = Path(__file__).parent / "submissions"
 #: The correct and buggy student samples are graded straight from samples/ (copied in
@@ -697,3 +699,54 @@ def test_workers_started_ahead_are_all_gone_after_the_run(tmp_path, monkeypatch)
     with pytest.raises(KeyboardInterrupt):
         grade(PUMA, folder, options=options, jobs=1, use_cache=False, progress=interrupt)
     assert left() == []
+
+
+def test_grade_options_carry_verify_options_and_keep_their_cache_key():
+    """GradeOptions holds a VerifyOptions (given whole or by name, read by name); its cache
+    key is the one earlier versions made (literal dicts from before the change), so the
+    entries cached by them stay valid."""
+    options = GradeOptions(samples=3, seed=2)
+    assert options.verify == VerifyOptions(samples=3, seed=2)
+    assert GradeOptions(VerifyOptions(samples=3, seed=2)) == options
+    assert (options.samples, options.seed, options.timeout) == (3, 2, 2.0)
+    assert dataclasses.replace(options, helpers=("h.py",)).verify == options.verify
+    assert GradeOptions().key() == {
+        "samples": 10,
+        "seed": 0,
+        "timeout": 2.0,
+        "load_timeout": 30.0,
+        "memory_mb": 2048,
+        "tol_translation": 1e-06,
+        "tol_rotation": 1e-06,
+        "strict": False,
+        "function": "ik",
+        "submission_timeout": 300.0,
+        "allow_network": False,
+        "confine": True,
+        "forbid": [],
+    }
+    other = GradeOptions(
+        solutions="one", start="near:0.1", min_success=90, forbid=("b", "a"), strict=True
+    )
+    assert other.key() == {
+        "samples": 10,
+        "seed": 0,
+        "timeout": 2.0,
+        "load_timeout": 30.0,
+        "memory_mb": 2048,
+        "tol_translation": 1e-06,
+        "tol_rotation": 1e-06,
+        "strict": True,
+        "solutions": "one",
+        "start": "near:0.1",
+        "min_success": 90.0,
+        "function": "ik",
+        "submission_timeout": 300.0,
+        "allow_network": False,
+        "confine": True,
+        "forbid": ["a", "b"],
+    }
+    with pytest.raises(IkcheckError, match="grade sets verify's give_up itself"):
+        GradeOptions(VerifyOptions(give_up=False))
+    with pytest.raises(TypeError, match="total_timeout"):
+        GradeOptions(total_timeout=3.0)

@@ -64,7 +64,7 @@ import sys
 import tempfile
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import IO, Any
 
@@ -75,7 +75,7 @@ from ..sandbox.proctree import kill_tree
 from ..sandbox.target import worker_env
 from ..sandbox.worker import become_subreaper, cap_limit, die_with_parent, isolate_network
 from ..texts import from_file_name
-from ..verification.options import DEFAULTS, OPTIONS, check_options
+from ..verification.options import DEFAULTS, OPTIONS, VerifyOptions, check_options
 from ..verification.run import check_verifiable
 from .cache import GradeCache, atomic_write, code_fingerprint, grade_key, key_file
 from .files import (
@@ -144,37 +144,89 @@ class Submission:
         }
 
 
-@dataclass(frozen=True)
+#: The `VerifyOptions` fields a grade passes on to each submission's ``verify``. The others
+#: are grade's own (``confine``, ``forbid``, ``allow_network`` below) or keep verify's
+#: defaults (``total_timeout``, ``case``, ``give_up``: a submission is bounded by
+#: ``submission_timeout``).
+VERIFY_FIELDS = (
+    "samples",
+    "seed",
+    "timeout",
+    "load_timeout",
+    "memory_mb",
+    "tol_translation",
+    "tol_rotation",
+    "strict",
+    "solutions",
+    "start",
+    "min_success",
+)
+
+
+@dataclass(frozen=True, init=False)
 class GradeOptions:
     """Every option that shapes a submission's result; all of them enter the cache key.
 
-    The verify options as in ``verify.verify`` (s, MB, m, rad); ``function`` the name to
-    call in each entry file; ``submission_timeout`` (s) the wall-time bound of one whole
-    submission; ``allow_network`` leaves the network on for the tested code.
-    Raises `IkcheckError` for a value out of range.
+    ``verify``: the `VerifyOptions` of each submission's ``verify`` (its `VERIFY_FIELDS`;
+    the others must keep their defaults). They can be given by name as well, and are read
+    by name: ``GradeOptions(samples=1).samples``. ``function`` the name to call in each
+    entry file; ``submission_timeout`` (s) the wall-time bound of one whole submission;
+    ``allow_network`` leaves the network on for the tested code; ``confine`` and
+    ``forbid`` as ``verify``'s. Raises `IkcheckError` for a value out of range, TypeError
+    for an unknown name.
     """
 
-    function: str = "ik"
-    samples: int = DEFAULTS["samples"]
-    seed: int = DEFAULTS["seed"]
-    timeout: float = DEFAULTS["timeout"]
-    load_timeout: float = DEFAULTS["load_timeout"]
-    memory_mb: int = DEFAULTS["memory_mb"]
-    tol_translation: float = DEFAULTS["tol_translation"]
-    tol_rotation: float = DEFAULTS["tol_rotation"]
-    strict: bool = DEFAULTS["strict"]
-    solutions: str = "all"
-    start: str = "random"
-    min_success: float = 100.0
-    submission_timeout: float = DEFAULTS["submission_timeout"]
-    allow_network: bool = False
-    confine: bool = True
-    forbid: tuple[str, ...] = ()
+    verify: VerifyOptions
+    function: str
+    submission_timeout: float
+    allow_network: bool
+    confine: bool
+    forbid: tuple[str, ...]
     #: Course helper files or package folders given to every submission (`helper_files`);
     #: their contents (not their paths) enter the cache key.
-    helpers: tuple[str, ...] = ()
+    helpers: tuple[str, ...]
 
-    def __post_init__(self) -> None:
+    def __init__(
+        self,
+        verify: VerifyOptions | None = None,
+        *,
+        function: str = "ik",
+        submission_timeout: float = DEFAULTS["submission_timeout"],
+        allow_network: bool = False,
+        confine: bool = True,
+        forbid: tuple[str, ...] = (),
+        helpers: tuple[str, ...] = (),
+        **names,
+    ) -> None:
+        unknown = sorted(set(names) - set(VERIFY_FIELDS))
+        if unknown:
+            raise TypeError(f"GradeOptions() got an unexpected keyword argument {unknown[0]!r}")
+        verify = VerifyOptions.of(verify, **names)
+        for f in fields(VerifyOptions):
+            if f.name not in VERIFY_FIELDS and getattr(verify, f.name) != f.default:
+                raise IkcheckError(
+                    f"grade sets verify's {f.name} itself (GradeOptions: confine, forbid, "
+                    "allow_network, submission_timeout)"
+                )
+        given = {
+            "verify": verify,
+            "function": function,
+            "submission_timeout": submission_timeout,
+            "allow_network": allow_network,
+            "confine": confine,
+            "forbid": forbid,
+            "helpers": helpers,
+        }
+        for name, value in given.items():
+            object.__setattr__(self, name, value)
+        self._check()
+
+    def __getattr__(self, name: str):
+        if name in VERIFY_FIELDS:  # (only called for names that are not fields)
+            return getattr(self.verify, name)
+        raise AttributeError(f"'GradeOptions' object has no attribute {name!r}")
+
+    def _check(self) -> None:
         shared = {k: v for k, v in self.verify_kwargs().items() if k in OPTIONS}
         check_options(submission_timeout=self.submission_timeout, **shared)
         if self.solutions not in ("all", "one"):
