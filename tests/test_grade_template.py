@@ -317,9 +317,18 @@ def test_a_worker_is_reaped_only_when_the_grader_says(tmp_path):
     assert not tmp.exists()
 
 
-def test_a_dead_template_costs_its_rows_only(tmp_path):
+def test_a_dead_template_costs_its_rows_only(tmp_path, monkeypatch):
     """The template killed while it serves: the submission running says its worker died,
-    the ones after it are graded by fresh workers."""
+    the ones after it are graded by fresh workers; the dead worker's pid, no longer held
+    once its template is gone (init reaps it), is never signalled."""
+    forked, killed = [], []
+    real_fork, real_kill = template_module.Template.fork, run_module.kill_tree
+    monkeypatch.setattr(
+        template_module.Template, "fork", lambda *a: forked.append(real_fork(*a)) or forked[-1]
+    )
+    monkeypatch.setattr(
+        run_module, "kill_tree", lambda pid, **k: killed.append(pid) or real_kill(pid, **k)
+    )
     folder = tmp_path / "subs"
     folder.mkdir()
     (folder / "a_hangs.py").write_text("import time\ntime.sleep(300)\n")
@@ -337,6 +346,8 @@ def test_a_dead_template_costs_its_rows_only(tmp_path):
     by_name = {r.name: r.obj for r in rows}
     assert "grading worker died" in by_name["a_hangs"]["error"], by_name["a_hangs"]
     assert by_name["b_ok"]["passed"] and by_name["c_ok"]["passed"]
+    assert len(forked) == 1 and not forked[0].held
+    assert forked[0].pid not in killed
 
 
 def test_the_grader_kills_a_forked_workers_whole_tree(tmp_path):

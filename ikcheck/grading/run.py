@@ -771,10 +771,18 @@ def _stopped(
     job: _Job, robot: Robot, options: GradeOptions, message: str, cacheable: bool
 ) -> GradeResult:
     """The result of a worker killed from outside (time bound, runaway output)."""
-    kill_tree(job.proc.pid)
-    job.proc.wait()
+    _kill(job.proc)
     obj = error_object(job.sub.name, robot, options, message)
     return GradeResult(job.sub.name, obj, time.monotonic() - job.started, cacheable=cacheable)
+
+
+def _kill(proc: subprocess.Popen | Forked) -> None:
+    """``kill_tree`` of a grading worker and all it started, then wait for (reap) it. A
+    forked worker whose template died is skipped: it died with the template, and its pid
+    is no longer held (``Forked.held``)."""
+    if not isinstance(proc, Forked) or proc.held:
+        kill_tree(proc.pid)
+    proc.wait()
 
 
 def _exited(proc: subprocess.Popen | Forked) -> bool:
@@ -946,8 +954,7 @@ def grade(
             time.sleep(POLL_SECONDS)
             for job in list(running):
                 if _exited(job.proc):
-                    kill_tree(job.proc.pid)  # anything left in its process group
-                    job.proc.wait()
+                    _kill(job.proc)  # anything left in its process group
                     result = _collect(job, robot, options, root)
                 elif time.monotonic() - job.started > options.submission_timeout:
                     msg = f"timed out after {_fmt_seconds(options.submission_timeout)} s"
@@ -963,8 +970,7 @@ def grade(
                 done(result, job.key)
     finally:
         for job in running:  # interrupted: kill what runs, keep what finished (cached)
-            kill_tree(job.proc.pid)
-            job.proc.wait()
+            _kill(job.proc)
             _cleanup(job)
         for spare in spares:
             spare.discard()

@@ -249,6 +249,7 @@ class Template:
         self.tmp = tmp
         self.exits: dict[int, int] = {}  # pid -> return code, reported, not reaped
         self.forked: set[int] = set()  # pids forked and not reaped
+        self.orphaned: set[int] = set()  # not reaped when the template died: not held
         self.alive = True
         self._buffer = b""
         self._stderr = open(os.path.join(tmp, "template-stderr.txt"), "wb")
@@ -298,6 +299,7 @@ class Template:
         self.alive = False
         for pid in self.forked:
             self.exits.setdefault(pid, -signal.SIGKILL)
+        self.orphaned |= self.forked
         self.forked = set()
 
     def _answer(self, until: float) -> str:
@@ -383,6 +385,13 @@ class Forked:
         self.pid = pid
         self.template = template
         self.returncode: int | None = None
+
+    @property
+    def held(self) -> bool:
+        """Whether its pid is still its own (or its unreaped zombie's): False once the
+        template died before reaping it, when init may have reaped it and the pid may
+        name another process; it must not be signalled then."""
+        return self.pid not in self.template.orphaned
 
     def ended(self) -> bool:
         """Whether it has ended (without letting its pid go)."""
