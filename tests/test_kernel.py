@@ -21,6 +21,7 @@ from test_small_batch import (
     OTHER_FORMULA_POSES,
     PARALLEL,
     _batch_outputs,
+    _in_groups,
     _robot,
     _same_solutions,
     hard_poses,
@@ -98,6 +99,16 @@ def test_kernel_solutions_are_the_batch_solutions(name, with_kernel):
     i = next(i for i, s in enumerate(alone) if s is None)
     _same_solutions(solve(robot, T[i]), solve(robot, T[i : i + 1]))
     _same_solutions(solve(robot, T[taken[0]]), _rows(batch, [0]))
+
+
+@needs_kernel
+@pytest.mark.parametrize("name", ["puma560", "ur5", "stanford"])
+def test_small_batches_through_the_kernel_give_the_batch_solutions(name, with_kernel):
+    robot = _robot(name)
+    T = hard_poses(robot, 640, 5, name in PARALLEL)
+    batch = solve(robot, T)
+    for size in (7, small.SMALL_BATCH):  # solve_small: the kernel's program, Python's finish
+        _same_solutions(_in_groups(robot, T, size), batch)
 
 
 @needs_kernel

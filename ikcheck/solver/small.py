@@ -161,16 +161,22 @@ def solve_small(robot, geo_parallel: bool, T) -> Solutions | None:
     if not all(_clean_pose(p) for p in poses):
         return None
     f, spans = _compiled(robot, geo_parallel)
+    # the compiled kernel's program when it is built: the same outputs, ~10x sooner
+    program = pose_program(robot) if kernel.ENABLED else None
     scale = 0.0 if geo_parallel else _model(robot).arm.scale
     finish = _finish_parallel if geo_parallel else _finish_spherical
     rows, handed, batch = [], [], []
     for i, p in enumerate(poses):  # a few poses, one at a time
         try:
-            row = finish(f(*p[0], *p[1], *p[2]), spans, scale)
+            # the kernel's None: a division by zero or the sqrt of a negative number
+            out = f(*p[0], *p[1], *p[2]) if program is None else program.run(T[i])
+            row = None if out is None else finish(out, spans, scale)
         except (ArithmeticError, ValueError):  # where numpy would have warned
+            out = row = None
+        if out is None:  # the whole batch path
             batch.append(i)
             row = _PLACEHOLDER
-        if row is None:  # the fast path hands the pose to the slower solver
+        elif row is None:  # the fast path hands the pose to the slower solver
             handed.append(i)
             row = _PLACEHOLDER
         rows.append(row)
