@@ -75,10 +75,13 @@ print(json.dumps(out))
 MALLOC_ENV = {"MALLOC_MMAP_THRESHOLD_": str(32 << 20), "MALLOC_TRIM_THRESHOLD_": str(64 << 20)}
 
 
-def measure(tree: Path) -> dict:
-    env = {**os.environ, **MALLOC_ENV, "PYTHONPATH": str(tree)}
+def run_probe(tree: Path, probe: str, *args: str, env: dict | None = None) -> dict:
+    """The JSON that ``python -c PROBE TREE *ARGS`` prints, run from ``/`` with ``TREE``
+    first on ``PYTHONPATH`` and ``env`` (default: the fixed malloc thresholds) added to
+    this environment; a failing probe ends the benchmark with its stderr."""
+    env = {**os.environ, **(MALLOC_ENV if env is None else env), "PYTHONPATH": str(tree)}
     done = subprocess.run(
-        [sys.executable, "-c", _PROBE, str(tree), str(HERE)],
+        [sys.executable, "-c", probe, str(tree), *args],
         env=env,
         capture_output=True,
         text=True,
@@ -87,6 +90,10 @@ def measure(tree: Path) -> dict:
     if done.returncode:
         raise SystemExit(done.stderr)
     return json.loads(done.stdout)
+
+
+def measure(tree: Path) -> dict:
+    return run_probe(tree, _PROBE, str(HERE))
 
 
 def main() -> None:

@@ -19,11 +19,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import statistics
-import subprocess
-import sys
 from pathlib import Path
+
+from before_after import run_probe
 
 HERE = Path(__file__).resolve().parent
 
@@ -101,22 +100,9 @@ for name, robot in robots.items():
 print(json.dumps(out))
 """
 
-#: As in before_after.py: fixed malloc thresholds put both trees on the same footing.
-MALLOC_ENV = {"MALLOC_MMAP_THRESHOLD_": str(32 << 20), "MALLOC_TRIM_THRESHOLD_": str(64 << 20)}
-
-
 def measure(tree: Path) -> dict:
-    env = {**os.environ, **MALLOC_ENV, "PYTHONPATH": str(tree)}
-    done = subprocess.run(
-        [sys.executable, "-c", _PROBE, str(tree), str(HERE), json.dumps(RANDOM_ARM)],
-        env=env,
-        capture_output=True,
-        text=True,
-        cwd="/",
-    )
-    if done.returncode:
-        raise SystemExit(done.stderr)
-    return json.loads(done.stdout)
+    """One round in ``tree`` (before_after.run_probe: fixed malloc thresholds for both trees)."""
+    return run_probe(tree, _PROBE, str(HERE), json.dumps(RANDOM_ARM))
 
 
 def main() -> None:

@@ -21,13 +21,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
+from before_after import run_probe
 
 #: (robot, poses solved relative to --n; FK is checked on --n vectors for each robot):
 #: the general 6R solvers are slow.
@@ -97,15 +96,10 @@ print(json.dumps(result))
 
 
 def measure(tree: Path, n: int, out: str) -> dict:
-    env = {**os.environ, "PYTHONPATH": str(tree), "OPENBLAS_NUM_THREADS": "1"}
-    done = subprocess.run(
-        [sys.executable, "-c", _PROBE, str(tree), str(n), out, json.dumps(ROBOTS),
-         json.dumps(SPECIAL)],  # fmt: skip
-        env=env, capture_output=True, text=True, cwd="/",
+    return run_probe(
+        tree, _PROBE, str(n), out, json.dumps(ROBOTS), json.dumps(SPECIAL),
+        env={"OPENBLAS_NUM_THREADS": "1"},
     )  # fmt: skip
-    if done.returncode:
-        raise SystemExit(done.stderr)
-    return json.loads(done.stdout)
 
 
 def main() -> int:
