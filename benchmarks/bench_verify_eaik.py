@@ -95,7 +95,8 @@ def main() -> int:
             split = " ".join(f"{t.get(k, 0.0):9.3f}" for k in SPLIT)
             print(
                 f"{t['total_seconds']:6.3f} {t['tested_code_seconds']:6.3f}"
-                f" {t['ikcheck_seconds']:6.3f} {t['ikcheck_fraction']:8.3f} {t['cpu']:6.3f}  {split}"
+                f" {t['ikcheck_seconds']:6.3f} {t['ikcheck_fraction']:8.3f}"
+                f" {t['cpu']:6.3f}  {split}"
             )
     med = {k: statistics.median(r.get(k, 0.0) for r in runs) for k in runs[0]}
     print(
