@@ -883,7 +883,6 @@ def _judging(robot, cases, ref, jtol, solutions: str, near_radius: float) -> Sim
     ``clear`` (N,) the original clear of the limits, ``loose`` (N, n) the matching
     tolerance of "one" (None for "all"), ``unambiguous`` (N,) with "one": the start makes
     the original the nearest configuration (``_unambiguous``; None for "all")."""
-    N = len(cases)
     ref_q, ref_valid = np.asarray(ref.q, float), np.asarray(ref.valid, bool)
     wrist = (cases.wrist_offset <= SINGULAR_FAMILY_TOL) | np.asarray(ref.wrist_singular, bool)
     shoulder = (cases.shoulder_distance <= SINGULAR_FAMILY_TOL) | np.asarray(
