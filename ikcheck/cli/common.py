@@ -18,6 +18,7 @@ from rich.text import Text
 from ..errors import IkcheckError
 from ..model.robot import Robot, load_robot
 from ..texts import printable
+from ..verification.options import SHARED
 
 
 class UsageError(click.ClickException):
@@ -200,17 +201,8 @@ def spec_option(name: str):
     )
 
 
-#: The options verify and grade share (defined in ``verification.options``).
-SHARED_OPTIONS = (
-    "samples",
-    "seed",
-    "timeout",
-    "load_timeout",
-    "memory_mb",
-    "tol_translation",
-    "tol_rotation",
-    "strict",
-)
+#: The options verify and grade share (``verification.options.SHARED``).
+SHARED_OPTIONS = SHARED
 
 
 def check_options(func):

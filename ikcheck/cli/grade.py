@@ -17,9 +17,9 @@ from ..grading.run import GradeOptions, GradeResult, discover, grade
 from ..grading.score import score_help
 from ..sandbox.confine import PROTECTIONS
 from ..texts import printable
+from ..verification.options import GRADE_PASSES
 from ..verification.run import check_verifiable
 from .common import (
-    SHARED_OPTIONS,
     UsageError,
     check_options,
     consoles,
@@ -402,11 +402,7 @@ def grade_command(
             words + (["--function", function] if function != "ik" else []),
             dict(
                 function=function,
-                **{
-                    name: verify_options[name]
-                    for name in (*SHARED_OPTIONS, "solutions", "start", "min_success")
-                    if name != "strict"
-                },
+                **{name: verify_options[name] for name in GRADE_PASSES if name != "strict"},
             ),
         )
         err.print(f"HTML pages written: {escape(index)}")

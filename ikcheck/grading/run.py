@@ -75,7 +75,13 @@ from ..sandbox.proctree import kill_tree
 from ..sandbox.target import worker_env
 from ..sandbox.worker import become_subreaper, cap_limit, die_with_parent, isolate_network
 from ..texts import from_file_name
-from ..verification.options import DEFAULTS, OPTIONS, VerifyOptions, check_options
+from ..verification.options import (
+    DEFAULTS,
+    GRADE_PASSES,
+    OPTIONS,
+    VerifyOptions,
+    check_options,
+)
 from ..verification.run import check_verifiable
 from .cache import GradeCache, atomic_write, code_fingerprint, grade_key, key_file
 from .files import (
@@ -144,23 +150,8 @@ class Submission:
         }
 
 
-#: The `VerifyOptions` fields a grade passes on to each submission's ``verify``. The others
-#: are grade's own (``confine``, ``forbid``, ``allow_network`` below) or keep verify's
-#: defaults (``total_timeout``, ``case``, ``give_up``: a submission is bounded by
-#: ``submission_timeout``).
-VERIFY_FIELDS = (
-    "samples",
-    "seed",
-    "timeout",
-    "load_timeout",
-    "memory_mb",
-    "tol_translation",
-    "tol_rotation",
-    "strict",
-    "solutions",
-    "start",
-    "min_success",
-)
+#: The `VerifyOptions` fields a grade passes on to each submission's ``verify``.
+VERIFY_FIELDS = GRADE_PASSES
 
 
 @dataclass(frozen=True, init=False)

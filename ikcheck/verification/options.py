@@ -150,6 +150,23 @@ OPTIONS: dict[str, Option] = {
 #: The default of every option, by name.
 DEFAULTS = {name: o.default for name, o in OPTIONS.items()}
 
+#: The options verify and grade share on the command line, in their ``--help`` order.
+SHARED = (
+    "samples",
+    "seed",
+    "timeout",
+    "load_timeout",
+    "memory_mb",
+    "tol_translation",
+    "tol_rotation",
+    "strict",
+)
+#: The `VerifyOptions` fields a grade passes on to each submission's ``verify``: the
+#: shared ones and the solution mode. The others are grade's own or keep verify's
+#: defaults (``total_timeout``, ``case``, ``give_up``: a submission is bounded by grade's
+#: ``submission_timeout``).
+GRADE_PASSES = (*SHARED, "solutions", "start", "min_success")
+
 
 def check_option(name: str, value):
     """``OPTIONS[name].check(value)``; ``None`` passes for an option whose default is None."""
