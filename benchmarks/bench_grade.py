@@ -37,8 +37,13 @@ SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "puma560_ik.py"
 
 
 def _cpu() -> float:
-    """CPU seconds of this process and of every finished descendant it waited for (the
-    grading workers, and through them the tested code's workers)."""
+    """CPU seconds of this process and of every finished descendant reaped under it: the
+    grading workers (reaped by the template, which the grader reaps at the run's end),
+    their tested-code workers and those workers' call processes (killed with the zygote
+    that forked them, they are reaped by the grading worker at its end, ``run_request``).
+    Trees killed from outside (a submission over its time bound) are reaped by init and
+    missed, as are, with an ikcheck older than that reaping, every call process:
+    ``profile_grade.py`` reads each process from /proc instead."""
     me, kids = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
     return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
 
@@ -96,7 +101,8 @@ def main() -> int:
     print(f"median wall: --jobs 1 {w1:.2f} s, --jobs 2 {w2:.2f} s; ratio jobs1/jobs2 {w1 / w2:.2f}")
     c1, c2 = statistics.median(CPU[1]), statistics.median(CPU[2])
     print(
-        f"median CPU (grader + workers + tested code): --jobs 1 {c1:.2f} s"
+        f"median CPU (grader, template, grading workers, tested code's workers and call "
+        f"processes): --jobs 1 {c1:.2f} s"
         f" ({c1 / args.copies:.2f} s per submission), --jobs 2 {c2:.2f} s"
     )
     same = len(set(outputs)) == 1

@@ -1,15 +1,22 @@
 """Where grade's CPU time goes, per process: the grader, each grading worker, the tested
-code's worker (the zygote) and its call processes.
+code's worker (the zygote) and its call processes; and when a core waits.
 
 Usage::
 
-    python benchmarks/profile_grade.py [--copies 10] [--samples 10] [--jobs 1]
+    python benchmarks/profile_grade.py [--copies 10] [--samples 10] [--jobs 1] [--timeline]
 
 Grades copies of the correct sample (no cache) while a thread of this process reads
 ``/proc/PID/stat`` of every descendant every few milliseconds, keeping each process's last
 user + system time and its kind (by its command line and parent). The last few
 milliseconds of a process that ends between two reads are missed, so the figures are a
 little low; the grader's own time is exact (``resource.getrusage``). Linux only.
+
+The same reads count, at each sample, the run's processes that want a core (state ``R``:
+running or waiting for a core, so the count does not depend on what else loads the
+machine): the share of the run's wall time with fewer than ``--jobs`` of them is where a
+core of the run waits (a serial part, or a process waiting on another). ``--timeline``
+also prints, per submission, when its grading worker was started and collected (seconds
+from the call of ``grade``), and the phases before the first worker and after the last.
 """
 
 from __future__ import annotations
@@ -26,19 +33,24 @@ import time
 from pathlib import Path
 
 from ikcheck import load_robot
+from ikcheck.grading import run as grading
 from ikcheck.grading.run import GradeOptions, grade
 from ikcheck.sandbox.proctree import descendants
 
 SAMPLE = Path(__file__).resolve().parent.parent / "samples" / "puma560_ik.py"
 TICK = os.sysconf("SC_CLK_TCK")
+#: Seconds between two reads of /proc.
+PERIOD = 0.003
 
 
-def _cpu_of(pid: int) -> tuple[float, int] | None:
-    """(user + system seconds, start time in ticks) of ``pid`` (from /proc), None when gone."""
+def _stat_of(pid: int, task: str = "") -> tuple[float, int, bytes] | None:
+    """(user + system seconds, start time in ticks, state letter) of ``pid`` (or of its
+    thread ``task``) from /proc, None when gone."""
+    path = f"/proc/{pid}/task/{task}/stat" if task else f"/proc/{pid}/stat"
     try:
-        with open(f"/proc/{pid}/stat", "rb") as f:
+        with open(path, "rb") as f:
             fields = f.read().rsplit(b")", 1)[-1].split()
-        return (int(fields[11]) + int(fields[12])) / TICK, int(fields[19])
+        return (int(fields[11]) + int(fields[12])) / TICK, int(fields[19]), fields[0]
     except (OSError, IndexError, ValueError):
         return None
 
@@ -61,24 +73,94 @@ def _kind(pid: int, kinds: dict) -> str:
     return "other: " + cmd[:60]
 
 
-def sample(stop: threading.Event, seen: dict, own: list) -> None:
-    """Until ``stop``: (pid, start time) -> (kind, last CPU seconds) of every descendant
-    (a pid used again is another process); ``own``: the thread's own CPU time (taken off
-    the grader's)."""
-    me = os.getpid()
-    kinds: dict[int, str] = {}  # pid -> kind of its current process (for its children)
-    while not stop.is_set():
-        own[:] = [time.thread_time()]
-        for pid in descendants(me):
-            got = _cpu_of(pid)
-            if got is None:
-                continue
-            # each time: a child is its parent until its exec; a call process stays one
-            # when it is moved to the grading worker (its zygote killed first)
-            kind = _kind(pid, kinds) if kinds.get(pid) != "call process" else "?"
-            kinds[pid] = kinds.get(pid, "?") if kind == "?" else kind
-            seen[(pid, got[1])] = (kinds[pid], got[0])
-        time.sleep(0.003)
+class Sampler:
+    """Reads /proc every `PERIOD` s until `stop`: ``seen`` (pid, start time) -> (kind, last
+    CPU seconds) of every descendant (a pid used again is another process); ``runnable``
+    the count of the run's processes in state R at each read (the grader's main thread
+    included, this thread not); ``own`` this thread's CPU time (taken off the grader's)."""
+
+    def __init__(self) -> None:
+        self.seen: dict[tuple[int, int], tuple[str, float]] = {}
+        self.runnable: list[tuple[float, int]] = []
+        self.own = 0.0
+        self.stop = threading.Event()
+        self.main_tid = str(threading.get_native_id())
+        self.thread = threading.Thread(target=self._loop, daemon=True)
+
+    def _loop(self) -> None:
+        me = os.getpid()
+        kinds: dict[int, str] = {}  # pid -> kind of its current process (for its children)
+        while not self.stop.is_set():
+            self.own = time.thread_time()
+            got = _stat_of(me, self.main_tid)
+            count = int(got is not None and got[2] == b"R")
+            for pid in descendants(me):
+                got = _stat_of(pid)
+                if got is None:
+                    continue
+                count += got[2] == b"R"
+                # each time: a child is its parent until its exec; a call process stays
+                # one when it is moved to the grading worker (its zygote killed first)
+                kind = _kind(pid, kinds) if kinds.get(pid) != "call process" else "?"
+                kinds[pid] = kinds.get(pid, "?") if kind == "?" else kind
+                self.seen[(pid, got[1])] = (kinds[pid], got[0])
+            self.runnable.append((time.perf_counter(), count))
+            time.sleep(PERIOD)
+
+
+class Events:
+    """Grader-side timestamps (``time.perf_counter``), recorded by wrapping the grader's
+    own functions: when each submission's worker was started and collected, and when the
+    shared cases were ready."""
+
+    def __init__(self) -> None:
+        self.log: list[tuple[float, str, str]] = []
+        originals = {n: getattr(grading, n) for n in ("_start", "_collect", "shared_cases")}
+
+        def start(sub, *args, **kw):
+            job = originals["_start"](sub, *args, **kw)
+            self.log.append((time.perf_counter(), "started", sub.name))
+            return job
+
+        def collect(job, *args, **kw):
+            self.log.append((time.perf_counter(), "collected", job.sub.name))
+            return originals["_collect"](job, *args, **kw)
+
+        def cases(*args, **kw):
+            out = originals["shared_cases"](*args, **kw)
+            self.log.append((time.perf_counter(), "cases", ""))
+            return out
+
+        self.originals = originals
+        grading._start, grading._collect, grading.shared_cases = start, collect, cases
+
+    def restore(self) -> None:
+        for name, func in self.originals.items():
+            setattr(grading, name, func)
+
+
+def waiting_share(runnable: list[tuple[float, int]], jobs: int, t0: float, t1: float) -> dict:
+    """Of the wall time ``t0..t1``: the share with each count of processes wanting a core
+    (0, 1, ..., up to the CPUs of the machine), the mean of that count capped at the CPUs
+    (the cores the run would keep busy on an idle machine), and the core-seconds idle
+    (``jobs`` less that count, at least 0)."""
+    cpus = os.cpu_count() or 1
+    shares: dict[int, float] = {}
+    idle = busy = 0.0
+    prev = t0
+    for t, count in runnable:
+        if t < t0 or t > t1:
+            continue
+        shares[min(count, cpus)] = shares.get(min(count, cpus), 0.0) + (t - prev)
+        idle += max(0, jobs - count) * (t - prev)
+        busy += min(count, cpus) * (t - prev)
+        prev = t
+    wall = max(t1 - t0, 1e-9)
+    return {
+        "shares": {k: v / wall for k, v in sorted(shares.items())},
+        "idle": idle,
+        "cores": busy / wall,
+    }
 
 
 def main() -> int:
@@ -86,29 +168,36 @@ def main() -> int:
     parser.add_argument("--copies", type=int, default=10)
     parser.add_argument("--samples", type=int, default=10)
     parser.add_argument("--jobs", type=int, default=1)
+    parser.add_argument("--timeline", action="store_true")
     args = parser.parse_args()
     robot = load_robot("puma560")
     with tempfile.TemporaryDirectory(prefix="profile-grade-") as tmp:
         for i in range(args.copies):
             shutil.copy(SAMPLE, Path(tmp) / f"student_{i:02d}.py")
-        seen: dict[int, tuple[str, float]] = {}
-        stop = threading.Event()
-        own = [0.0]
-        thread = threading.Thread(target=sample, args=(stop, seen, own), daemon=True)
+        sampler = Sampler()
         grade(robot, tmp, options=GradeOptions(samples=1), jobs=1, use_cache=False)  # warm
+        events = Events()
         me0 = resource.getrusage(resource.RUSAGE_SELF)
-        thread.start()
+        sampler.thread.start()
         t0 = time.perf_counter()
-        results = grade(
-            robot, tmp, options=GradeOptions(samples=args.samples), jobs=args.jobs, use_cache=False
-        )
-        wall = time.perf_counter() - t0
-        stop.set()
-        thread.join()
+        try:
+            results = grade(
+                robot,
+                tmp,
+                options=GradeOptions(samples=args.samples),
+                jobs=args.jobs,
+                use_cache=False,
+            )
+        finally:
+            events.restore()
+        t1 = time.perf_counter()
+        sampler.stop.set()
+        sampler.thread.join()
         me1 = resource.getrusage(resource.RUSAGE_SELF)
-    grader = me1.ru_utime + me1.ru_stime - me0.ru_utime - me0.ru_stime - own[0]
+    wall = t1 - t0
+    grader = me1.ru_utime + me1.ru_stime - me0.ru_utime - me0.ru_stime - sampler.own
     by_kind: dict[str, list[float]] = {}
-    for kind, cpu in seen.values():
+    for kind, cpu in sampler.seen.values():
         by_kind.setdefault(kind, []).append(cpu)
     n = len(results)
     print(f"{n} copies of {SAMPLE.name}, --samples {args.samples}, --jobs {args.jobs}")
@@ -132,6 +221,27 @@ def main() -> int:
     if in_code:
         med = statistics.median(in_code)
         print(f"in the tested code per submission (calls x median call time): {med:.3f} s")
+    starts = [t for t, what, _ in events.log if what == "started"]
+    ends = [t for t, what, _ in events.log if what == "collected"]
+    whole = waiting_share(sampler.runnable, args.jobs, t0, t1)
+    shares = ", ".join(f"{k}: {v:.0%}" for k, v in whole["shares"].items())
+    print(
+        f"processes of the run wanting a core (at most {os.cpu_count()}), share of the wall "
+        f"time: {shares}; mean {whole['cores']:.2f}; idle core-seconds (below --jobs "
+        f"{args.jobs}) {whole['idle']:.2f} of {args.jobs * wall:.2f}"
+    )
+    if starts and ends:
+        head = min(starts) - t0
+        tail = t1 - max(ends)
+        steady = waiting_share(sampler.runnable, args.jobs, min(starts), max(ends))
+        print(
+            f"before the first worker {head:.3f} s, after the last {tail:.3f} s; between: "
+            f"mean {steady['cores']:.2f} wanting a core, idle core-seconds "
+            f"{steady['idle']:.2f} ({steady['idle'] / n:.3f} per submission)"
+        )
+    if args.timeline:
+        for t, what, name in events.log:
+            print(f"  {t - t0:7.3f} s {what} {name}")
     return 0
 
 

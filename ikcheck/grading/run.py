@@ -112,6 +112,8 @@ WORKER_MEMORY_HEADROOM_MB = 1024
 POLL_SECONDS = 0.02
 #: The tail of a dead worker's stderr quoted in its row (characters).
 STDERR_TAIL = 300
+#: Seconds the grading worker waits, at its end, for the processes it killed to be reaped.
+REAP_SECONDS = 1.0
 #: Folder of the cache inside the submissions folder (skipped by discovery: starts with '.').
 CACHE_DIR_NAME = ".ikcheck-cache"
 
@@ -420,6 +422,23 @@ def worker_main() -> None:
     run_request(control)
 
 
+def _reap_children(seconds: float) -> None:
+    """Reap every child of this process (all killed: they end at once), for at most
+    ``seconds``. The grading worker is a subreaper, so the tested code's call processes,
+    killed with the zygote that forked them, end as its zombies: reaped here, their CPU
+    time is counted in its ``RUSAGE_CHILDREN`` (and so in the grader's), not lost to init."""
+    until = time.monotonic() + seconds
+    while True:
+        try:
+            pid, _ = os.waitpid(-1, os.WNOHANG)
+        except ChildProcessError:  # none left
+            return
+        if pid == 0:  # some still ending
+            if time.monotonic() >= until:
+                return
+            time.sleep(0.001)
+
+
 def run_request(control) -> None:
     """Run the request in ``CONTROL_DIR/request.pkl`` (robot, target, options): the
     worker's limits and isolation, then ``verify``; writes ``CONTROL_DIR/result.json``
@@ -465,6 +484,7 @@ def run_request(control) -> None:
         }
     result["network_isolated"] = isolated
     kill_tree(os.getpid(), include_root=False)  # whatever the tested code left running
+    _reap_children(REAP_SECONDS)
     try:
         text = json.dumps(result, allow_nan=False)
     except ValueError as exc:
@@ -488,6 +508,7 @@ class _Job:
     tmp: Path
     started: float
     stderr: IO[bytes]
+    ended: float = 0.0  # (time.monotonic) when it was seen to end
 
 
 def _worker_env(work: Path) -> dict:
@@ -715,7 +736,7 @@ def _collect(job: _Job, robot: Robot, options: GradeOptions, folder: Path) -> Gr
         (str(job.tmp), "<tmp>"),
         (f"{folder}{os.sep}", ""),
     )
-    seconds = time.monotonic() - job.started
+    seconds = (job.ended or time.monotonic()) - job.started
     try:
         with open(job.tmp / "control" / "result.json", encoding="utf-8") as fh:
             result = json.load(fh)
@@ -776,6 +797,16 @@ def _kill(proc: subprocess.Popen | Forked) -> None:
     proc.wait()
 
 
+def _wait(template: Template | None, running: list[_Job]) -> None:
+    """Wait until a running worker may have ended, at most `POLL_SECONDS`: a forked one's
+    end comes as the template's report, which ends the wait at once (no core idles for
+    the rest of a poll); fresh workers are polled."""
+    if template is not None and any(isinstance(job.proc, Forked) for job in running):
+        template.wait_report(POLL_SECONDS)
+    else:
+        time.sleep(POLL_SECONDS)
+
+
 def _exited(proc: subprocess.Popen | Forked) -> bool:
     """Whether ``proc`` has ended, without reaping it: while it is a zombie its pid (and
     process group id) cannot be reused, so killing what it left behind is safe."""
@@ -785,6 +816,21 @@ def _exited(proc: subprocess.Popen | Forked) -> bool:
         return os.waitid(os.P_PID, proc.pid, os.WEXITED | os.WNOHANG | os.WNOWAIT) is not None
     except (ChildProcessError, AttributeError):
         return proc.poll() is not None
+
+
+def _finish(
+    job: _Job, result: GradeResult | None, robot: Robot, options: GradeOptions, folder: Path
+) -> GradeResult:
+    """The result of a job that has ended: ``result`` when it was stopped from outside;
+    else (its worker exited) what is left of its process tree killed and its result
+    read (`_collect`). Its folder is removed either way."""
+    try:
+        if result is None:
+            _kill(job.proc)  # anything left in its process group
+            result = _collect(job, robot, options, folder)
+        return result
+    finally:
+        _cleanup(job)
 
 
 def _cleanup(job: _Job) -> None:
@@ -923,8 +969,9 @@ def grade(
             cases = shared_cases(robot, options) if todo else b""
         except Exception:  # each worker samples, its row says what went wrong, as before
             cases = b""
-        while todo or running:
-            while todo and len(running) < jobs:
+        ended: list[tuple[_Job, GradeResult | None]] = []  # stopped, not collected yet
+        while todo or running or ended:
+            while todo and len(running) < jobs:  # first: a free core waits for nothing
                 sub, key, rows = todo.pop(0)
                 args = (sub, key, robot, options, root, helpers, cases)
                 try:
@@ -940,13 +987,16 @@ def grade(
                     continue
                 if on_start:
                     on_start(sub.name)
+            while ended:  # then the results of those that ended, while the new ones run
+                job, result = ended.pop(0)
+                done(_finish(job, result, robot, options, root), job.key)
             if template is None:
                 _spawn_spares(spares, min(jobs, len(todo)))
-            time.sleep(POLL_SECONDS)
+            if running:
+                _wait(template, running)
             for job in list(running):
                 if _exited(job.proc):
-                    _kill(job.proc)  # anything left in its process group
-                    result = _collect(job, robot, options, root)
+                    result = None  # collected once the next worker has started
                 elif time.monotonic() - job.started > options.submission_timeout:
                     msg = f"timed out after {_fmt_seconds(options.submission_timeout)} s"
                     result = _stopped(job, robot, options, msg, cacheable=False)
@@ -956,11 +1006,13 @@ def grade(
                     result = _stopped(job, robot, options, msg, cacheable=False)
                 else:
                     continue
+                job.ended = time.monotonic()
                 running.remove(job)
-                _cleanup(job)
-                done(result, job.key)
+                ended.append((job, result))
     finally:
-        for job in running:  # interrupted: kill what runs, keep what finished (cached)
+        for job, result in ended:  # interrupted: keep what finished (cached)...
+            done(_finish(job, result, robot, options, root), job.key)
+        for job in running:  # ...kill what runs
             _kill(job.proc)
             _cleanup(job)
         for spare in spares:

@@ -335,6 +335,16 @@ class Template:
         self.forked.add(pid)
         return Forked(pid, self)
 
+    def wait_report(self, seconds: float) -> None:
+        """Wait up to ``seconds`` for the template's next report (a worker's end, see
+        `returncode`), reading it; returns as soon as one comes."""
+        if self.alive:
+            self._lines(seconds)
+        else:
+            import time
+
+            time.sleep(seconds)
+
     def returncode(self, pid: int) -> int | None:
         """The return code of worker ``pid`` once it has ended (not reaped yet), else None."""
         if pid not in self.exits:
