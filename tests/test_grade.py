@@ -526,6 +526,30 @@ def test_json_to_stdout_alone_and_skipped_folder_named(invoke, tmp_path):
     assert not (tmp_path / ".ikcheck-cache").exists()
 
 
+@pytest.mark.parametrize("columns", [80, 160])
+def test_table_fits_the_console_and_reasons_stay_whole(invoke, tmp_path, columns):
+    """On a narrow console the reasons are listed under the table, one whole line each
+    (a folded reason column was a dozen characters wide); on a wide one they are in it."""
+    shutil.copy(SAMPLES / "buggy_duplicates.py", tmp_path / "bob.py")
+    shutil.copy(CORRECT, tmp_path / "alice.py")
+    env = {"COLUMNS": str(columns), "NO_COLOR": "1", "TERM": "dumb"}
+    args = ["grade", "puma560", str(tmp_path), *FAST, "--no-cache", "--helper", str(CORRECT)]
+    result = invoke(*args, "--json", str(tmp_path / "out.json"), env=env)
+    assert result.exit_code == 1, result.stderr
+    objs = {o["submission"]: o for o in json.loads((tmp_path / "out.json").read_text())}
+    assert objs["bob"]["reason"].startswith("-") and objs["alice"]["reason"] == ""
+    lines = result.stdout.splitlines()
+    assert max(len(line) for line in lines) <= columns
+    header = next(line for line in lines if "┃ submission" in line)
+    if columns < 110:
+        assert "reason" not in header
+        listed = " ".join(line.strip() for line in lines[lines.index(header) :])
+        assert "bob: " + objs["bob"]["reason"] in listed
+        assert "alice:" not in listed  # nothing to say of a full score
+    else:
+        assert "reason" in header
+
+
 # ------------------------------------------------------------------ isolation details
 
 

@@ -69,8 +69,30 @@ changed (--fresh re-grades all). Exit status 1 when any submission fails.
 """
 
 
-def _table(robot, results: list[GradeResult], options: GradeOptions, rubric) -> Table:
-    """One row per submission, sorted by name; 'reason' says where the points went."""
+#: Below this console width (characters) the reasons leave the table for a list under it:
+#: the other seven columns take about 80, and a reason folded into a dozen characters a
+#: line is unreadable.
+REASONS_INLINE_WIDTH = 110
+
+
+def _print_results(out, robot, results: list[GradeResult], options: GradeOptions, rubric) -> None:
+    """The table, with the reasons in it on a wide console and listed under it otherwise."""
+    inline = out.width >= REASONS_INLINE_WIDTH
+    out.print(_table(robot, results, options, rubric, reasons=inline))
+    if inline:
+        return
+    for r in results:
+        if r.obj["reason"]:
+            line = Text(printable(r.obj["submission"]), style="bold")
+            line.append(": " + printable(r.obj["reason"]))
+            out.print(line)
+
+
+def _table(
+    robot, results: list[GradeResult], options: GradeOptions, rubric, reasons: bool = True
+) -> Table:
+    """One row per submission, sorted by name; 'reason' (unless ``reasons`` is False)
+    says where the points went."""
     title = f"{robot.name}: {len(results)} submissions, seed {options.seed}"
     table = Table(
         title=f"{title}, {options.samples} samples",
@@ -82,7 +104,8 @@ def _table(robot, results: list[GradeResult], options: GradeOptions, rubric) -> 
     table.add_column("result")
     table.add_column("score", justify="right")
     table.add_column("cases", justify="right")
-    table.add_column("reason", overflow="fold", ratio=1)
+    if reasons:
+        table.add_column("reason", overflow="fold", ratio=1)
     table.add_column("confined", no_wrap=True)
     table.add_column("µs/call", justify="right", no_wrap=True)
     table.add_column("time", justify="right", no_wrap=True)
@@ -94,17 +117,20 @@ def _table(robot, results: list[GradeResult], options: GradeOptions, rubric) -> 
             if obj["passed"]
             else ("[red]error[/]" if "error" in obj else "[red]FAIL[/]")
         )
-        table.add_row(
-            # Text: names and messages are not rich markup; printable: nor terminal controls
+        # Text: names and messages are not rich markup; printable: nor terminal controls
+        cells = [
             Text(printable(obj["submission"])),
             verdict,
             f"{obj['score']:.1f}",
             str(totals["cases"]) if totals else "-",
-            Text(printable(obj["reason"])),
+        ]
+        cells += [Text(printable(obj["reason"]))] if reasons else []
+        cells += [
             _confinement(obj, options.confine)[0],
             _call_cell(r.call_time_us),
             "cached" if r.cached else f"{r.seconds:.1f} s",
-        )
+        ]
+        table.add_row(*cells)
     return table
 
 
@@ -365,7 +391,7 @@ def grade_command(
         raise SystemExit(130) from None
     except IkcheckError as exc:
         raise UsageError(str(exc)) from None
-    out.print(_table(model, results, options, rubric))
+    _print_results(out, model, results, options, rubric)
     for line in confinement_lines([r.obj for r in results], options.confine):
         err.print(Text(line))
     warning = confinement_warning([r.obj for r in results])
