@@ -5,18 +5,21 @@ Usage::
 
     python benchmarks/profile_grade.py [--copies 10] [--samples 10] [--jobs 1] [--timeline]
 
-Grades copies of the correct sample (no cache) while a thread of this process reads
-``/proc/PID/stat`` of every descendant every few milliseconds, keeping each process's last
-user + system time and its kind (by its command line and parent). The last few
-milliseconds of a process that ends between two reads are missed, so the figures are a
-little low; the grader's own time is exact (``resource.getrusage``). Linux only.
+Grades copies of the correct sample (no cache) while a sampler process (its own: reading
+/proc in a thread would take the grader's GIL) reads ``/proc/PID/stat`` of every
+descendant every few milliseconds, keeping each process's last user + system time and its
+kind (by its command line and parent). The last few milliseconds of a process that ends
+between two reads are missed, so the figures are a little low; the grader's own time is
+exact (``resource.getrusage``). Linux only.
 
-The same reads count, at each sample, the run's processes that want a core (state ``R``:
-running or waiting for a core, so the count does not depend on what else loads the
-machine): the share of the run's wall time with fewer than ``--jobs`` of them is where a
-core of the run waits (a serial part, or a process waiting on another). ``--timeline``
-also prints, per submission, when its grading worker was started and collected (seconds
-from the call of ``grade``), and the phases before the first worker and after the last.
+The same reads count the run's processes that want a core (state ``R``: running or
+waiting for one, about what the run would keep busy on an idle machine, whatever else
+loads this one): their mean at ``--jobs 1`` is how many cores one submission keeps busy
+(``u``, at most the CPUs), which bounds the ``--jobs 1`` / ``--jobs 2`` wall-time ratio at
+``2 / u``; the core-seconds with fewer than ``--jobs`` of them are where a core of the run
+waits (a serial part, or a process waiting on another). ``--timeline`` also prints when
+each submission's grading worker was started and collected (seconds from the call of
+``grade``) and the phases before the first worker and after the last.
 """
 
 from __future__ import annotations
@@ -26,9 +29,9 @@ import os
 import resource
 import shutil
 import statistics
+import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -55,7 +58,7 @@ def _stat_of(pid: int, task: str = "") -> tuple[float, int, bytes] | None:
         return None
 
 
-def _kind(pid: int, kinds: dict) -> str:
+def _kind(pid: int, kinds: dict, grader: int) -> str:
     """What process ``pid`` is (``kinds``: pid -> kind of the processes seen so far)."""
     try:
         with open(f"/proc/{pid}/cmdline", "rb") as f:
@@ -69,43 +72,67 @@ def _kind(pid: int, kinds: dict) -> str:
     if "worker.py" in cmd:
         return "call process" if kinds.get(ppid) == "target worker" else "target worker"
     if "grading" in cmd:  # a fresh grading worker, the template, or a fork of it
-        return "template" if "template" in cmd and ppid == os.getpid() else "grading worker"
+        return "template" if "template" in cmd and ppid == grader else "grading worker"
     return "other: " + cmd[:60]
 
 
+def sample_main(grader: int) -> None:
+    """The sampler process (``--sample-for GRADER``): reads /proc every `PERIOD` s until
+    its stdin closes, then prints JSON: ``seen`` [pid, start time, kind, last CPU seconds]
+    of every descendant of ``grader`` but itself (a pid used again is another process),
+    and ``runnable`` [time.perf_counter, count of the run's processes in state R, their
+    kinds] at each read (the grader's main thread included). A process of its own, so
+    that reading /proc takes nothing from the grader (a thread would hold its GIL)."""
+    import json
+    import select
+
+    me = os.getpid()
+    kinds: dict[int, str] = {}  # pid -> kind of its current process (for its children)
+    seen: dict[tuple[int, int], tuple[str, float]] = {}
+    runnable = []
+    print("ready", flush=True)
+    while not select.select([0], [], [], PERIOD)[0]:
+        got = _stat_of(grader, str(grader))
+        wanting = ["grader"] if got is not None and got[2] == b"R" else []
+        for pid in descendants(grader):
+            got = None if pid == me else _stat_of(pid)
+            if got is None:
+                continue
+            # each time: a child is its parent until its exec; a call process stays one
+            # when it is moved to the grading worker (its zygote killed first)
+            kind = _kind(pid, kinds, grader) if kinds.get(pid) != "call process" else "?"
+            kinds[pid] = kinds.get(pid, "?") if kind == "?" else kind
+            seen[(pid, got[1])] = (kinds[pid], got[0])
+            if got[2] == b"R":
+                wanting.append(kinds[pid])
+        runnable.append((time.perf_counter(), len(wanting), " + ".join(sorted(wanting))))
+    out = {"seen": [[*k, *v] for k, v in seen.items()], "runnable": runnable}
+    print(json.dumps(out), flush=True)
+
+
 class Sampler:
-    """Reads /proc every `PERIOD` s until `stop`: ``seen`` (pid, start time) -> (kind, last
-    CPU seconds) of every descendant (a pid used again is another process); ``runnable``
-    the count of the run's processes in state R at each read (the grader's main thread
-    included, this thread not); ``own`` this thread's CPU time (taken off the grader's)."""
+    """The grader's handle on the sampler process (`sample_main`): `start`, then `stop`
+    fills ``seen`` ((pid, start time) -> (kind, CPU seconds)) and ``runnable`` (time,
+    count wanting a core, their kinds)."""
 
     def __init__(self) -> None:
         self.seen: dict[tuple[int, int], tuple[str, float]] = {}
-        self.runnable: list[tuple[float, int]] = []
-        self.own = 0.0
-        self.stop = threading.Event()
-        self.main_tid = str(threading.get_native_id())
-        self.thread = threading.Thread(target=self._loop, daemon=True)
+        self.runnable: list[tuple[float, int, str]] = []
+        self.proc = None
 
-    def _loop(self) -> None:
-        me = os.getpid()
-        kinds: dict[int, str] = {}  # pid -> kind of its current process (for its children)
-        while not self.stop.is_set():
-            self.own = time.thread_time()
-            got = _stat_of(me, self.main_tid)
-            count = int(got is not None and got[2] == b"R")
-            for pid in descendants(me):
-                got = _stat_of(pid)
-                if got is None:
-                    continue
-                count += got[2] == b"R"
-                # each time: a child is its parent until its exec; a call process stays
-                # one when it is moved to the grading worker (its zygote killed first)
-                kind = _kind(pid, kinds) if kinds.get(pid) != "call process" else "?"
-                kinds[pid] = kinds.get(pid, "?") if kind == "?" else kind
-                self.seen[(pid, got[1])] = (kinds[pid], got[0])
-            self.runnable.append((time.perf_counter(), count))
-            time.sleep(PERIOD)
+    def start(self) -> None:
+        cmd = [sys.executable, __file__, "--sample-for", str(os.getpid())]
+        self.proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        assert self.proc.stdout.readline() == b"ready\n"
+
+    def stop(self) -> None:
+        import json
+
+        self.proc.stdin.close()
+        got = json.loads(self.proc.stdout.read())
+        self.proc.wait()
+        self.seen = {(pid, start): (kind, cpu) for pid, start, kind, cpu in got["seen"]}
+        self.runnable = [tuple(x) for x in got["runnable"]]
 
 
 class Events:
@@ -139,18 +166,21 @@ class Events:
             setattr(grading, name, func)
 
 
-def waiting_share(runnable: list[tuple[float, int]], jobs: int, t0: float, t1: float) -> dict:
+def waiting_share(runnable: list[tuple[float, int, str]], jobs: int, t0: float, t1: float) -> dict:
     """Of the wall time ``t0..t1``: the share with each count of processes wanting a core
     (0, 1, ..., up to the CPUs of the machine), the mean of that count capped at the CPUs
-    (the cores the run would keep busy on an idle machine), and the core-seconds idle
-    (``jobs`` less that count, at least 0)."""
+    (the cores the run would keep busy on an idle machine), the core-seconds idle
+    (``jobs`` less that count, at least 0), and the share of each set of kinds of
+    processes wanting a core together."""
     cpus = os.cpu_count() or 1
     shares: dict[int, float] = {}
     idle = busy = 0.0
     prev = t0
-    for t, count in runnable:
+    together: dict[str, float] = {}
+    for t, count, kinds in runnable:
         if t < t0 or t > t1:
             continue
+        together[kinds] = together.get(kinds, 0.0) + (t - prev)
         shares[min(count, cpus)] = shares.get(min(count, cpus), 0.0) + (t - prev)
         idle += max(0, jobs - count) * (t - prev)
         busy += min(count, cpus) * (t - prev)
@@ -160,6 +190,7 @@ def waiting_share(runnable: list[tuple[float, int]], jobs: int, t0: float, t1: f
         "shares": {k: v / wall for k, v in sorted(shares.items())},
         "idle": idle,
         "cores": busy / wall,
+        "together": {k: v / wall for k, v in sorted(together.items(), key=lambda kv: -kv[1])},
     }
 
 
@@ -169,7 +200,11 @@ def main() -> int:
     parser.add_argument("--samples", type=int, default=10)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--timeline", action="store_true")
+    parser.add_argument("--sample-for", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.sample_for:
+        sample_main(args.sample_for)
+        return 0
     robot = load_robot("puma560")
     with tempfile.TemporaryDirectory(prefix="profile-grade-") as tmp:
         for i in range(args.copies):
@@ -177,8 +212,8 @@ def main() -> int:
         sampler = Sampler()
         grade(robot, tmp, options=GradeOptions(samples=1), jobs=1, use_cache=False)  # warm
         events = Events()
+        sampler.start()
         me0 = resource.getrusage(resource.RUSAGE_SELF)
-        sampler.thread.start()
         t0 = time.perf_counter()
         try:
             results = grade(
@@ -191,11 +226,10 @@ def main() -> int:
         finally:
             events.restore()
         t1 = time.perf_counter()
-        sampler.stop.set()
-        sampler.thread.join()
         me1 = resource.getrusage(resource.RUSAGE_SELF)
+        sampler.stop()
     wall = t1 - t0
-    grader = me1.ru_utime + me1.ru_stime - me0.ru_utime - me0.ru_stime - sampler.own
+    grader = me1.ru_utime + me1.ru_stime - me0.ru_utime - me0.ru_stime
     by_kind: dict[str, list[float]] = {}
     for kind, cpu in sampler.seen.values():
         by_kind.setdefault(kind, []).append(cpu)
@@ -204,7 +238,7 @@ def main() -> int:
     print(
         f"wall {wall:.2f} s; CPU seconds by kind of process (all, median of one, per submission):"
     )
-    print(f"grader (less the sampler thread): {grader:.2f} s, per submission {grader / n:.3f} s")
+    print(f"grader: {grader:.2f} s, per submission {grader / n:.3f} s")
     total = grader
     for kind, cpus in sorted(by_kind.items()):
         total += sum(cpus)
@@ -240,6 +274,9 @@ def main() -> int:
             f"{steady['idle']:.2f} ({steady['idle'] / n:.3f} per submission)"
         )
     if args.timeline:
+        print("kinds of process wanting a core together, share of the wall time:")
+        for kinds, share in list(whole["together"].items())[:8]:
+            print(f"  {share:5.1%} {kinds or '(none)'}")
         for t, what, name in events.log:
             print(f"  {t - t0:7.3f} s {what} {name}")
     return 0

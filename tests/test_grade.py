@@ -11,6 +11,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -22,7 +23,7 @@ from ikcheck.cli import main
 from ikcheck.errors import IkcheckError
 from ikcheck.grading.cache import GradeCache, grade_key
 from ikcheck.grading.results import COUNTERS, CSV_COLUMNS
-from ikcheck.grading.run import GradeOptions, discover
+from ikcheck.grading.run import GradeOptions, discover, grade
 from ikcheck.sandbox.proctree import descendants, kill_tree
 from ikcheck.verification.options import VerifyOptions
 
@@ -618,6 +619,65 @@ def test_interrupted_run_keeps_finished_results(tmp_path):
     assert [(e["result"]["submission"], e["result"]["passed"]) for e in entries] == [
         ("a_first", True)
     ]
+
+
+def test_interrupt_before_the_last_result_is_collected_keeps_it(tmp_path, monkeypatch):
+    """The scheduler starts the next worker before it collects the one that ended: an
+    interrupt in between (here raised by ``on_start`` of the next) still caches the ended
+    one's result, kills the new one, and leaves no folder of either behind."""
+    folder = tmp_path / "subs"
+    folder.mkdir()
+    shutil.copy(CORRECT, folder / "a_first.py")
+    shutil.copy(SUBMISSIONS / "hangs.py", folder / "b_hangs.py")
+    cache = tmp_path / "cache"
+    started = []
+
+    def on_start(name: str) -> None:
+        started.append(name)
+        if name == "b_hangs":
+            raise KeyboardInterrupt
+
+    temp = tmp_path / "temp"  # the grader's own folders (workers', template's)
+    temp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(temp))
+    ours = set(descendants(os.getpid()))
+    options = GradeOptions(samples=1, load_timeout=120)
+    with pytest.raises(KeyboardInterrupt):
+        grade(PUMA, folder, options=options, jobs=1, cache_dir=cache, on_start=on_start)
+    assert started == ["a_first", "b_hangs"]
+    entries = [json.loads(p.read_text()) for p in sorted(cache.iterdir())]
+    assert [(e["result"]["submission"], e["result"]["passed"]) for e in entries] == [
+        ("a_first", True)
+    ]
+    assert not list(temp.iterdir())
+    assert set(descendants(os.getpid())) <= ours
+
+
+def test_grading_worker_reaps_what_it_killed():
+    """``_reap_children`` (the grading worker's end): every ended child is reaped, so its
+    CPU time reaches the grader's ``RUSAGE_CHILDREN``; one that does not end is left after
+    the given seconds, not waited for forever."""
+    code = (
+        "import os, signal, sys, time\n"
+        "from ikcheck.grading.run import _reap_children\n"
+        "kids = [os.fork() or os._exit(0) for _ in range(3)]\n"
+        "stuck = os.fork()\n"
+        "if stuck == 0:\n"
+        "    time.sleep(60); os._exit(0)\n"
+        "time.sleep(0.2)\n"
+        "_reap_children(0.05)\n"
+        "print(os.waitpid(-1, os.WNOHANG))\n"  # only the stuck one is left
+        "os.kill(stuck, signal.SIGKILL)\n"
+        "_reap_children(30)\n"
+        "try:\n"
+        "    os.waitpid(-1, os.WNOHANG)\n"
+        "except ChildProcessError:\n"
+        "    print('none left')\n"
+        "_reap_children(0.0)\n"  # no child at all: returns at once
+        "print('done')\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.stdout.splitlines() == ["(0, 0)", "none left", "done"], done.stderr
 
 
 # ------------------------------------------------------------ hopeless runs, confinement words

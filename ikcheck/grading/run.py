@@ -960,6 +960,7 @@ def grade(
             progress(result, len(results), total)
 
     running: list[_Job] = []
+    ended: list[tuple[_Job, GradeResult | None]] = []  # ended, not collected yet
     spares: list[_Spare] = []  # the next fresh workers, importing while these run
     template = _open_template() if todo else None  # None: fresh workers (started ahead)
     try:
@@ -969,7 +970,6 @@ def grade(
             cases = shared_cases(robot, options) if todo else b""
         except Exception:  # each worker samples, its row says what went wrong, as before
             cases = b""
-        ended: list[tuple[_Job, GradeResult | None]] = []  # stopped, not collected yet
         while todo or running or ended:
             while todo and len(running) < jobs:  # first: a free core waits for nothing
                 sub, key, rows = todo.pop(0)
@@ -1010,13 +1010,18 @@ def grade(
                 running.remove(job)
                 ended.append((job, result))
     finally:
-        for job, result in ended:  # interrupted: keep what finished (cached)...
-            done(_finish(job, result, robot, options, root), job.key)
-        for job in running:  # ...kill what runs
+        for job in running:  # interrupted: kill what runs...
             _kill(job.proc)
             _cleanup(job)
-        for spare in spares:
-            spare.discard()
-        if template is not None:
-            template.close()
+        try:
+            while ended:  # ...keep what finished (cached)
+                job, result = ended.pop(0)
+                done(_finish(job, result, robot, options, root), job.key)
+        finally:
+            for job, result in ended:  # (only when a progress callback raised)
+                _finish(job, result, robot, options, root)
+            for spare in spares:
+                spare.discard()
+            if template is not None:
+                template.close()
     return [results[s.name] for s in subs]
