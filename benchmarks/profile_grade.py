@@ -46,14 +46,15 @@ TICK = os.sysconf("SC_CLK_TCK")
 PERIOD = 0.003
 
 
-def _stat_of(pid: int, task: str = "") -> tuple[float, int, bytes] | None:
-    """(user + system seconds, start time in ticks, state letter) of ``pid`` (or of its
-    thread ``task``) from /proc, None when gone."""
+def _stat_of(pid: int, task: str = "") -> tuple[float, int, bytes, int] | None:
+    """(user + system seconds, start time in ticks, state letter, parent pid) of ``pid``
+    (or of its thread ``task``) from /proc, None when gone."""
     path = f"/proc/{pid}/task/{task}/stat" if task else f"/proc/{pid}/stat"
     try:
         with open(path, "rb") as f:
             fields = f.read().rsplit(b")", 1)[-1].split()
-        return (int(fields[11]) + int(fields[12])) / TICK, int(fields[19]), fields[0]
+        cpu = (int(fields[11]) + int(fields[12])) / TICK
+        return cpu, int(fields[19]), fields[0], int(fields[1])
     except (OSError, IndexError, ValueError):
         return None
 
@@ -90,6 +91,7 @@ def sample_main(grader: int) -> None:
     kinds: dict[int, str] = {}  # pid -> kind of its current process (for its children)
     seen: dict[tuple[int, int], tuple[str, float]] = {}
     runnable = []
+    lives: dict[int, list[float]] = {}  # grading worker pid -> [first seen, last seen alive]
     print("ready", flush=True)
     while not select.select([0], [], [], PERIOD)[0]:
         got = _stat_of(grader, str(grader))
@@ -103,21 +105,27 @@ def sample_main(grader: int) -> None:
             kind = _kind(pid, kinds, grader) if kinds.get(pid) != "call process" else "?"
             kinds[pid] = kinds.get(pid, "?") if kind == "?" else kind
             seen[(pid, got[1])] = (kinds[pid], got[0])
+            worker = kinds[pid] == "grading worker" and kinds.get(got[3]) in ("template", None)
+            if worker and got[2] != b"Z":  # (not a child of a grading worker)
+                now = time.perf_counter()
+                lives.setdefault(pid, [now, now])[1] = now
             if got[2] == b"R":
                 wanting.append(kinds[pid])
         runnable.append((time.perf_counter(), len(wanting), " + ".join(sorted(wanting))))
     out = {"seen": [[*k, *v] for k, v in seen.items()], "runnable": runnable}
+    out["lives"] = sorted(lives.values())
     print(json.dumps(out), flush=True)
 
 
 class Sampler:
     """The grader's handle on the sampler process (`sample_main`): `start`, then `stop`
-    fills ``seen`` ((pid, start time) -> (kind, CPU seconds)) and ``runnable`` (time,
-    count wanting a core, their kinds)."""
+    fills ``seen`` ((pid, start time) -> (kind, CPU seconds)), ``runnable`` (time,
+    count wanting a core, their kinds) and ``lives``."""
 
     def __init__(self) -> None:
         self.seen: dict[tuple[int, int], tuple[str, float]] = {}
         self.runnable: list[tuple[float, int, str]] = []
+        self.lives: list[list[float]] = []  # [first seen, last seen alive] of each worker
         self.proc = None
 
     def start(self) -> None:
@@ -133,6 +141,7 @@ class Sampler:
         self.proc.wait()
         self.seen = {(pid, start): (kind, cpu) for pid, start, kind, cpu in got["seen"]}
         self.runnable = [tuple(x) for x in got["runnable"]]
+        self.lives = got["lives"]
 
 
 class Events:
@@ -272,6 +281,15 @@ def main() -> int:
             f"before the first worker {head:.3f} s, after the last {tail:.3f} s; between: "
             f"mean {steady['cores']:.2f} wanting a core, idle core-seconds "
             f"{steady['idle']:.2f} ({steady['idle'] / n:.3f} per submission)"
+        )
+    if args.jobs == 1 and len(sampler.lives) > 1:
+        # a worker last seen alive to the next one first seen: the slot's dead time (+-
+        # a read of /proc)
+        lives = sampler.lives
+        gaps = [b[0] - a[1] for a, b in zip(lives, lives[1:])]
+        print(
+            f"a worker's end to the next one's start: median {statistics.median(gaps) * 1e3:.1f}"
+            f" ms, max {max(gaps) * 1e3:.1f} ms ({len(gaps)} gaps)"
         )
     if args.timeline:
         print("kinds of process wanting a core together, share of the wall time:")
