@@ -22,7 +22,8 @@ sessions; it also kills it when the worker's own error output passes
 `MAX_WORKER_STDERR_BYTES`. On Linux the grading worker also
 
 - is a child subreaper, so processes the tested code detaches stay in its tree and are
-  killed with it, and dies with the grader (``PR_SET_PDEATHSIG``);
+  killed (and reaped, `_reap_children`) with it, and dies with the grader
+  (``PR_SET_PDEATHSIG``);
 - runs without network by default (new user and network namespaces), where the kernel
   allows unprivileged user namespaces; where it does not, grading goes on with network
   and the CLI says so;
