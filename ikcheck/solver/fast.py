@@ -120,14 +120,64 @@ def _limit(fm, j: int, val, inside):
 
 
 @dataclass(frozen=True)
-class FastModel:
-    """Constants of the fast path for one robot (see ``fast_model``)."""
+class WristCheck:
+    """Constants of the orthogonal wrist's closed form and of the reassociated FK check
+    (``n0_columns``, ``wrist_slots``) for one robot, shared by the fast paths of
+    spherical-wrist arms (``wrist_check_fields``)."""
 
     RBt: np.ndarray | None  # rot(B)^T, None when B is the identity
     tB: np.ndarray
     R6t: np.ndarray  # rot(L6)^T
     w_tcp: np.ndarray
     c_tool: np.ndarray  # rot(L6) w_tcp
+    A: np.ndarray
+    At: np.ndarray
+    Bmt: np.ndarray
+    b: np.ndarray  # Bm e3
+    cphi: float
+    sphi: float
+    flip0: bool  # wrist slot 0 (psi = +psi0) is "flip"
+    lower: np.ndarray
+    upper: np.ndarray
+    limit_kind: tuple  # per joint: "none" | "check" | "general"
+
+
+def wrist_check_fields(robot, ref_model) -> dict:
+    """The ``WristCheck`` fields of ``robot`` (orthogonal wrist), as keyword arguments."""
+    B, L, _ = robot.chain
+    wrist = ref_model.wrist
+    ident = np.allclose(B[:3, :3], np.eye(3), atol=0, rtol=0)
+    A = snap(wrist.A)
+    Bm = snap(wrist.Bm)
+    b = Bm[:, 2]
+    phi = wrist.phi_a - wrist.phi_b
+    # Flip of wrist slot 0: (z4 x z6) . z5 at psi = +pi/2, q4 = 0 (its sign is that of sin psi).
+    c5, s5 = np.cos(np.pi / 2 + phi), np.sin(np.pi / 2 + phi)
+    z6 = A @ np.array([c5 * b[0] - s5 * b[1], s5 * b[0] + c5 * b[1], b[2]])
+    z5 = A[:, 2]
+    return dict(
+        RBt=None if ident else B[:3, :3].T.copy(),
+        tB=B[:3, 3].copy(),
+        R6t=L[5][:3, :3].T.copy(),
+        w_tcp=ref_model.w_tcp,
+        c_tool=L[5][:3, :3] @ ref_model.w_tcp,
+        A=A,
+        At=A.T.copy(),
+        Bmt=Bm.T.copy(),
+        b=b,
+        cphi=float(np.cos(phi)),
+        sphi=float(np.sin(phi)),
+        flip0=bool((z5[1] * z6[0] - z5[0] * z6[1]) < 0),
+        lower=robot.lower,
+        upper=robot.upper,
+        limit_kind=tuple(limit_kinds(robot)),
+    )
+
+
+@dataclass(frozen=True)
+class FastModel(WristCheck):
+    """Constants of the fast path for one robot (see ``fast_model``)."""
+
     n: np.ndarray  # axis 2 in the frame after J1 (n_z = 0)
     kappa: float
     R1t: np.ndarray
@@ -146,13 +196,6 @@ class FastModel:
     r3: float  # |(2 U0.U1, 2 U0.U2)|
     cb3: float
     sb3: float
-    A: np.ndarray
-    At: np.ndarray
-    Bmt: np.ndarray
-    b: np.ndarray  # Bm e3
-    cphi: float
-    sphi: float
-    flip0: bool  # wrist slot 0 (psi = +psi0) is "flip"
     nsh: np.ndarray  # shoulder normal, frame after J1
     S1: np.ndarray
     mvec: np.ndarray
@@ -160,9 +203,6 @@ class FastModel:
     em: tuple
     up: float
     scale: float
-    lower: np.ndarray
-    upper: np.ndarray
-    limit_kind: tuple  # per joint: "none" | "check" | "general"
 
 
 def fast_model(robot, ref_model) -> FastModel | None:
@@ -170,47 +210,19 @@ def fast_model(robot, ref_model) -> FastModel | None:
     arm, wrist = ref_model.arm, ref_model.wrist
     if arm.case != "q1-first" or not wrist.always_reachable:
         return None
-    B, L, _ = robot.chain
-    ident = np.allclose(B[:3, :3], np.eye(3), atol=0, rtol=0)
+    _, L, _ = robot.chain
     n = arm.R1[:, 2].copy()
     n[2] = 0.0
     n /= np.linalg.norm(n)
     U0, U1, U2 = arm.U
     kc3, ks3 = 2 * U0 @ U1, 2 * U0 @ U2
     r3 = float(np.hypot(kc3, ks3)) if not arm.prismatic3 else 1.0
-    A = snap(wrist.A)
-    Bm = snap(wrist.Bm)
-    b = Bm[:, 2]
-    phi = wrist.phi_a - wrist.phi_b
-    # Flip of wrist slot 0: (z4 x z6) . z5 at psi = +pi/2, q4 = 0 (its sign is that of sin psi).
-    c5, s5 = np.cos(np.pi / 2 + phi), np.sin(np.pi / 2 + phi)
-    z6 = A @ np.array([c5 * b[0] - s5 * b[1], s5 * b[0] + c5 * b[1], b[2]])
-    z5 = A[:, 2]
-    flip0 = bool((z5[1] * z6[0] - z5[0] * z6[1]) < 0)
     names = ref_model.names
     mvec = np.cross(n, [0.0, 0.0, 1.0])
-    R1, t1 = arm.R1, L[0][:3, 3]
     E2 = names["E2"]
-
-    def along(
-        g, shift
-    ):  # g . (R1 Rz(q2) E2 + t1) - shift = k0 + kc c2 + ks s2, g in frame after J1
-        gl = R1.T @ g
-        return (
-            gl[2] * E2[2] + g @ t1 - shift,
-            gl[0] * E2[0] + gl[1] * E2[1],
-            gl[1] * E2[0] - gl[0] * E2[1],
-        )
-
     S1 = names["S1"]
-    lo, hi = robot.lower, robot.upper
-    kinds = limit_kinds(robot)
     return FastModel(
-        RBt=None if ident else B[:3, :3].T.copy(),
-        tB=B[:3, 3].copy(),
-        R6t=L[5][:3, :3].T.copy(),
-        w_tcp=ref_model.w_tcp,
-        c_tool=L[5][:3, :3] @ ref_model.w_tcp,
+        **wrist_check_fields(robot, ref_model),
         n=n,
         kappa=float(arm.R1[:, 2] @ arm.t1 + U0[2]),
         R1t=snap(arm.R1.T),
@@ -229,23 +241,26 @@ def fast_model(robot, ref_model) -> FastModel | None:
         r3=r3,
         cb3=float(kc3 / r3),
         sb3=float(ks3 / r3),
-        A=A,
-        At=A.T.copy(),
-        Bmt=Bm.T.copy(),
-        b=b,
-        cphi=float(np.cos(phi)),
-        sphi=float(np.sin(phi)),
-        flip0=flip0,
         nsh=names["n"],
         S1=S1,
         mvec=mvec,
-        ez=along(np.array([0.0, 0.0, 1.0]), S1[2]),
-        em=along(mvec, S1 @ mvec),
+        ez=along(L[0], E2, np.array([0.0, 0.0, 1.0]), S1[2]),
+        em=along(L[0], E2, mvec, S1 @ mvec),
         up=names["up"],
         scale=arm.scale,
-        lower=lo,
-        upper=hi,
-        limit_kind=tuple(kinds),
+    )
+
+
+def along(L1: np.ndarray, E2: np.ndarray, g: np.ndarray, shift: float) -> tuple:
+    """``g . (R1 Rz(q2) E2 + t1) - shift = k0 + kc c2 + ks s2``: ``(k0, kc, ks)`` for a
+    direction g (3,) in the frame after J1, ``L1`` (4, 4) = [R1, t1] and E2 (3,) a point
+    in the frame where joint 2 acts (the elbow point of the names)."""
+    R1, t1 = L1[:3, :3], L1[:3, 3]
+    gl = R1.T @ g
+    return (
+        gl[2] * E2[2] + g @ t1 - shift,
+        gl[0] * E2[0] + gl[1] * E2[1],
+        gl[1] * E2[0] - gl[0] * E2[1],
     )
 
 
@@ -352,14 +367,7 @@ def formulas(fm: FastModel, out, *entries) -> None:
         p = [Wv[i] - fm.tB[i] for i in range(3)]
     else:
         p = _cmul(fm.RBt, [Wv[i] - fm.tB[i] for i in range(3)])
-    # N0 = rot(B)^T rot(T) rot(L6)^T, as 3 columns.
-    RT_cols = [[R[0][j], R[1][j], R[2][j]] for j in range(3)]
-    if fm.RBt is not None:
-        RT_cols = _cmul_cols(fm.RBt, RT_cols)
-    N0 = [
-        [sum(RT_cols[k][i] * fm.R6t[k, j] for k in range(3) if fm.R6t[k, j] != 0) for i in range(3)]
-        for j in range(3)
-    ]
+    N0 = n0_columns(fm, R)
     nx, ny = fm.n[0], fm.n[1]
     kc = nx * p[0] + ny * p[1]
     ks = nx * p[1] - ny * p[0]
@@ -461,65 +469,92 @@ def formulas(fm: FastModel, out, *entries) -> None:
             else:
                 M2 = _cmul_cols(fm.R2t, [_rzt(c2, s2, col) for col in Mq1])
                 M = _cmul_cols(fm.R3t, [_rzt(c3, s3, col) for col in M2])
-            m = M[2]
-            sin_t = np.sqrt(m[0] * m[0] + m[1] * m[1])
-            out["sin_t", a] = sin_t
-            cos_t = m[2]
-            family = sin_t < WRIST_FAMILY_TOL
-            for k in range(2):
-                slot = 2 * a + k
-                ok_s = ok_a & ~(family & (k == 1))
-                sk = 1.0 if k == 0 else -1.0
-                # q5 = +-psi0 + phi, psi0 = theta (orthogonal wrist).
-                c5 = cos_t * fm.cphi - sk * sin_t * fm.sphi
-                s5 = sk * sin_t * fm.cphi + cos_t * fm.sphi
-                # (c5, s5) is unit to rounding: (m_z, |m_xy|) is the unit vector m.
-                b = fm.b
-                rb = [c5 * b[0] - s5 * b[1], s5 * b[0] + c5 * b[1], b[2]]
-                g = _cmul(fm.A, rb)
-                X4 = g[0] * m[0] + g[1] * m[1]
-                Y4 = g[0] * m[1] - g[1] * m[0]
-                X4 = np.where(family, 1.0, X4)
-                Y4 = np.where(family, 0.0, Y4)
-                c4, s4 = _unit_nonzero(X4, Y4)  # |(X4, Y4)| = |g_xy| |m_xy| > 0 or (1, 0)
-                # X = Bm^T Rz(q5)^T A^T Rz(q4)^T M, column by column.
-                Xc = [_cmul(fm.Bmt, _rzt(c5, s5, _cmul(fm.At, _rzt(c4, s4, col)))) for col in M]
-                c6, s6 = _unit_nonzero(Xc[0][0], Xc[0][1])
-                # E = Rz(q6)^T X: its angle is the rotation error.
-                E = [_rzt(c6, s6, col) for col in Xc]  # E[col][row]
-                vx = E[1][2] - E[2][1]
-                vy = E[2][0] - E[0][2]
-                vz = E[0][1] - E[1][0]
-                tr = E[0][0] + E[1][1] + E[2][2]
-                # atan2(|vee| / 2, (tr - 1) / 2), the common factor 1/2 dropped
-                r_e = np.arctan2(np.sqrt(vx * vx + vy * vy + vz * vz), tr - 1.0)
-                # TCP error: dW - N0 (E^T - I) c (just |dW| when W is the TCP, c = 0).
-                c = fm.c_tool
-                if np.any(c != 0):
-                    d = [E[r][0] * c[0] + E[r][1] * c[1] + E[r][2] * c[2] - c[r] for r in range(3)]
-                    e = [
-                        dW[r] - (N0[0][r] * d[0] + N0[1][r] * d[1] + N0[2][r] * d[2])
-                        for r in range(3)
-                    ]
-                    t_e = np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
-                else:
-                    t_e = dW_norm
-                inside = inside_a
-                for jj, val in ((3, _angle(s4, c4)), (4, _angle(s5, c5)), (5, _angle(s6, c6))):
-                    val, inside = _limit(fm, jj, val, inside)
-                    out["q", slot, jj] = val
-                for jj, val in enumerate((q1s[i], q2, q3)):
-                    out["q", slot, jj] = val
-                out["within", slot] = inside
-                out["ok", slot] = ok_s
-                out["t_err", slot] = t_e
-                out["r_err", slot] = r_e
-                bad = bad | off_by_more(ok_s, t_e, r_e)
-                flip = (fm.flip0 if k == 0 else not fm.flip0) & ~family & (sin_t > 0)
-                out["code", slot] = 4 * ~front + 2 * down + flip
+            bad = bad | wrist_slots(
+                fm, out, a, M, N0, dW, dW_norm, (q1s[i], q2, q3), inside_a, ok_a, front, down
+            )
     out["boundary"] = boundary
     out["axis1"] = axis1
     out["fallback"] = bad | tie_any
+
+
+def n0_columns(fm, R):
+    """``N0 = rot(B)^T rot(T) rot(L6)^T`` as 3 columns (lists of 3) for the pose rotation
+    ``R`` given as rows (``R[i][j]`` arrays or ``trace.Sym``)."""
+    RT_cols = [[R[0][j], R[1][j], R[2][j]] for j in range(3)]
+    if fm.RBt is not None:
+        RT_cols = _cmul_cols(fm.RBt, RT_cols)
+    return [
+        [sum(RT_cols[k][i] * fm.R6t[k, j] for k in range(3) if fm.R6t[k, j] != 0) for i in range(3)]
+        for j in range(3)
+    ]
+
+
+def wrist_slots(fm, out, a, M, N0, dW, dW_norm, q123, inside_a, ok_a, front, down):
+    """The orthogonal wrist's two solutions of arm solution ``a`` and their FK check
+    (module docstring), put into ``out`` as slots ``2a``, ``2a + 1`` (``q``, ``within``,
+    ``ok``, ``t_err``, ``r_err``, ``code``, and ``sin_t`` of ``a``).
+
+    ``fm``: a ``WristCheck``; ``M`` the wrist target (eq. (34)) and ``N0`` as 3 columns;
+    ``dW`` the arm's wrist-centre error in frame B (3) and ``dW_norm`` its length;
+    ``q123`` the arm joints (in-limit representatives), ``inside_a`` whether they are
+    inside their limits, ``ok_a`` whether the arm solution exists, ``front`` / ``down``
+    its shoulder and elbow names. Returns whether some computed slot is off by more than
+    ``POLISH_TRIGGER``. Element-wise only."""
+    bad = False
+    m = M[2]
+    sin_t = np.sqrt(m[0] * m[0] + m[1] * m[1])
+    out["sin_t", a] = sin_t
+    cos_t = m[2]
+    family = sin_t < WRIST_FAMILY_TOL
+    for k in range(2):
+        slot = 2 * a + k
+        ok_s = ok_a & ~(family & (k == 1))
+        sk = 1.0 if k == 0 else -1.0
+        # q5 = +-psi0 + phi, psi0 = theta (orthogonal wrist).
+        c5 = cos_t * fm.cphi - sk * sin_t * fm.sphi
+        s5 = sk * sin_t * fm.cphi + cos_t * fm.sphi
+        # (c5, s5) is unit to rounding: (m_z, |m_xy|) is the unit vector m.
+        b = fm.b
+        rb = [c5 * b[0] - s5 * b[1], s5 * b[0] + c5 * b[1], b[2]]
+        g = _cmul(fm.A, rb)
+        X4 = g[0] * m[0] + g[1] * m[1]
+        Y4 = g[0] * m[1] - g[1] * m[0]
+        X4 = np.where(family, 1.0, X4)
+        Y4 = np.where(family, 0.0, Y4)
+        c4, s4 = _unit_nonzero(X4, Y4)  # |(X4, Y4)| = |g_xy| |m_xy| > 0 or (1, 0)
+        # X = Bm^T Rz(q5)^T A^T Rz(q4)^T M, column by column.
+        Xc = [_cmul(fm.Bmt, _rzt(c5, s5, _cmul(fm.At, _rzt(c4, s4, col)))) for col in M]
+        c6, s6 = _unit_nonzero(Xc[0][0], Xc[0][1])
+        # E = Rz(q6)^T X: its angle is the rotation error.
+        E = [_rzt(c6, s6, col) for col in Xc]  # E[col][row]
+        vx = E[1][2] - E[2][1]
+        vy = E[2][0] - E[0][2]
+        vz = E[0][1] - E[1][0]
+        tr = E[0][0] + E[1][1] + E[2][2]
+        # atan2(|vee| / 2, (tr - 1) / 2), the common factor 1/2 dropped
+        r_e = np.arctan2(np.sqrt(vx * vx + vy * vy + vz * vz), tr - 1.0)
+        # TCP error: dW - N0 (E^T - I) c (just |dW| when W is the TCP, c = 0).
+        c = fm.c_tool
+        if np.any(c != 0):
+            d = [E[r][0] * c[0] + E[r][1] * c[1] + E[r][2] * c[2] - c[r] for r in range(3)]
+            e = [dW[r] - (N0[0][r] * d[0] + N0[1][r] * d[1] + N0[2][r] * d[2]) for r in range(3)]
+            t_e = np.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
+        else:
+            t_e = dW_norm
+        inside = inside_a
+        for jj, val in ((3, _angle(s4, c4)), (4, _angle(s5, c5)), (5, _angle(s6, c6))):
+            val, inside = _limit(fm, jj, val, inside)
+            out["q", slot, jj] = val
+        for jj, val in enumerate(q123):
+            out["q", slot, jj] = val
+        out["within", slot] = inside
+        out["ok", slot] = ok_s
+        out["t_err", slot] = t_e
+        out["r_err", slot] = r_e
+        bad = bad | off_by_more(ok_s, t_e, r_e)
+        flip = (fm.flip0 if k == 0 else not fm.flip0) & ~family & (sin_t > 0)
+        out["code", slot] = 4 * ~front + 2 * down + flip
+    return bad
 
 
 def off_by_more(ok, t_err, r_err):
