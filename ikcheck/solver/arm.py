@@ -174,12 +174,15 @@ class ArmSolutions:
     """Arm solutions for N points: ``q`` (N, 4, 3) (rad, m for a slide; NaN where not
     ok), ``ok`` (N, 4) the slot holds a root that carries W to p within
     ``ARM_ACCEPT``, ``boundary`` (N,) a double root was merged, ``axis1_distance``
-    (N,) distance of W from axis 1 (m)."""
+    (N,) distance of W from axis 1 (m), ``near_double`` (N,) the general case's poses
+    near a double root (``NEAR_DOUBLE``: their roots are the eigenvalues'), all false
+    in the other cases."""
 
     q: np.ndarray
     ok: np.ndarray
     boundary: np.ndarray
     axis1_distance: np.ndarray
+    near_double: np.ndarray
 
 
 def _unsupported(kinds: str) -> IkcheckError:
@@ -334,12 +337,17 @@ def solve_arm(model: ArmModel, p: np.ndarray) -> ArmSolutions:
         q, ok, boundary = solver(model, ph)
         q = np.where(ok[..., None], q, np.nan)
         q, residual = _polish(model, ph, q, ok)
+        near = np.zeros(len(p), bool)
     ok = ok & (residual <= ARM_ACCEPT)
     if not model.prismatic3:
         q[..., 2] = wrap_angle(q[..., 2])
     q[..., :2] = wrap_angle(q[..., :2])
     return ArmSolutions(
-        q=q, ok=ok & np.isfinite(q).all(-1), boundary=boundary, axis1_distance=axis1
+        q=q,
+        ok=ok & np.isfinite(q).all(-1),
+        boundary=boundary,
+        axis1_distance=axis1,
+        near_double=near,
     )
 
 

@@ -102,7 +102,7 @@ from ..model.kinematics import (
     rigid_defects,
 )
 from ..tolerances import DUPLICATE_TOL, POSE_ORTHONORMAL_TOL, SINGULAR_FAMILY_TOL
-from .arm import ArmModel, arm_model, foot_on_z, rows_times, solve_arm
+from .arm import ArmModel, ArmSolutions, arm_model, foot_on_z, rows_times, solve_arm
 from .fast import CHUNK, FastModel, fast_model, snap, solve_fast
 from .geometry import IkClass, robot_geometry, spherical_wrist
 from .limits import (
@@ -117,6 +117,7 @@ from .parallel import CONFIG_NAMES as PARALLEL_NAMES
 from .parallel import candidates as parallel_candidates
 from .parallel import config_codes as parallel_codes
 from .parallel_fast import ParallelFastModel, parallel_fast_model, solve_parallel_fast
+from .quartic_fast import QuarticFastModel, quartic_fast_model, solve_quartic_finish
 from .solutions import Solutions, reasons
 from .wrist import WRIST_FAMILY_TOL, WristModel, solve_wrist, wrist_model
 
@@ -161,6 +162,7 @@ class _Model:
     wrist: WristModel
     names: dict
     fast: FastModel | None
+    quartic: QuarticFastModel | None
 
 
 @lru_cache(maxsize=32)
@@ -172,9 +174,20 @@ def _model(robot) -> _Model:
         raise IkcheckError(sw.message)
     arm = arm_model(robot, sw.w_arm)
     model = _Model(
-        w_tcp=sw.w_tcp, arm=arm, wrist=wrist_model(robot), names=_name_constants(robot), fast=None
+        w_tcp=sw.w_tcp,
+        arm=arm,
+        wrist=wrist_model(robot),
+        names=_name_constants(robot),
+        fast=None,
+        quartic=None,
     )
-    return _Model(**{**model.__dict__, "fast": fast_model(robot, model)})
+    return _Model(
+        **{
+            **model.__dict__,
+            "fast": fast_model(robot, model),
+            "quartic": quartic_fast_model(robot, model),
+        }
+    )
 
 
 def _as_poses(T) -> np.ndarray:
@@ -246,6 +259,8 @@ def solve(robot, T, *, all_turns: bool = False) -> Solutions:
         T = _as_poses(T)
         if model.fast is not None:
             sol = _solve_fast_path(robot, model, model.fast, T)
+        elif model.quartic is not None:
+            sol = _solve_quartic_path(robot, model, model.quartic, T)
         else:
             sol = _solve_general_chunked(robot, model, T)
     elif geo.kind is IkClass.PARALLEL:
@@ -304,12 +319,10 @@ def _chunked(solver, T: np.ndarray) -> Solutions:
 def _solve_general(robot, model: _Model, T: np.ndarray) -> Solutions:
     """The general path (any supported geometry): 8 slots per pose, not compacted."""
     N = T.shape[0]
-    B, L, prismatic = robot.chain
+    _, _, prismatic = robot.chain
     n = robot.n
     R_T = T[:, :3, :3]
-    W = R_T @ model.w_tcp + T[:, :3, 3]
-    p = rows_times(W - B[:3, 3], B[:3, :3])  # B^-1 W, (N, 3), row by row (batch-independent)
-
+    p = _wrist_centre(robot, model, T)
     arm = solve_arm(model.arm, p)
     q123 = np.nan_to_num(arm.q)  # (N, 4, 3)
     q, okw, sin_t = _arm_and_wrist(robot, model, R_T, q123)  # (N, 4, 2, n)
@@ -358,6 +371,108 @@ def _solve_general(robot, model: _Model, T: np.ndarray) -> Solutions:
         wrist_singular=wrist_sing,
         shoulder_singular=on_axis & reachable,
         boundary=boundary & reachable,
+    )
+
+
+def _wrist_centre(robot, model: _Model, T: np.ndarray) -> np.ndarray:
+    """p = B^-1 W (eq. (28)-(29)), (N, 3), for poses T (N, 4, 4): W = T [w_tcp, 1]."""
+    B = robot.chain[0]
+    W = T[:, :3, :3] @ model.w_tcp + T[:, :3, 3]
+    return rows_times(W - B[:3, 3], B[:3, :3])  # row by row (batch-independent)
+
+
+def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarray) -> Solutions:
+    """The quartic path (``quartic_fast``) for the poses it covers, the general path for
+    the rest (``quartic_fallback``)."""
+    p = _wrist_centre(robot, model, T)
+    arm = _concat_arms(
+        [solve_arm(model.arm, p[s : s + GENERAL_CHUNK]) for s in range(0, len(p), GENERAL_CHUNK)]
+    )
+    res = solve_quartic_finish(qfm, T, p, arm)
+    ok, t_err, r_err, q, code = res["ok"], res["t_err"], res["r_err"], res["q"], res["code"]
+    valid = ok & (t_err <= ACCEPT_TRANSLATION) & (r_err <= ACCEPT_ROTATION)
+    reachable = valid.any(-1)
+    sin_t = np.repeat(res["sin_t"], 2, axis=1)
+    fallback = quartic_fallback(robot, model, arm, res, sin_t, valid)
+    config = np.where(valid, CONFIG_NAMES[code], "")
+    repeat = np.nonzero(_names_repeat(code, valid) & ~fallback)[0]
+    if repeat.size:  # distinct solutions with one name: #2, #3 (the general path's rule)
+        near = _near_duplicates(q[repeat], valid[repeat], robot.revolute)
+        fallback[repeat[near]] = True
+        keep = repeat[~near]
+        config[keep] = _disambiguate(config[keep], valid[keep])
+    wrist_sing = (valid & (sin_t <= SINGULAR_FLAG_TOL) & model.wrist.can_be_singular).any(-1)
+    on_axis = arm.axis1_distance <= SINGULAR_FLAG_TOL
+    flags = (wrist_sing, on_axis & reachable, arm.boundary & reachable)
+    return _fast_solutions(
+        T,
+        q,
+        valid,
+        res["within"],
+        config,
+        t_err,
+        r_err,
+        flags,
+        fallback,
+        lambda rows: _solve_general_chunked(robot, model, rows),
+    )
+
+
+#: The quartic path's fallback guards (``quartic_fast`` module docstring): an FK error
+#: above this fraction of POLISH_TRIGGER (the general path polishes above POLISH_TRIGGER;
+#: the two evaluations of the error differ by ~1e-16); sin(theta) of the wrist within
+#: SIN_T_GUARD of the family bound or of the singular flag's; a wrist joint within
+#: LIMIT_GUARD (rad) of a limit bound (LIMIT_TOL outside the limit).
+POLISH_MARGIN = 0.5
+SIN_T_GUARD = 1e-14
+LIMIT_GUARD = 1e-12
+
+
+def quartic_fallback(robot, model: _Model, arm, res: dict, sin_t, valid) -> np.ndarray:
+    """(N,) the poses of ``solve_quartic_finish``'s result ``res`` that the general path
+    solves: those whose listing it decides by a rule the finishing does not apply, or
+    where the two evaluations could round to different decisions."""
+    ok = res["ok"]
+    trigger = POLISH_MARGIN * POLISH_TRIGGER
+    off = ok & ((res["t_err"] > trigger) | (res["r_err"] > trigger))
+    off |= ok & (sin_t < WRIST_FAMILY_TOL + SIN_T_GUARD)
+    off |= ok & (np.abs(sin_t - SINGULAR_FLAG_TOL) <= SIN_T_GUARD)
+    q = res["q"]
+    for j, kind in enumerate(limit_kinds(robot)[3:], start=3):
+        if kind != "none":
+            for bound in (robot.lower[j] - LIMIT_TOL, robot.upper[j] + LIMIT_TOL):
+                off |= ok & (np.abs(q[..., j] - bound) <= LIMIT_GUARD)
+    return (
+        off.any(-1)
+        | res["tie"]
+        | arm.near_double
+        | (arm.axis1_distance <= SHOULDER_FAMILY_TOL * model.arm.scale)
+        | (arm.ok.any(-1) & ~valid.any(-1))
+    )
+
+
+def _near_duplicates(q: np.ndarray, valid: np.ndarray, revolute: np.ndarray) -> np.ndarray:
+    """(R,) rows of ``q`` (R, K, n) with two valid slots within twice DUPLICATE_TOL (the
+    general path's ``_dedupe`` would merge them, or decide by rounding)."""
+    near = np.zeros(len(q), bool)
+    K = q.shape[1]
+    for j in range(1, K):  # the pairs of slots, not a loop over poses
+        for i in range(j):
+            d = q[:, i] - q[:, j]
+            d = np.where(revolute, wrap_angle(d), d)
+            near |= valid[:, i] & valid[:, j] & (np.abs(d) <= 2 * DUPLICATE_TOL).all(-1)
+    return near
+
+
+def _concat_arms(parts: list) -> ArmSolutions:
+    """One ``ArmSolutions`` of chunks' (concatenated along the poses)."""
+    if len(parts) == 1:
+        return parts[0]
+    return ArmSolutions(
+        **{
+            k: np.concatenate([getattr(a, k) for a in parts])
+            for k in ArmSolutions.__dataclass_fields__
+        }
     )
 
 

@@ -1,0 +1,212 @@
+"""Element-wise finishing of the quartic path: wrist, names and FK check.
+
+Applies to spherical-wrist arms whose q1..q3 come from Pieper's quartic (``arm``
+case ``general``, a revolute joint 3: skew or non-orthogonal axes 1-3, e.g.
+``general6r``) with an orthogonal wrist (beta4 = beta5 = 90 deg). The arm solutions
+are ``arm.solve_arm``'s, bit for bit; what follows them is evaluated like the q1-first
+fast path (``fast``), on 1-D arrays over a chunk of poses, from the (cos, sin) of
+q1, q2, q3 (one ``cos``/``sin`` each):
+
+* the wrist target M (eq. (34)), the wrist q4..q6 in closed form and the
+  reassociated FK check, by ``fast.wrist_slots`` (the TCP error from the arm's
+  wrist-centre error dW = W(q1, q2, q3) - p, the rotation error from E = W456^T M);
+* the configuration names by the reference's definitions (``reference`` module
+  docstring) in the frame after J1, where axis 2 is the constant d2 = rot(L1) e3:
+  front when ``Rz(q1)^T p . n >= 0``; up when ``h > 0``, h the height of the elbow
+  point E above the line S-W in the plane normal to d2 (the in-plane components
+  along ``ea``, the unit projection of e3, and ``eb = d2 x ea``:
+  ``h = up |ea'| wb (ea_E wb - wa eb_E) / (wa^2 + wb^2)``, w = W - S, e = E - S,
+  ``|ea'|`` the length of the projection of e3, E's components linear in
+  (cos q2, sin q2)).
+
+A pose whose listing the general path decides by a rule this path does not apply,
+or where the two evaluations could round to different decisions, is marked
+``fallback`` (``fallback_rows``), and ``reference`` solves it with the general path:
+a double root of the quartic (``ArmSolutions.near_double``), W on axis 1, a tie of
+a name (``FRONT_TIE``, ``ELBOW_TIE``), an FK error above ``POLISH_MARGIN`` times the
+general path's polish trigger, a wrist at a family or singular-flag bound
+(``SIN_T_GUARD``), a wrist joint within ``LIMIT_GUARD`` of a limit bound.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .fast import (
+    CHUNK,
+    SlotBuffers,
+    WristCheck,
+    _cmul,
+    _cmul_cols,
+    _limit,
+    _rz,
+    _rzt,
+    along,
+    n0_columns,
+    snap,
+    wrist_check_fields,
+    wrist_slots,
+)
+
+__all__ = ["QuarticFastModel", "quartic_fast_model", "solve_quartic_finish"]
+
+#: |(W - O1) . n| below this (relative to the arm size) is a front/back tie: the two
+#: evaluations of the name may round to different sides (they differ by ~1e-16).
+FRONT_TIE = 1e-12
+#: The elbow name's tie guard, relative to the general path's own tie bound (|h| at
+#: most 1e-9 of the arm size decides by the bend about axis 3): twice it.
+ELBOW_TIE_FACTOR = 2.0
+
+
+@dataclass(frozen=True)
+class QuarticFastModel(WristCheck):
+    """Constants of the quartic path's finishing for one robot (``quartic_fast_model``).
+    Frame after J1: ``R1``/``t1`` rot and translation of L1 (not shifted along axis 1)."""
+
+    R1: np.ndarray
+    R1t: np.ndarray
+    t1: np.ndarray
+    R2t: np.ndarray
+    R2_identity: bool  # rot(L2) = I: q2 and q3 add
+    R3t: np.ndarray  # rot(L3)^T
+    U0: np.ndarray  # u(q3) = U0 + cos q3 U1 + sin q3 U2 (``ArmModel.U``)
+    U1: np.ndarray
+    U2: np.ndarray
+    nsh: np.ndarray  # shoulder normal n, frame after J1
+    ea: np.ndarray  # basis of the plane normal to axis 2, frame after J1
+    eb: np.ndarray
+    sa: float  # S . ea, S . eb (S the shoulder point)
+    sb: float
+    elbow_a: tuple  # (E - S) . ea = k0 + kc cos q2 + ks sin q2
+    elbow_b: tuple
+    up: float  # up sign times |projection of e3|: the up vector is up * ea
+    front_tie: float  # m
+    elbow_tie: float  # m
+
+
+def quartic_fast_model(robot, ref_model) -> QuarticFastModel | None:
+    """The constants, or None when ``robot`` is not covered (another arm case, a sliding
+    joint 3, a wrist that is not orthogonal)."""
+    arm, wrist = ref_model.arm, ref_model.wrist
+    if arm.case != "general" or arm.prismatic3 or not wrist.always_reachable:
+        return None
+    _, L, _ = robot.chain
+    names = ref_model.names
+    d2 = L[0][:3, 2]
+    ea = np.array([0.0, 0.0, 1.0]) - d2[2] * d2  # e3 projected on the plane normal to d2
+    ea_len = float(np.linalg.norm(ea))  # > 0: axes 1 and 2 are not parallel (case general)
+    ea = ea / ea_len
+    eb = np.cross(d2, ea)
+    S1, E2 = names["S1"], names["E2"]
+    U0, U1, U2 = arm.U
+    return QuarticFastModel(
+        **wrist_check_fields(robot, ref_model),
+        R1=snap(L[0][:3, :3]),
+        R1t=snap(L[0][:3, :3].T),
+        t1=L[0][:3, 3].copy(),
+        R2t=snap(L[1][:3, :3].T),
+        R2_identity=bool((snap(L[1][:3, :3]) == np.eye(3)).all()),
+        R3t=snap(L[2][:3, :3].T),
+        U0=U0,
+        U1=U1,
+        U2=U2,
+        nsh=names["n"],
+        ea=ea,
+        eb=eb,
+        sa=float(S1 @ ea),
+        sb=float(S1 @ eb),
+        elbow_a=along(L[0], E2, ea, S1 @ ea),
+        elbow_b=along(L[0], E2, eb, S1 @ eb),
+        up=names["up"] * ea_len,
+        front_tie=FRONT_TIE * arm.scale,
+        elbow_tie=ELBOW_TIE_FACTOR * 1e-9 * max(1.0, float(np.abs(L[:3, :3, 3]).max())),
+    )
+
+
+def solve_quartic_finish(fm: QuarticFastModel, T: np.ndarray, p: np.ndarray, arm) -> dict:
+    """The wrist, names and FK check of arm solutions ``arm`` (``ArmSolutions``, N poses)
+    for poses ``T`` (N, 4, 4) with wrist centres ``p`` (N, 3) in frame B. Returns a dict
+    of arrays: ``q`` (N, 8, 6) in-limit representatives, ``ok``, ``t_err``, ``r_err``
+    (m, rad, the reassociated check), ``code`` (name codes), ``within`` (N, 8), ``sin_t``
+    (N, 4) per arm solution, ``tie`` (N,) a name decided within its tie guard."""
+    N = T.shape[0]
+    out = {
+        "q": np.empty((N, 8, 6)),
+        "ok": np.empty((N, 8), bool),
+        "t_err": np.empty((N, 8)),
+        "r_err": np.empty((N, 8)),
+        "code": np.empty((N, 8), np.int8),
+        "within": np.empty((N, 8), bool),
+        "sin_t": np.empty((N, 4)),
+        "tie": np.empty(N, bool),
+    }
+    q_arm = np.nan_to_num(arm.q)
+    bufs = SlotBuffers(min(N, CHUNK), out)  # one set for all chunks: allocated once
+    for start in range(0, N, CHUNK):  # chunks of poses for the cache, not a loop over poses
+        rows = slice(start, start + CHUNK)
+        Tc = np.ascontiguousarray(T[rows, :3, :3].transpose(1, 2, 0))  # (3, 3, n)
+        part = bufs.first(Tc.shape[-1])
+        formulas(
+            fm,
+            part,
+            [[Tc[i, j] for j in range(3)] for i in range(3)],
+            list(np.ascontiguousarray(p[rows].T)),
+            np.ascontiguousarray(q_arm[rows].transpose(1, 2, 0)),  # (4 slots, 3 joints, n)
+            np.ascontiguousarray(arm.ok[rows].T),
+        )
+        part.copy_to(out, rows)
+    return out
+
+
+def formulas(fm: QuarticFastModel, out, R, p, q_arm, ok_arm) -> None:
+    """The finishing of one chunk: ``R`` the pose rotations as rows of 1-D arrays, ``p``
+    the wrist centres (3 arrays), ``q_arm`` (4, 3, n) the arm solutions, ``ok_arm`` (4, n);
+    results put into ``out`` (``fast.SlotBuffers``) as in ``solve_quartic_finish``.
+    Element-wise only."""
+    N0 = n0_columns(fm, R)
+    t1 = fm.t1
+    tie = False
+    for a in range(4):
+        q1, q2, q3 = q_arm[a]
+        ok_a = ok_arm[a]
+        c1, s1 = np.cos(q1), np.sin(q1)
+        c2, s2 = np.cos(q2), np.sin(q2)
+        c3, s3 = np.cos(q3), np.sin(q3)
+        inside = True
+        reps = []
+        for j, val in enumerate((q1, q2, q3)):
+            val, inside = _limit(fm, j, val, inside)
+            reps.append(val)
+        lpt = _rzt(c1, s1, p)  # Rz(q1)^T p: W in the frame after J1
+        # Shoulder: (W - O1) . n, n in the frame after J1.
+        fdot = lpt[0] * fm.nsh[0] + lpt[1] * fm.nsh[1] + lpt[2] * fm.nsh[2]
+        front = fdot >= 0
+        # Wrist centre error in the frame after J1: R1 Rz(q2) u(q3) + t1 - Rz(q1)^T p.
+        U0, U1, U2 = fm.U0, fm.U1, fm.U2
+        u = [U0[k] + c3 * U1[k] + s3 * U2[k] for k in range(3)]
+        ru = _cmul(fm.R1, _rz(c2, s2, u))
+        dW = [ru[k] + t1[k] - lpt[k] for k in range(3)]
+        dW_norm = np.sqrt(dW[0] * dW[0] + dW[1] * dW[1] + dW[2] * dW[2])
+        dW = _rz(c1, s1, dW)  # in frame B
+        # Elbow: E vs the line S-W in the plane normal to axis 2 (components along ea, eb).
+        ea, eb = fm.ea, fm.eb
+        wa = lpt[0] * ea[0] + lpt[1] * ea[1] + lpt[2] * ea[2] - fm.sa
+        wb = lpt[0] * eb[0] + lpt[1] * eb[1] + lpt[2] * eb[2] - fm.sb
+        xa = fm.elbow_a[0] + fm.elbow_a[1] * c2 + fm.elbow_a[2] * s2
+        xb = fm.elbow_b[0] + fm.elbow_b[1] * c2 + fm.elbow_b[2] * s2
+        wn2 = wa * wa + wb * wb
+        h = fm.up * wb * (xa * wb - wa * xb) / np.where(wn2 > 0, wn2, 1.0)
+        down = ~(h > 0)
+        tie = tie | (ok_a & ((np.abs(h) <= fm.elbow_tie) | (np.abs(fdot) <= fm.front_tie)))
+        # M = rot(L3)^T Rz(q3)^T rot(L2)^T Rz(q2)^T R1^T Rz(q1)^T N0 (eq. (34)).
+        Mq1 = _cmul_cols(fm.R1t, [_rzt(c1, s1, col) for col in N0])
+        if fm.R2_identity:  # Rz(q3)^T Rz(q2)^T = Rz(q2 + q3)^T: one rotation
+            c23, s23 = c2 * c3 - s2 * s3, s2 * c3 + c2 * s3
+            M = _cmul_cols(fm.R3t, [_rzt(c23, s23, col) for col in Mq1])
+        else:
+            M2 = _cmul_cols(fm.R2t, [_rzt(c2, s2, col) for col in Mq1])
+            M = _cmul_cols(fm.R3t, [_rzt(c3, s3, col) for col in M2])
+        wrist_slots(fm, out, a, M, N0, dW, dW_norm, reps, inside, ok_a, front, down)
+    out["tie"] = tie
