@@ -389,12 +389,18 @@ def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarr
         [solve_arm(model.arm, p[s : s + GENERAL_CHUNK]) for s in range(0, len(p), GENERAL_CHUNK)]
     )
     res = solve_quartic_finish(qfm, T, p, arm)
-    ok, t_err, r_err, q, code = res["ok"], res["t_err"], res["r_err"], res["q"], res["code"]
-    valid = ok & (t_err <= ACCEPT_TRANSLATION) & (r_err <= ACCEPT_ROTATION)
+    valid = res["ok"] & (res["t_err"] <= ACCEPT_TRANSLATION) & (res["r_err"] <= ACCEPT_ROTATION)
     reachable = valid.any(-1)
-    sin_t = np.repeat(res["sin_t"], 2, axis=1)
-    fallback = quartic_fallback(robot, model, arm, res, sin_t, valid)
-    config = np.where(valid, CONFIG_NAMES[code], "")
+    res["sin_t"] = np.repeat(res["sin_t"], 2, axis=1)
+    fallback = quartic_fallback(robot, model, arm, res, res["sin_t"], valid)
+    # valid slots first here, on the numbers (cheaper than on the names in _compact)
+    res["valid"] = valid
+    res = _valid_first(
+        valid, {k: res[k] for k in ("q", "t_err", "r_err", "code", "within", "valid", "sin_t")}
+    )
+    q, t_err, r_err, code, sin_t = res["q"], res["t_err"], res["r_err"], res["code"], res["sin_t"]
+    valid = res["valid"]
+    config = CONFIG_NAMES[code]
     repeat = np.nonzero(_names_repeat(code, valid) & ~fallback)[0]
     if repeat.size:  # distinct solutions with one name: #2, #3 (the general path's rule)
         near = _near_duplicates(q[repeat], valid[repeat], robot.revolute)
@@ -453,14 +459,18 @@ def quartic_fallback(robot, model: _Model, arm, res: dict, sin_t, valid) -> np.n
 
 def _near_duplicates(q: np.ndarray, valid: np.ndarray, revolute: np.ndarray) -> np.ndarray:
     """(R,) rows of ``q`` (R, K, n) with two valid slots within twice DUPLICATE_TOL (the
-    general path's ``_dedupe`` would merge them, or decide by rounding)."""
+    general path's ``_dedupe`` would merge them, or decide by rounding). Prefiltered on
+    joint 5, as ``_dedupe``."""
     near = np.zeros(len(q), bool)
-    K = q.shape[1]
-    for j in range(1, K):  # the pairs of slots, not a loop over poses
+    q5 = q[:, :, 4]
+    for j in range(1, q.shape[1]):  # the pairs of slots, not a loop over poses
         for i in range(j):
-            d = q[:, i] - q[:, j]
-            d = np.where(revolute, wrap_angle(d), d)
-            near |= valid[:, i] & valid[:, j] & (np.abs(d) <= 2 * DUPLICATE_TOL).all(-1)
+            close5 = np.abs(wrap_angle(q5[:, i] - q5[:, j])) <= 2 * DUPLICATE_TOL
+            rows = np.nonzero(valid[:, i] & valid[:, j] & close5)[0]
+            if rows.size:
+                d = q[rows, i] - q[rows, j]
+                d = np.where(revolute, wrap_angle(d), d)
+                near[rows] |= (np.abs(d) <= 2 * DUPLICATE_TOL).all(-1)
     return near
 
 
