@@ -17,12 +17,15 @@ polish are dropped (they are spurious roots), so every returned solution
 reaches the pose to 1e-9 m and 1e-9 rad. Solutions that agree on every joint
 within ``DUPLICATE_TOL`` (modulo 2 pi) are one.
 
-Two evaluation paths give the same answer (``tests/test_reference_fast.py``):
+Three evaluation paths give the same answer (``tests/test_reference_fast.py``,
+``tests/test_quartic_fast.py``):
 ``fast_ik`` for the common industrial geometry (axis 2 perpendicular to axis 1,
 axes 2 and 3 parallel, an orthogonal wrist: PUMA, KUKA, ABB...), closed forms in
-cache-sized chunks; and the general path here for every other supported arm
-(and for the few poses the fast path hands back: an FK error above 1e-13, a tie
-or repeat in the names).
+cache-sized chunks; ``quartic_fast`` for general arms (Pieper's quartic) with an
+orthogonal wrist, the same wrist, names and FK check after ``arm_ik``'s solutions;
+and the general path here for every other supported arm (and for the few poses the
+fast paths hand back: an FK error above 1e-13, a tie or repeat in the names, a
+singular family, a double root).
 
 Flags (per pose): ``wrist`` when, for some solution, axes 4 and 6 are within
 ``SINGULAR_FLAG_TOL`` of alignment; ``shoulder`` when W is within
