@@ -267,6 +267,19 @@ def along(L1: np.ndarray, E2: np.ndarray, g: np.ndarray, shift: float) -> tuple:
 def solve_fast(fm: FastModel, T: np.ndarray):
     """Solve poses ``T`` (N, 4, 4). Returns a dict of arrays (see ``_solve_chunk``)."""
     N = T.shape[0]
+    out = slot_outputs(
+        N, sin_t=((4,), float), boundary=((), bool), axis1=((), float), fallback=((), bool)
+    )
+    bufs = SlotBuffers(min(N, CHUNK), out)  # one set for all chunks: allocated once
+    for start in range(0, N, CHUNK):  # chunks of poses for the cache, not a loop over poses
+        _solve_chunk(fm, T[start : start + CHUNK], out, slice(start, start + CHUNK), bufs)
+    return out
+
+
+def slot_outputs(N: int, **extra) -> dict:
+    """A fast path's result arrays for N poses: ``q`` (N, 8, 6), ``ok``, ``t_err``,
+    ``r_err``, ``code``, ``within`` (N, 8), and ``extra`` given as name=(shape after N,
+    dtype)."""
     out = {
         "q": np.empty((N, 8, 6)),
         "ok": np.empty((N, 8), bool),
@@ -274,14 +287,9 @@ def solve_fast(fm: FastModel, T: np.ndarray):
         "r_err": np.empty((N, 8)),
         "code": np.empty((N, 8), np.int8),
         "within": np.empty((N, 8), bool),
-        "sin_t": np.empty((N, 4)),
-        "boundary": np.empty(N, bool),
-        "axis1": np.empty(N),
-        "fallback": np.empty(N, bool),
     }
-    bufs = SlotBuffers(min(N, CHUNK), out)  # one set for all chunks: allocated once
-    for start in range(0, N, CHUNK):  # chunks of poses for the cache, not a loop over poses
-        _solve_chunk(fm, T[start : start + CHUNK], out, slice(start, start + CHUNK), bufs)
+    for name, (shape, dtype) in extra.items():
+        out[name] = np.empty((N, *shape), dtype)
     return out
 
 
@@ -463,12 +471,8 @@ def formulas(fm: FastModel, out, *entries) -> None:
             # M = rot(L3)^T Rz(q3)^T rot(L2)^T Rz(q2)^T R1^T Rz(q1)^T N0 (eq. (34)).
             if fm.prismatic3:  # J3 = Tz(q3) does not turn
                 M = _cmul_cols(fm.R3t, _cmul_cols(fm.R2t, [_rzt(c2, s2, col) for col in Mq1]))
-            elif fm.R2_identity:  # Rz(q3)^T Rz(q2)^T = Rz(q2 + q3)^T: one rotation
-                c23, s23 = c2 * c3 - s2 * s3, s2 * c3 + c2 * s3
-                M = _cmul_cols(fm.R3t, [_rzt(c23, s23, col) for col in Mq1])
             else:
-                M2 = _cmul_cols(fm.R2t, [_rzt(c2, s2, col) for col in Mq1])
-                M = _cmul_cols(fm.R3t, [_rzt(c3, s3, col) for col in M2])
+                M = wrist_target(fm, Mq1, c2, s2, c3, s3)
             bad = bad | wrist_slots(
                 fm, out, a, M, N0, dW, dW_norm, (q1s[i], q2, q3), inside_a, ok_a, front, down
             )
@@ -487,6 +491,17 @@ def n0_columns(fm, R):
         [sum(RT_cols[k][i] * fm.R6t[k, j] for k in range(3) if fm.R6t[k, j] != 0) for i in range(3)]
         for j in range(3)
     ]
+
+
+def wrist_target(fm, Mq1, c2, s2, c3, s3):
+    """The wrist target ``M = rot(L3)^T Rz(q3)^T rot(L2)^T Rz(q2)^T Mq1`` (eq. (34)) of a
+    revolute joint 3, ``Mq1 = R1^T Rz(q1)^T N0``, as 3 columns; ``fm`` has ``R2t``,
+    ``R3t`` and ``R2_identity``."""
+    if fm.R2_identity:  # Rz(q3)^T Rz(q2)^T = Rz(q2 + q3)^T: one rotation
+        c23, s23 = c2 * c3 - s2 * s3, s2 * c3 + c2 * s3
+        return _cmul_cols(fm.R3t, [_rzt(c23, s23, col) for col in Mq1])
+    M2 = _cmul_cols(fm.R2t, [_rzt(c2, s2, col) for col in Mq1])
+    return _cmul_cols(fm.R3t, [_rzt(c3, s3, col) for col in M2])
 
 
 def wrist_slots(fm, out, a, M, N0, dW, dW_norm, q123, inside_a, ok_a, front, down):

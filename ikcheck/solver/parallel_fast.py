@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .fast import SlotBuffers, _angle, _cmul, off_by_more, snap
+from .fast import SlotBuffers, _angle, _cmul, off_by_more, slot_outputs, snap
 from .geometry import ParallelAxes
 from .limits import limit_kinds, representative
 from .parallel import CLAMP_TOL
@@ -152,15 +152,7 @@ def solve_parallel_fast(fm: ParallelFastModel, T: np.ndarray) -> dict:
     ``r_err`` (rad), ``code`` (``parallel.config_codes``), ``within`` (N, 8) and
     ``fallback`` (N,) (module docstring)."""
     N = T.shape[0]
-    out = {
-        "q": np.empty((N, 8, 6)),
-        "ok": np.empty((N, 8), bool),
-        "t_err": np.empty((N, 8)),
-        "r_err": np.empty((N, 8)),
-        "code": np.empty((N, 8), np.int8),
-        "within": np.empty((N, 8), bool),
-        "fallback": np.empty(N, bool),
-    }
+    out = slot_outputs(N, fallback=((), bool))
     bufs = SlotBuffers(min(N, CHUNK), out)  # one set for all chunks: allocated once
     for start in range(0, N, CHUNK):  # chunks of poses for the cache, not a loop over poses
         _solve_chunk(fm, T[start : start + CHUNK], out, slice(start, start + CHUNK), bufs)

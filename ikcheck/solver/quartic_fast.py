@@ -45,9 +45,11 @@ from .fast import (
     _rzt,
     along,
     n0_columns,
+    slot_outputs,
     snap,
     wrist_check_fields,
     wrist_slots,
+    wrist_target,
 )
 
 __all__ = ["QuarticFastModel", "quartic_fast_model", "solve_quartic_finish"]
@@ -132,16 +134,7 @@ def solve_quartic_finish(fm: QuarticFastModel, T: np.ndarray, p: np.ndarray, arm
     (m, rad, the reassociated check), ``code`` (name codes), ``within`` (N, 8), ``sin_t``
     (N, 4) per arm solution, ``tie`` (N,) a name decided within its tie guard."""
     N = T.shape[0]
-    out = {
-        "q": np.empty((N, 8, 6)),
-        "ok": np.empty((N, 8), bool),
-        "t_err": np.empty((N, 8)),
-        "r_err": np.empty((N, 8)),
-        "code": np.empty((N, 8), np.int8),
-        "within": np.empty((N, 8), bool),
-        "sin_t": np.empty((N, 4)),
-        "tie": np.empty(N, bool),
-    }
+    out = slot_outputs(N, sin_t=((4,), float), tie=((), bool))
     q_arm = np.nan_to_num(arm.q)
     bufs = SlotBuffers(min(N, CHUNK), out)  # one set for all chunks: allocated once
     for start in range(0, N, CHUNK):  # chunks of poses for the cache, not a loop over poses
@@ -202,11 +195,6 @@ def formulas(fm: QuarticFastModel, out, R, p, q_arm, ok_arm) -> None:
         tie = tie | (ok_a & ((np.abs(h) <= fm.elbow_tie) | (np.abs(fdot) <= fm.front_tie)))
         # M = rot(L3)^T Rz(q3)^T rot(L2)^T Rz(q2)^T R1^T Rz(q1)^T N0 (eq. (34)).
         Mq1 = _cmul_cols(fm.R1t, [_rzt(c1, s1, col) for col in N0])
-        if fm.R2_identity:  # Rz(q3)^T Rz(q2)^T = Rz(q2 + q3)^T: one rotation
-            c23, s23 = c2 * c3 - s2 * s3, s2 * c3 + c2 * s3
-            M = _cmul_cols(fm.R3t, [_rzt(c23, s23, col) for col in Mq1])
-        else:
-            M2 = _cmul_cols(fm.R2t, [_rzt(c2, s2, col) for col in Mq1])
-            M = _cmul_cols(fm.R3t, [_rzt(c3, s3, col) for col in M2])
+        M = wrist_target(fm, Mq1, c2, s2, c3, s3)
         wrist_slots(fm, out, a, M, N0, dW, dW_norm, reps, inside, ok_a, front, down)
     out["tie"] = tie
