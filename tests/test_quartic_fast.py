@@ -37,7 +37,7 @@ def _framed_arm():
             {"a": 0.31, "alpha": -52.0, "d": 0.2, "limits": [-150, 160]},
             {"a": 0.48, "alpha": 33.0, "d": -0.07, "limits": [-170, 150]},
             {"a": 0.09, "alpha": 101.0, "d": 0.04, "limits": [-180, 180]},
-            {"a": 0, "alpha": 90, "d": 0.41, "limits": [-200, 200]},
+            {"a": 0, "alpha": 90, "d": 0.41, "limits": [-160, 150]},
             {"a": 0, "alpha": -90, "d": 0, "limits": [-120, 120]},
             {"a": 0, "alpha": 0, "d": 0.08, "limits": [-170, 170]},
         ],
@@ -62,11 +62,20 @@ def robot(request):
 
 def _poses(robot) -> np.ndarray:
     """Random, singular, near-singular, on-axis-1 and unreachable poses (``hard_poses``),
-    the verify sampler's families (boundary, shoulder, wrist, limits), and the joint-limit
-    corners of the wrist."""
+    the verify sampler's families (boundary, shoulder, wrist, limits), and near-singular
+    wrists with q4 or q6 on a limit (there each of q4, q6 carries ~1e-16 / sin(theta) of
+    rounding, so being inside the limit is decided by rounding)."""
     T = hard_poses(robot, 4000, 3)
     cases = build_cases(robot, samples=40, seed=1).T
-    return np.concatenate([T, cases])
+    rng = np.random.default_rng(4)
+    lo, hi = np.clip(robot.lower, -np.pi, np.pi), np.clip(robot.upper, -np.pi, np.pi)
+    q = lo + (hi - lo) * rng.random((2400, 6))
+    q[:, 4] = np.repeat([1e-9, -1e-10, 1e-11, 3e-12], 600)
+    q[:, 3] = np.where(np.arange(2400) % 4 == 0, robot.lower[3], q[:, 3])
+    q[:, 3] = np.where(np.arange(2400) % 4 == 1, robot.upper[3], q[:, 3])
+    q[:, 5] = np.where(np.arange(2400) % 4 == 2, robot.lower[5], q[:, 5])
+    q[:, 5] = np.where(np.arange(2400) % 4 == 3, robot.upper[5], q[:, 5])
+    return np.concatenate([T, cases, fk(robot, q)])
 
 
 def _general(robot, T):

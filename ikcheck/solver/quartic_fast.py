@@ -25,7 +25,9 @@ or where the two evaluations could round to different decisions, is marked
 a double root of the quartic (``ArmSolutions.near_double``), W on axis 1, a tie of
 a name (``FRONT_TIE``, ``ELBOW_TIE``), an FK error above ``POLISH_MARGIN`` times the
 general path's polish trigger, a wrist at a family or singular-flag bound
-(``SIN_T_GUARD``), a wrist joint within ``LIMIT_GUARD`` of a limit bound.
+(``SIN_T_GUARD``), a wrist joint within ``LIMIT_GUARD`` of a limit bound (q4 and q6
+within ``SPLIT_GUARD / sin(theta)`` more: near the wrist singularity each carries the
+rounding of M divided by sin(theta)).
 """
 
 from __future__ import annotations

@@ -431,10 +431,14 @@ def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarr
 #: above this fraction of POLISH_TRIGGER (the general path polishes above POLISH_TRIGGER;
 #: the two evaluations of the error differ by ~1e-16); sin(theta) of the wrist within
 #: SIN_T_GUARD of the family bound or of the singular flag's; a wrist joint within
-#: LIMIT_GUARD (rad) of a limit bound (LIMIT_TOL outside the limit).
+#: LIMIT_GUARD (rad) of a limit bound (LIMIT_TOL outside the limit), q4 and q6 within
+#: LIMIT_GUARD + SPLIT_GUARD / sin(theta): near the wrist singularity only q4 + -q6 is
+#: well defined, each of them carries the rounding of M's entries (~1e-16) / sin(theta)
+#: (2e-4 rad at sin(theta) = 1e-12), and the two evaluations round M differently.
 POLISH_MARGIN = 0.5
 SIN_T_GUARD = 1e-14
 LIMIT_GUARD = 1e-12
+SPLIT_GUARD = 1e-13
 
 
 def quartic_fallback(robot, model: _Model, arm, res: dict, sin_t, valid) -> np.ndarray:
@@ -449,8 +453,10 @@ def quartic_fallback(robot, model: _Model, arm, res: dict, sin_t, valid) -> np.n
     q = res["q"]
     for j, kind in enumerate(limit_kinds(robot)[3:], start=3):
         if kind != "none":
+            split = SPLIT_GUARD / np.maximum(sin_t, WRIST_FAMILY_TOL)  # smaller: handed on
+            guard = LIMIT_GUARD if j == 4 else LIMIT_GUARD + split
             for bound in (robot.lower[j] - LIMIT_TOL, robot.upper[j] + LIMIT_TOL):
-                off |= ok & (np.abs(q[..., j] - bound) <= LIMIT_GUARD)
+                off |= ok & (np.abs(q[..., j] - bound) <= guard)
     return (
         off.any(-1)
         | res["tie"]
