@@ -27,7 +27,7 @@ from ikcheck.verification.sampling import build_cases
 
 def _framed_arm():
     """A random general arm with a base and a tool (rot(B), rot(L6) and w_tcp all general)
-    and joint limits narrower than a turn."""
+    and joint limits narrower than a turn (q4's across +-pi, q6's inside it)."""
     spec = {
         "name": "framed general arm",
         "units": {"length": "m", "angle": "deg"},
@@ -37,7 +37,7 @@ def _framed_arm():
             {"a": 0.31, "alpha": -52.0, "d": 0.2, "limits": [-150, 160]},
             {"a": 0.48, "alpha": 33.0, "d": -0.07, "limits": [-170, 150]},
             {"a": 0.09, "alpha": 101.0, "d": 0.04, "limits": [-180, 180]},
-            {"a": 0, "alpha": 90, "d": 0.41, "limits": [-160, 150]},
+            {"a": 0, "alpha": 90, "d": 0.41, "limits": [-200, 150]},
             {"a": 0, "alpha": -90, "d": 0, "limits": [-120, 120]},
             {"a": 0, "alpha": 0, "d": 0.08, "limits": [-170, 170]},
         ],

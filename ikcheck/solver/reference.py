@@ -456,7 +456,8 @@ def quartic_fallback(robot, model: _Model, arm, res: dict, sin_t, valid) -> np.n
             split = SPLIT_GUARD / np.maximum(sin_t, WRIST_FAMILY_TOL)  # smaller: handed on
             guard = LIMIT_GUARD if j == 4 else LIMIT_GUARD + split
             for bound in (robot.lower[j] - LIMIT_TOL, robot.upper[j] + LIMIT_TOL):
-                off |= ok & (np.abs(q[..., j] - bound) <= guard)
+                # modulo 2 pi: the in-limit turn of the joint changes there too
+                off |= ok & (np.abs(wrap_angle(q[..., j] - bound)) <= guard)
     return (
         off.any(-1)
         | res["tie"]
