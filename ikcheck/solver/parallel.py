@@ -54,6 +54,9 @@ Configuration names (``config``), the same geometric meaning on every such arm:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from functools import lru_cache
+
 import numpy as np
 
 from .geometry import ParallelAxes
@@ -92,11 +95,20 @@ def _roots(a, b, c):
         ratio = c / r
     ok = np.abs(ratio) <= 1 + CLAMP_TOL
     base = np.arctan2(b, a)
-    half = np.arccos(np.clip(np.nan_to_num(ratio), -1.0, 1.0))
-    return np.stack([base + half, base - half], -1), ok, r - np.abs(c)
+    # NaN -> 0, then clamped to [-1, 1] (what nan_to_num and clip give, in fewer calls)
+    half = np.arccos(np.minimum(np.maximum(np.where(ratio == ratio, ratio, 0.0), -1.0), 1.0))
+    return _pair(base + half, base - half), ok, r - np.abs(c)
 
 
-def _q5_roots(cos_t, sin_t, sgn: float, w: np.ndarray, v: np.ndarray):
+def _pair(x, y):
+    """``np.stack([x, y], -1)`` for two arrays of one shape (fewer calls)."""
+    out = np.empty(x.shape + (2,))
+    out[..., 0] = x
+    out[..., 1] = y
+    return out
+
+
+def _q5_roots(cos_t, sin_t, sgn: float, k: _Constants):
     """Step 2: the q5 at which ``w . Rz(q5) v`` is ``cos theta`` (axis 6 vs ``sgn u``).
 
     ``w`` (3,) is ``u`` seen in the frame where J5 acts (polar angle b4 from its z),
@@ -106,33 +118,88 @@ def _q5_roots(cos_t, sin_t, sgn: float, w: np.ndarray, v: np.ndarray):
     b5) / 2) / (sin((b4 + b5 + theta) / 2) sin((b4 + b5 - theta) / 2))`` so that a q5
     near the wrist singularity (theta near 0 or pi) keeps its digits: theta itself is
     ``atan2(|u x z6|, u . z6)`` (``cos_t``, ``sin_t`` (...), unsigned). Returns
-    ``(q5 (..., 2), ok (...))``.
+    ``(q5 (..., 2), ok (...))``; ``k`` has ``b4``, ``b5`` and ``shift`` (below) of the robot.
     """
     theta = np.arctan2(sin_t, sgn * cos_t)
-    b4 = np.arctan2(np.hypot(w[0], w[1]), w[2])
-    b5 = np.arctan2(np.hypot(v[0], v[1]), v[2])
+    b4, b5 = k.b4, k.b5
     num = np.sin(0.5 * (theta + b4 - b5)) * np.sin(0.5 * (theta - b4 + b5))
     den = np.sin(0.5 * (b4 + b5 + theta)) * np.sin(0.5 * (b4 + b5 - theta))
     ok = (num >= -CLAMP_TOL) & (den >= -CLAMP_TOL) & ~((num <= 0) & (den <= 0))
     with np.errstate(divide="ignore", invalid="ignore"):
         psi0 = 2 * np.arctan(np.sqrt(np.maximum(num, 0.0) / np.maximum(den, 0.0)))
-    psi0 = np.nan_to_num(psi0, nan=0.0)
-    shift = np.arctan2(w[1], w[0]) - np.arctan2(v[1], v[0])
-    return np.stack([psi0 + shift, -psi0 + shift], -1), ok
+    psi0 = np.where(psi0 == psi0, psi0, 0.0)  # NaN -> 0 (psi0 <= pi is never infinite)
+    return _pair(psi0 + k.shift, -psi0 + k.shift), ok
+
+
+@dataclass(frozen=True)
+class _Constants:
+    """Per-robot numbers of ``candidates`` and ``_planar``, computed once per robot with
+    the same numpy operations as they were per call (so the same doubles)."""
+
+    scale: float  # max(1, largest translation of the chain's links), m
+    pref: float  # the preferred q6 of a wrist family (0 moved inside the limits)
+    w: np.ndarray  # u seen in the frame where J5 acts (3,)
+    v: np.ndarray  # axis 6 there (3,)
+    b4: np.floating  # polar angles of w and v, and the azimuth difference of _q5_roots
+    b5: np.floating
+    shift: np.floating
+    g: np.ndarray  # _planar's R2^T t2 (2,) and the rest of its constants
+    alpha: np.floating
+    beta: np.floating
+    t22: np.floating  # |t2 xy|^2, |t3 xy|^2
+    t33: np.floating
+    b2: np.floating
+    b3: np.floating
+    s2: np.floating
+    s3: np.floating
+
+
+@lru_cache(maxsize=32)
+def _constants(robot) -> _Constants:
+    _, L, _ = robot.chain
+    w, v = L[3][2, :3], L[4][:3, 2]
+    lo6, hi6 = shrunk(float(robot.lower[5]), float(robot.upper[5]))
+    t2, R2, t3, R3 = L[1][:3, 3], L[1][:3, :3], L[2][:3, 3], L[2][:3, :3]
+    g = R2[:2, :2].T @ t2[:2]
+    return _Constants(
+        scale=max(1.0, float(np.abs(L[:, :3, 3]).max())),
+        pref=float(np.clip(0.0, lo6, hi6)),
+        w=w,
+        v=v,
+        b4=np.arctan2(np.hypot(w[0], w[1]), w[2]),
+        b5=np.arctan2(np.hypot(v[0], v[1]), v[2]),
+        shift=np.arctan2(w[1], w[0]) - np.arctan2(v[1], v[0]),
+        g=g,
+        alpha=g @ t3[:2],
+        beta=g[1] * t3[0] - g[0] * t3[1],
+        t22=t2[:2] @ t2[:2],
+        t33=t3[:2] @ t3[:2],
+        b2=np.arctan2(R2[1, 0], R2[0, 0]),
+        b3=np.arctan2(R3[1, 0], R3[0, 0]),
+        s2=np.sign(R2[2, 2]),
+        s3=np.sign(R3[2, 2]),
+    )
 
 
 def _rz_apply(c, s, v):
-    """``Rz(q) v`` for cos/sin (...) and vectors v (..., 3)."""
-    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1], v[..., 2]], -1)
+    """``Rz(q) v`` for cos/sin (...) and vectors v (..., 3) or one vector (3,)."""
+    out = np.empty(np.broadcast_shapes(np.shape(c), v.shape[:-1]) + (3,))
+    out[..., 0] = c * v[..., 0] - s * v[..., 1]
+    out[..., 1] = s * v[..., 0] + c * v[..., 1]
+    out[..., 2] = v[..., 2]
+    return out
 
 
 def _rz(q):
     """Rz(q) (..., 3, 3)."""
     c, s = np.cos(q), np.sin(q)
-    z, o = np.zeros_like(q), np.ones_like(q)
-    return np.stack(
-        [np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2
-    )
+    out = np.zeros(q.shape + (3, 3))
+    out[..., 0, 0] = c
+    out[..., 0, 1] = -s
+    out[..., 1, 0] = s
+    out[..., 1, 1] = c
+    out[..., 2, 2] = 1.0
+    return out
 
 
 def _planar(robot, K_R, K_t, q5, q6):
@@ -140,26 +207,24 @@ def _planar(robot, K_R, K_t, q5, q6):
     translation (..., 3)), q5 and q6 (...). Returns ``(q2, q3, q4)`` each (..., 2) (two
     elbows), ``ok`` (...), ``slack`` (...) (m, 0 at the elbow boundary)."""
     _, L, _ = robot.chain
-    G_R = L[3][:3, :3] @ _rz(q5) @ L[4][:3, :3] @ _rz(q6)
-    G_t = np.einsum("ij,...j->...i", L[3][:3, :3], _rz(q5) @ L[4][:3, 3]) + L[3][:3, 3]
+    k = _constants(robot)
+    Rz5 = _rz(q5)
+    G_R = L[3][:3, :3] @ Rz5 @ L[4][:3, :3] @ _rz(q6)
+    G_t = np.einsum("ij,...j->...i", L[3][:3, :3], Rz5 @ L[4][:3, 3]) + L[3][:3, 3]
     H_R = K_R @ np.swapaxes(G_R, -1, -2)
     X = K_t - np.einsum("...ij,...j->...i", H_R, G_t)
-    t2, R2, t3, R3 = L[1][:3, 3], L[1][:3, :3], L[2][:3, 3], L[2][:3, :3]
-    g = R2[:2, :2].T @ t2[:2]
-    alpha = g @ t3[:2]
-    beta = g[1] * t3[0] - g[0] * t3[1]
+    t2, R2, t3 = L[1][:3, 3], L[1][:3, :3], L[2][:3, 3]
     X2 = X[..., 0] ** 2 + X[..., 1] ** 2
-    rhs = 0.5 * (X2 - t2[:2] @ t2[:2] - t3[:2] @ t3[:2])
-    q3, ok, slack = _roots(np.full_like(rhs, alpha), np.full_like(rhs, beta), rhs)
+    rhs = 0.5 * (X2 - k.t22 - k.t33)
+    q3, ok, slack = _roots(np.full_like(rhs, k.alpha), np.full_like(rhs, k.beta), rhs)
     c3, s3 = np.cos(q3), np.sin(q3)
-    V = t2[:2] + np.stack([c3 * t3[0] - s3 * t3[1], s3 * t3[0] + c3 * t3[1]], -1) @ R2[:2, :2].T
+    V = t2[:2] + _pair(c3 * t3[0] - s3 * t3[1], s3 * t3[0] + c3 * t3[1]) @ R2[:2, :2].T
     q2 = np.arctan2(X[..., None, 1], X[..., None, 0]) - np.arctan2(V[..., 1], V[..., 0])
     # rot(H) = Rz(q2) R2 Rz(q3) R3 Rz(q4) with R_i = Rz(beta_i) (Rx(pi) when s_i = -1), and
     # Rx(pi) Rz(x) = Rz(-x) Rx(pi): rot(H) = Rz(q2 + b2 + s2 (q3 + b3) + s2 s3 q4) (Rx(pi))^k,
     # whose first column is that of the Rz, so the planar angle is atan2(H10, H00).
     phi = np.arctan2(H_R[..., 1, 0], H_R[..., 0, 0])[..., None]
-    b2, b3 = np.arctan2(R2[1, 0], R2[0, 0]), np.arctan2(R3[1, 0], R3[0, 0])
-    s2, s3 = np.sign(R2[2, 2]), np.sign(R3[2, 2])
+    b2, b3, s2, s3 = k.b2, k.b3, k.s2, k.s3
     q4 = s2 * s3 * (phi - q2 - b2 - s2 * (q3 + b3))
     # slack of the 2R in metres: d(rhs)/d|X| = |X|
     return q2, q3, q4, ok, slack / np.maximum(np.sqrt(X2), 1e-300)
@@ -218,7 +283,8 @@ def candidates(robot, par: ParallelAxes, T: np.ndarray) -> dict:
     R0 = B[:3, :3].T @ T[:, :3, :3]  # TCP rotation in the base frame
     P0, A, Bq, C = _q1_equation(robot, par, T)
     u1, t1 = par.u1, L[0][:3, 3]
-    scale = max(1.0, float(np.abs(L[:, :3, 3]).max()))
+    k = _constants(robot)
+    scale = k.scale
 
     # Step 1: q1.
     q1, ok1, _ = _roots(A, Bq, C)  # (N, 2), (N,)
@@ -227,33 +293,29 @@ def candidates(robot, par: ParallelAxes, T: np.ndarray) -> dict:
     q1 = np.where(q1_free[:, None], 0.0, q1)
     ok1 = ok1 | q1_free
     c1, s1 = np.cos(q1), np.sin(q1)
-    n1 = _rz_apply(c1, s1, np.broadcast_to(u1, (N, 2, 3)))  # axis 2 direction, base frame
+    n1 = _rz_apply(c1, s1, u1)  # axis 2 direction, base frame, (N, 2, 3)
 
     # Step 2: q5.
     z6 = R0 @ L[5][2, :3]  # axis 6 direction (R(L6)^T e3) in the base frame, (N, 3)
     sgn = par.s2 * par.s3
-    w, v = L[3][2, :3], L[4][:3, 2]
+    w = k.w
     q5, ok5 = _q5_roots(
         np.einsum("nai,ni->na", n1, z6),
         np.linalg.norm(np.cross(n1, z6[:, None]), axis=-1),
         sgn,
-        w,
-        v,
+        k,
     )
 
     # Step 3: q6.
     R5, R6 = L[4][:3, :3], L[5][:3, :3]
     c5, s5 = np.cos(q5), np.sin(q5)
-    h6 = sgn * np.einsum(
-        "ji,...j->...i", R5, _rz_apply(c5, -s5, np.broadcast_to(w, q5.shape + (3,)))
-    )
+    h6 = sgn * np.einsum("ji,...j->...i", R5, _rz_apply(c5, -s5, w))
     r6 = np.einsum("ij,nkj,nak->nai", R6, R0, n1)  # R(L6) R0^T n1, (N, 2, 3)
     r6 = np.broadcast_to(r6[:, :, None], h6.shape)
     sin_t = np.hypot(h6[..., 0], h6[..., 1])
     q6 = np.arctan2(h6[..., 1], h6[..., 0]) - np.arctan2(r6[..., 1], r6[..., 0])
     family = sin_t < WRIST_FAMILY_TOL
-    lo6, hi6 = shrunk(float(robot.lower[5]), float(robot.upper[5]))
-    pref = float(np.clip(0.0, lo6, hi6))
+    pref = k.pref
     q6 = np.where(family, pref, q6)
 
     # Steps 4-5: K = L1^-1 Rz(-q1) B^-1 T L6^-1, per q1 root.
@@ -280,17 +342,13 @@ def candidates(robot, par: ParallelAxes, T: np.ndarray) -> dict:
         slack3[fam_rows] = sub
 
     shape = (N, 2, 2, 2)
-    q = np.stack(
-        [
-            np.broadcast_to(q1[:, :, None, None], shape),
-            q2,
-            q3,
-            q4,
-            np.broadcast_to(q5[..., None], shape),
-            np.broadcast_to(q6[..., None], shape),
-        ],
-        -1,
-    )
+    q = np.empty(shape + (6,))
+    q[..., 0] = q1[:, :, None, None]
+    q[..., 1] = q2
+    q[..., 2] = q3
+    q[..., 3] = q4
+    q[..., 4] = q5[..., None]
+    q[..., 5] = q6[..., None]
     ok = np.broadcast_to(ok1[:, None, None, None] & ok5[:, :, None, None] & ok23[..., None], shape)
     reason = np.where(
         ok.any((1, 2, 3)), 0, np.where(~ok1 | (ok5[..., None] & ~ok23).any((1, 2)), 1, 2)
@@ -298,9 +356,9 @@ def candidates(robot, par: ParallelAxes, T: np.ndarray) -> dict:
     return {
         "q": np.nan_to_num(q).reshape(N, 8, 6),
         "ok": ok.reshape(N, 8) & np.isfinite(q).all(-1).reshape(N, 8),
-        "sin_t": np.broadcast_to(sin_t[..., None], shape).reshape(N, 8),
-        "shoulder_offset": np.broadcast_to(slack1[:, None, None, None], shape).reshape(N, 8),
-        "elbow_slack": np.broadcast_to(slack3[..., None], shape).reshape(N, 8),
+        "sin_t": np.repeat(sin_t.reshape(N, 4), 2, axis=1),  # slot 4 i1 + 2 i5 + i3
+        "shoulder_offset": np.repeat(slack1[:, None], 8, axis=1),
+        "elbow_slack": np.repeat(slack3.reshape(N, 4), 2, axis=1),
         "q1_free": q1_free,
         "reason": reason,
         "P0": P0,
@@ -358,29 +416,29 @@ def config_codes(robot, par: ParallelAxes, P0: np.ndarray, q: np.ndarray, family
     B, L, _ = robot.chain
     up_sign = 1.0 if B[2, 2] >= 0 else -1.0
     q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
-    n1 = _rz_apply(np.cos(q1), np.sin(q1), np.broadcast_to(par.u1, q.shape[:-1] + (3,)))
+    n1 = _rz_apply(np.cos(q1), np.sin(q1), par.u1)
     # (z_up x n1) . P0 with z_up = up_sign e3
     side = up_sign * (n1[..., 0] * P0[:, None, 1] - n1[..., 1] * P0[:, None, 0])
     right = side < 0
     # Elbow, in the xy plane of frame S: E = Rz(q2) t2, X = E + Rz(q2) R2 Rz(q3) t3.
     t2, R2, t3 = L[1][:3, 3], L[1][:3, :3], L[2][:3, 3]
     c2, s2 = np.cos(q2), np.sin(q2)
-    E = np.stack([c2 * t2[0] - s2 * t2[1], s2 * t2[0] + c2 * t2[1]], -1)
+    E = _pair(c2 * t2[0] - s2 * t2[1], s2 * t2[0] + c2 * t2[1])
     c3, s3 = np.cos(q3), np.sin(q3)
-    V = np.stack([c3 * t3[0] - s3 * t3[1], s3 * t3[0] + c3 * t3[1]], -1) @ R2[:2, :2].T
-    F = np.stack([c2 * V[..., 0] - s2 * V[..., 1], s2 * V[..., 0] + c2 * V[..., 1]], -1)
+    V = _pair(c3 * t3[0] - s3 * t3[1], s3 * t3[0] + c3 * t3[1]) @ R2[:2, :2].T
+    F = _pair(c2 * V[..., 0] - s2 * V[..., 1], s2 * V[..., 0] + c2 * V[..., 1])
     X = E + F
     up = up_sign * L[0][2, :2]  # z_up in frame S (R1^T e3), xy part
     uhat = X / np.maximum(np.linalg.norm(X, axis=-1, keepdims=True), 1e-300)
     hgt = E @ up - (uhat @ up) * np.einsum("...i,...i->...", uhat, E)
     bend = par.s2 * (E[..., 0] * F[..., 1] - E[..., 1] * F[..., 0])
-    scale = max(1.0, float(np.abs(L[:, :3, 3]).max()))
+    scale = _constants(robot).scale
     tie = np.abs(hgt) <= 1e-9 * scale
     elbow_up = np.where(tie, bend > 0, hgt > 0)
     # Wrist: (e3 x z6) . z5 in the frame after J4.
     A, Bm = L[3][:3, :3], L[4][:3, :3]
     q5 = q[..., 4]
     z5 = A[:, 2]
-    z6 = _rz_apply(np.cos(q5), np.sin(q5), np.broadcast_to(Bm[:, 2], q.shape[:-1] + (3,))) @ A.T
+    z6 = _rz_apply(np.cos(q5), np.sin(q5), Bm[:, 2]) @ A.T
     down = ((z5[1] * z6[..., 0] - z5[0] * z6[..., 1]) < 0) & ~family
     return (4 * right + 2 * ~elbow_up + down).astype(np.int8)

@@ -693,16 +693,14 @@ def fk_errors(robot, T: np.ndarray, q: np.ndarray):
     (``fast_ik._cmul``; 90-degree twists snapped), instead of batched 4x4 matmuls.
     Returns ``(translation (M,), rotation (M,))`` in m and rad.
     """
-    B, L, prismatic = robot.chain
-    consts = [(snap(Li[:3, :3]), Li[:3, 3]) for Li in L]
-    RB = snap(B[:3, :3])
+    RB_cols, Bt, consts, prismatic = _fk_constants(robot)
     dt = np.empty(len(q))
     dr = np.empty(len(q))
     for start in range(0, len(q), CHUNK):  # cache-sized chunks, not a loop over poses
         rows = slice(start, start + CHUNK)
         qc = q[rows].T
-        cols = [[RB[i, j] for i in range(3)] for j in range(3)]  # cols[j][i] = R_ij
-        p = [B[i, 3] for i in range(3)]
+        cols = RB_cols  # cols[j][i] = R_ij
+        p = Bt
         for k in range(robot.n):
             if prismatic[k]:
                 p = [p[i] + cols[2][i] * qc[k] for i in range(3)]
@@ -713,10 +711,10 @@ def fk_errors(robot, T: np.ndarray, q: np.ndarray):
                     [c * y - s * x for x, y in zip(cols[0], cols[1])],
                     cols[2],
                 ]
-            Lr, Lt = consts[k]
+            Lr_cols, Lt = consts[k]
             rows_of = [[cols[j][i] for j in range(3)] for i in range(3)]  # R row i
             p = [p[i] + sum_terms(rows_of[i], Lt) for i in range(3)]
-            cols = [[sum_terms(rows_of[i], Lr[:, j]) for i in range(3)] for j in range(3)]
+            cols = [[sum_terms(rows_of[i], Lr_cols[j]) for i in range(3)] for j in range(3)]
         Tc = T[rows]
         d = [Tc[:, i, 3] - p[i] for i in range(3)]
         dt[rows] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
@@ -728,6 +726,20 @@ def fk_errors(robot, T: np.ndarray, q: np.ndarray):
             0.5 * np.sqrt(vx * vx + vy * vy + vz * vz), 0.5 * (D[0][0] + D[1][1] + D[2][2] - 1.0)
         )
     return dt, dr
+
+
+@lru_cache(maxsize=32)
+def _fk_constants(robot):
+    """``fk_errors``' constants of ``robot``, as Python floats (the same doubles, read
+    once per robot instead of per call): the columns of the snapped ``rot(B)``
+    (``cols[j][i] = R_ij``), ``t(B)``, per joint (the columns of the snapped ``rot(L_k)``,
+    ``t(L_k)``), and which joints are prismatic (tuple of bool)."""
+    B, L, prismatic = robot.chain
+    RB = snap(B[:3, :3])
+    consts = tuple(
+        (snap(Li[:3, :3]).T.tolist(), Li[:3, 3].tolist()) for Li in L
+    )
+    return RB.T.tolist(), B[:3, 3].tolist(), consts, tuple(bool(x) for x in prismatic)
 
 
 def sum_terms(values, coeffs):
@@ -771,21 +783,29 @@ def _dedupe(q, valid, revolute):
     """Drop later slots equal to an earlier valid one. Returns (valid, merged (N, K))."""
     valid = valid.copy()
     merged = np.zeros_like(valid)
-    K = q.shape[1]
+    N, K = valid.shape
+    i, j = _slot_pairs(K)  # (P,) each: every pair of slots i < j
     # Prefilter on joint 5 (distinct solutions almost always differ there), then
-    # compare whole joint vectors only for the rows that pass.
-    q5 = q[:, :, 4]
-    for j in range(1, K):  # a loop over the 8 slots, not over poses
-        dup = np.zeros(q.shape[0], bool)
-        for i in range(j):
-            near5 = np.abs(wrap_angle(q5[:, i] - q5[:, j])) <= DUPLICATE_TOL
-            rows = np.nonzero(valid[:, i] & valid[:, j] & near5)[0]
-            if rows.size:
-                dup[rows] |= _same(q[rows, i], q[rows, j], revolute)
-        dup &= valid[:, j]
-        merged[:, j] = dup
-        valid[:, j] &= ~dup
+    # compare whole joint vectors only for the pairs that pass: all pairs at once.
+    near = valid[:, i] & valid[:, j]
+    near &= np.abs(wrap_angle(q[:, i, 4] - q[:, j, 4])) <= DUPLICATE_TOL
+    rows, pairs = np.nonzero(near)
+    if not rows.size:  # the common case: no two valid slots are close
+        return valid, merged
+    same = np.zeros((N, K, K), bool)  # same[:, i, j]: slots i < j are equal
+    same[rows, i[pairs], j[pairs]] = _same(q[rows, i[pairs]], q[rows, j[pairs]], revolute)
+    for jj in range(1, K):  # a loop over the 8 slots, not over poses: an earlier slot
+        # only counts if it was not dropped itself
+        dup = (valid[:, :jj] & same[:, :jj, jj]).any(1) & valid[:, jj]
+        merged[:, jj] = dup
+        valid[:, jj] &= ~dup
     return valid, merged
+
+
+@lru_cache(maxsize=8)
+def _slot_pairs(K: int):
+    """The pairs of slots ``i < j`` among ``K``: two (P,) index arrays."""
+    return np.triu_indices(K, 1)
 
 
 def _add_turns(robot, sol: Solutions) -> Solutions:
