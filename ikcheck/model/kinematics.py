@@ -31,7 +31,7 @@ Conventions, stated once for the whole package:
 * The FK kernel is the compiled chain walk: ``fk``, ``fk_frames``, ``chain_walk`` and
   ``chain_end`` (the solver's and sampling's partial chains) run the same operations,
   so they agree bit for bit. (The solver's lean FK error check,
-  ``solver.reference.fk_errors``, is the one other evaluation: entry by entry with
+  ``solver.fk_check.fk_errors``, is the one other evaluation: entry by entry with
   snapped constants, for speed.)
 """
 

@@ -103,7 +103,8 @@ from ..model.kinematics import (
 )
 from ..tolerances import DUPLICATE_TOL, POSE_ORTHONORMAL_TOL, SINGULAR_FAMILY_TOL
 from .arm import ArmModel, arm_model, foot_on_z, rows_times, solve_arm
-from .fast import CHUNK, FastModel, fast_model, snap, solve_fast
+from .fast import FastModel, fast_model, solve_fast
+from .fk_check import fk_errors
 from .geometry import IkClass, robot_geometry, spherical_wrist
 from .limits import (
     LIMIT_TOL,
@@ -683,73 +684,6 @@ def _errors(robot, T, q, ok):
     if idx[0].size:
         t_err[idx], r_err[idx] = fk_errors(robot, T[idx[0]], q[idx])
     return t_err, r_err
-
-
-def fk_errors(robot, T: np.ndarray, q: np.ndarray):
-    """``pose_error(T, fk(robot, q))`` for T (M, 4, 4), q (M, n), computed lean.
-
-    The chain ``B J1 L1 ... Jn Ln`` is multiplied entry by entry on 1-D arrays of
-    a cache-sized chunk of rows, skipping zero entries of the constant transforms
-    (``fast_ik._cmul``; 90-degree twists snapped), instead of batched 4x4 matmuls.
-    Returns ``(translation (M,), rotation (M,))`` in m and rad.
-    """
-    RB_cols, Bt, consts, prismatic = _fk_constants(robot)
-    dt = np.empty(len(q))
-    dr = np.empty(len(q))
-    for start in range(0, len(q), CHUNK):  # cache-sized chunks, not a loop over poses
-        rows = slice(start, start + CHUNK)
-        qc = q[rows].T
-        cols = RB_cols  # cols[j][i] = R_ij
-        p = Bt
-        for k in range(robot.n):
-            if prismatic[k]:
-                p = [p[i] + cols[2][i] * qc[k] for i in range(3)]
-            else:
-                c, s = np.cos(qc[k]), np.sin(qc[k])
-                cols = [
-                    [c * x + s * y for x, y in zip(cols[0], cols[1])],
-                    [c * y - s * x for x, y in zip(cols[0], cols[1])],
-                    cols[2],
-                ]
-            Lr_cols, Lt = consts[k]
-            rows_of = [[cols[j][i] for j in range(3)] for i in range(3)]  # R row i
-            p = [p[i] + sum_terms(rows_of[i], Lt) for i in range(3)]
-            cols = [[sum_terms(rows_of[i], Lr_cols[j]) for i in range(3)] for j in range(3)]
-        Tc = T[rows]
-        d = [Tc[:, i, 3] - p[i] for i in range(3)]
-        dt[rows] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-        # D = R_T R^T: D_ij = row i of R_T . row j of R.
-        RT = [[Tc[:, i, k] for k in range(3)] for i in range(3)]
-        D = [[sum(RT[i][k] * cols[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-        vx, vy, vz = D[2][1] - D[1][2], D[0][2] - D[2][0], D[1][0] - D[0][1]
-        dr[rows] = np.arctan2(
-            0.5 * np.sqrt(vx * vx + vy * vy + vz * vz), 0.5 * (D[0][0] + D[1][1] + D[2][2] - 1.0)
-        )
-    return dt, dr
-
-
-@lru_cache(maxsize=32)
-def _fk_constants(robot):
-    """``fk_errors``' constants of ``robot``, as Python floats (the same doubles, read
-    once per robot instead of per call): the columns of the snapped ``rot(B)``
-    (``cols[j][i] = R_ij``), ``t(B)``, per joint (the columns of the snapped ``rot(L_k)``,
-    ``t(L_k)``), and which joints are prismatic (tuple of bool)."""
-    B, L, prismatic = robot.chain
-    RB = snap(B[:3, :3])
-    consts = tuple(
-        (snap(Li[:3, :3]).T.tolist(), Li[:3, 3].tolist()) for Li in L
-    )
-    return RB.T.tolist(), B[:3, 3].tolist(), consts, tuple(bool(x) for x in prismatic)
-
-
-def sum_terms(values, coeffs):
-    """``sum(v * c)`` over pairs, skipping c = 0 and multiplications by +-1."""
-    acc = 0.0
-    for v, c in zip(values, coeffs):
-        if c == 0.0:
-            continue
-        acc = acc + (v if c == 1.0 else -v if c == -1.0 else c * v)
-    return acc
 
 
 def _polish_full(robot, T: np.ndarray, q: np.ndarray) -> np.ndarray:
