@@ -181,9 +181,20 @@ def _constants(robot) -> _Constants:
     )
 
 
+def _cross(a, b):
+    """``np.cross(a, b)`` of vectors (..., 3): the same products and differences (so the
+    same doubles), without its axis handling."""
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out
+
+
 def _rz_apply(c, s, v):
     """``Rz(q) v`` for cos/sin (...) and vectors v (..., 3) or one vector (3,)."""
-    out = np.empty(np.broadcast_shapes(np.shape(c), v.shape[:-1]) + (3,))
+    shape = c.shape if v.ndim == 1 else np.broadcast_shapes(c.shape, v.shape[:-1])
+    out = np.empty(shape + (3,))
     out[..., 0] = c * v[..., 0] - s * v[..., 1]
     out[..., 1] = s * v[..., 0] + c * v[..., 1]
     out[..., 2] = v[..., 2]
@@ -301,7 +312,7 @@ def candidates(robot, par: ParallelAxes, T: np.ndarray) -> dict:
     w = k.w
     q5, ok5 = _q5_roots(
         np.einsum("nai,ni->na", n1, z6),
-        np.linalg.norm(np.cross(n1, z6[:, None]), axis=-1),
+        np.linalg.norm(_cross(n1, z6[:, None]), axis=-1),
         sgn,
         k,
     )

@@ -180,6 +180,8 @@ def solve_small(robot, geo_parallel: bool, T) -> Solutions | None:
             handed.append(i)
             row = _PLACEHOLDER
         rows.append(row)
+    if len(handed) == len(poses):  # e.g. the one pose of the call: the slower solver's rows
+        return _compact(_slower(robot, geo_parallel, T))
     sol = _assemble(rows)
     # Those poses' rows as the batch path makes them (a pose's rows do not depend on
     # the others): the slower solver for the handed ones, the whole batch path otherwise.
