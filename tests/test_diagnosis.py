@@ -143,3 +143,41 @@ def test_case_n_reruns_one_case_side_by_side(invoke, tmp_path):
     assert any("pi" in r["pattern"] for r in view["returned"] if r["wrong"])
     bad = invoke("verify", "puma560", "--ik", atan, "--samples", "1", "--case", "100000")
     assert bad.exit_code == 2 and "Error: case must be below" in bad.output
+
+
+
+def _shared_words_row_by_row(names, background):
+    """The words rule counted row by row (what ``_shared_words`` weighs by distinct name)."""
+    from collections import Counter
+
+    from ikcheck.verification.diagnosis import BACKGROUND, CONCENTRATED, _pct
+
+    split, back = [n.split() for n in names], [b.split() for b in background]
+    out = []
+    for pos in range(min(len(s) for s in split)):
+        word, count = Counter(s[pos] for s in split).most_common(1)[0]
+        base = [b for b in back if len(b) > pos]
+        share = sum(b[pos] == word for b in base) / len(base) if base else 1.0
+        if count / len(split) >= CONCENTRATED and share < BACKGROUND:
+            out.append({"word": word, "percent": _pct(count, len(split))})
+    return out
+
+
+def test_shared_words_equal_counting_row_by_row():
+    from ikcheck.verification.diagnosis import _shared_words
+
+    rng = np.random.default_rng(5)
+    words = [["front", "back"], ["up", "down"], ["flip", "noflip"], ["#1", "#2"]]
+    pool = [" ".join(w[rng.integers(2)] for w in words[: rng.integers(2, 5)]) for _ in range(40)]
+    found = 0
+    for trial in range(300):
+        concentrated = rng.random() < 0.5  # nearly all one name, else mixtures and ties
+        names = [
+            pool[0] if concentrated and rng.random() < 0.95 else pool[rng.integers(len(pool))]
+            for _ in range(int(rng.integers(1, 60)))
+        ]
+        background = names + [pool[rng.integers(len(pool))] for _ in range(rng.integers(200))]
+        want = _shared_words_row_by_row(names, background)
+        found += bool(want)
+        assert _shared_words(names, background) == want, trial
+    assert found > 50  # the rule fired often enough to be tested

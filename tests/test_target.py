@@ -340,6 +340,7 @@ HOSTILES = {
     "calls_os_exit": ("crash", ["exited with status 7"], {}),
     "segfaults": ("crash", ["SIGSEGV"], {}),
     "corrupts_channel": ("crash", ["wrote garbage to ikcheck's result channel"], {}),
+    "forges_short_frame": ("crash", ["wrote garbage to ikcheck's result channel"], {}),
     "fills_disk": ("crash", ["OSError: [Errno 27] File too large"], {"timeout": 5.0}),
 }
 

@@ -20,6 +20,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import struct
 import time
 from collections.abc import Sequence
 
@@ -27,6 +28,7 @@ import numpy as np
 
 from . import worker as _w
 from .proctree import CallProcess
+from .results import CallOutcome
 from .protocols import Limits, TargetLoadError, TargetProtocol
 from .run_state import RunState
 from .transport import (
@@ -82,8 +84,12 @@ class _Answers:
 
     def add(self, outcome, body: bytes) -> None:
         """``outcome`` resolved "ok" for the R_OK frame ``body`` (its size checked)."""
+        self.add_payload(outcome, memoryview(body)[_w.OK_HEAD.size :])
+
+    def add_payload(self, outcome, payload) -> None:
+        """``outcome`` resolved "ok" with the raw solutions ``payload`` (k * n float64)."""
         self.outcomes.append(outcome)
-        self.payloads.append(memoryview(body)[_w.OK_HEAD.size :])
+        self.payloads.append(payload)
 
     def decode(self) -> None:
         if len(self.outcomes) < BATCH_DECODE:
@@ -269,16 +275,62 @@ class PythonProtocol(TargetProtocol):
         answers = _Answers(n)
         try:
             while transport.has_process:
+                self._take_answers(state, answers)
                 got = self._frame()
                 if got is None:
                     return
                 kind, body = got
                 try:
                     self._handle(kind, body, n, state, answers)
-                except (ValueError, UnicodeError, OverflowError) as exc:  # struct.error too
+                except (ValueError, UnicodeError, OverflowError, struct.error) as exc:
                     self._corrupt(str(exc), state)
         finally:
             answers.decode()
+
+    def _take_answers(self, state: RunState, answers: _Answers) -> None:
+        """Take the R_OK frames at the head of the result buffer that answer the poses
+        awaited, in one pass (the common case, one per call: per frame it is what
+        ``_frame`` and ``_handle`` do, without their per-frame copies and calls); stop at
+        the first other frame, or one that is incomplete, malformed or not current, and
+        leave it to them."""
+        buf = self.transport.results
+        end_all = len(buf)
+        head_size, ok_size, row_bytes = _w.FRAME_HEAD.size, _w.OK_HEAD.size, 8 * self.n
+        unpack = _w.OK_FRAME_HEAD.unpack_from
+        if (
+            end_all < _w.OK_FRAME_HEAD.size
+            or self.killed_generation is not None
+            or state.resolved >= state.sent
+        ):
+            return
+        pos, resolved, sent, gen = 0, state.resolved, state.sent, self.generation
+        outcomes, add = state.outcomes, answers.add_payload
+        in_target = state.seconds_in_target
+        isfinite = math.isfinite
+        while pos + _w.OK_FRAME_HEAD.size <= end_all and resolved < sent:
+            size, kind, g, idx, seconds, k = unpack(buf, pos)
+            end = pos + head_size + size
+            if (
+                kind != _w.R_OK
+                or k > _w.MAX_SOLUTIONS
+                or size != ok_size + row_bytes * k
+                or end > end_all
+                or g != gen
+                or idx != resolved
+            ):
+                break
+            seconds = seconds if isfinite(seconds) and seconds >= 0 else 0.0  # _seconds
+            outcome = CallOutcome("ok", None, "", seconds, 0)
+            outcomes[resolved] = outcome
+            in_target += seconds
+            resolved += 1
+            add(outcome, buf[pos + head_size + ok_size : end])
+            pos = end
+        if pos:
+            del buf[:pos]
+            state.seconds_in_target = in_target
+            state.resolved = resolved
+            state.last_resolved_at = time.monotonic()
 
     def _handle(self, kind: int, body: bytes, n: int, state: RunState, answers) -> None:
         if kind == _w.R_OK:

@@ -197,15 +197,22 @@ def _shared_words(names: list[str], background: list[str]) -> list[dict]:
     share while ``background`` (every required configuration's name) does not."""
     if not names:
         return []
-    split = [n.split() for n in names]
-    back = [b.split() for b in background]
+    # A run has few distinct names among tens of thousands of rows: each distinct name is
+    # split once and weighed by its count (the same counts, ties in the same first-seen
+    # order as counting row by row).
+    split = [(n.split(), k) for n, k in Counter(names).items()]
+    back = [(b.split(), k) for b, k in Counter(background).items()]
     out = []
-    for pos in range(min(len(s) for s in split)):
-        word, count = Counter(s[pos] for s in split).most_common(1)[0]
-        base = [b for b in back if len(b) > pos]
-        base_share = sum(b[pos] == word for b in base) / len(base) if base else 1.0
-        if count / len(split) >= CONCENTRATED and base_share < BACKGROUND:
-            out.append({"word": word, "percent": _pct(count, len(split))})
+    for pos in range(min(len(s) for s, _ in split)):
+        words: Counter = Counter()
+        for s, k in split:
+            words[s[pos]] += k
+        word, count = words.most_common(1)[0]
+        base = sum(k for b, k in back if len(b) > pos)
+        same = sum(k for b, k in back if len(b) > pos and b[pos] == word)
+        base_share = same / base if base else 1.0
+        if count / len(names) >= CONCENTRATED and base_share < BACKGROUND:
+            out.append({"word": word, "percent": _pct(count, len(names))})
     return out
 
 
