@@ -106,7 +106,8 @@ from ..model.kinematics import (
 )
 from ..tolerances import DUPLICATE_TOL, POSE_ORTHONORMAL_TOL, SINGULAR_FAMILY_TOL
 from .arm import ArmModel, ArmSolutions, arm_model, foot_on_z, rows_times, solve_arm
-from .fast import CHUNK, FastModel, fast_model, snap, solve_fast
+from .fast import FastModel, fast_model, solve_fast
+from .fk_check import fk_errors
 from .geometry import IkClass, robot_geometry, spherical_wrist
 from .limits import (
     LIMIT_TOL,
@@ -820,61 +821,6 @@ def _errors(robot, T, q, ok):
     return t_err, r_err
 
 
-def fk_errors(robot, T: np.ndarray, q: np.ndarray):
-    """``pose_error(T, fk(robot, q))`` for T (M, 4, 4), q (M, n), computed lean.
-
-    The chain ``B J1 L1 ... Jn Ln`` is multiplied entry by entry on 1-D arrays of
-    a cache-sized chunk of rows, skipping zero entries of the constant transforms
-    (``fast_ik._cmul``; 90-degree twists snapped), instead of batched 4x4 matmuls.
-    Returns ``(translation (M,), rotation (M,))`` in m and rad.
-    """
-    B, L, prismatic = robot.chain
-    consts = [(snap(Li[:3, :3]), Li[:3, 3]) for Li in L]
-    RB = snap(B[:3, :3])
-    dt = np.empty(len(q))
-    dr = np.empty(len(q))
-    for start in range(0, len(q), CHUNK):  # cache-sized chunks, not a loop over poses
-        rows = slice(start, start + CHUNK)
-        qc = q[rows].T
-        cols = [[RB[i, j] for i in range(3)] for j in range(3)]  # cols[j][i] = R_ij
-        p = [B[i, 3] for i in range(3)]
-        for k in range(robot.n):
-            if prismatic[k]:
-                p = [p[i] + cols[2][i] * qc[k] for i in range(3)]
-            else:
-                c, s = np.cos(qc[k]), np.sin(qc[k])
-                cols = [
-                    [c * x + s * y for x, y in zip(cols[0], cols[1])],
-                    [c * y - s * x for x, y in zip(cols[0], cols[1])],
-                    cols[2],
-                ]
-            Lr, Lt = consts[k]
-            rows_of = [[cols[j][i] for j in range(3)] for i in range(3)]  # R row i
-            p = [p[i] + sum_terms(rows_of[i], Lt) for i in range(3)]
-            cols = [[sum_terms(rows_of[i], Lr[:, j]) for i in range(3)] for j in range(3)]
-        Tc = T[rows]
-        d = [Tc[:, i, 3] - p[i] for i in range(3)]
-        dt[rows] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-        # D = R_T R^T: D_ij = row i of R_T . row j of R.
-        RT = [[Tc[:, i, k] for k in range(3)] for i in range(3)]
-        D = [[sum(RT[i][k] * cols[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-        vx, vy, vz = D[2][1] - D[1][2], D[0][2] - D[2][0], D[1][0] - D[0][1]
-        dr[rows] = np.arctan2(
-            0.5 * np.sqrt(vx * vx + vy * vy + vz * vz), 0.5 * (D[0][0] + D[1][1] + D[2][2] - 1.0)
-        )
-    return dt, dr
-
-
-def sum_terms(values, coeffs):
-    """``sum(v * c)`` over pairs, skipping c = 0 and multiplications by +-1."""
-    acc = 0.0
-    for v, c in zip(values, coeffs):
-        if c == 0.0:
-            continue
-        acc = acc + (v if c == 1.0 else -v if c == -1.0 else c * v)
-    return acc
-
-
 def _polish_full(robot, T: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Damped Newton steps on the full pose: ``T`` (M, 4, 4), ``q`` (M, n)."""
     _, _, prismatic = robot.chain
@@ -906,21 +852,29 @@ def _dedupe(q, valid, revolute):
     """Drop later slots equal to an earlier valid one. Returns (valid, merged (N, K))."""
     valid = valid.copy()
     merged = np.zeros_like(valid)
-    K = q.shape[1]
+    N, K = valid.shape
+    i, j = _slot_pairs(K)  # (P,) each: every pair of slots i < j
     # Prefilter on joint 5 (distinct solutions almost always differ there), then
-    # compare whole joint vectors only for the rows that pass.
-    q5 = q[:, :, 4]
-    for j in range(1, K):  # a loop over the 8 slots, not over poses
-        dup = np.zeros(q.shape[0], bool)
-        for i in range(j):
-            near5 = np.abs(wrap_angle(q5[:, i] - q5[:, j])) <= DUPLICATE_TOL
-            rows = np.nonzero(valid[:, i] & valid[:, j] & near5)[0]
-            if rows.size:
-                dup[rows] |= _same(q[rows, i], q[rows, j], revolute)
-        dup &= valid[:, j]
-        merged[:, j] = dup
-        valid[:, j] &= ~dup
+    # compare whole joint vectors only for the pairs that pass: all pairs at once.
+    near = valid[:, i] & valid[:, j]
+    near &= np.abs(wrap_angle(q[:, i, 4] - q[:, j, 4])) <= DUPLICATE_TOL
+    rows, pairs = np.nonzero(near)
+    if not rows.size:  # the common case: no two valid slots are close
+        return valid, merged
+    same = np.zeros((N, K, K), bool)  # same[:, i, j]: slots i < j are equal
+    same[rows, i[pairs], j[pairs]] = _same(q[rows, i[pairs]], q[rows, j[pairs]], revolute)
+    for jj in range(1, K):  # a loop over the 8 slots, not over poses: an earlier slot
+        # only counts if it was not dropped itself
+        dup = (valid[:, :jj] & same[:, :jj, jj]).any(1) & valid[:, jj]
+        merged[:, jj] = dup
+        valid[:, jj] &= ~dup
     return valid, merged
+
+
+@lru_cache(maxsize=8)
+def _slot_pairs(K: int):
+    """The pairs of slots ``i < j`` among ``K``: two (P,) index arrays."""
+    return np.triu_indices(K, 1)
 
 
 def _add_turns(robot, sol: Solutions) -> Solutions:
