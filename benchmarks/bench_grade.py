@@ -5,8 +5,12 @@ Usage::
     python benchmarks/bench_grade.py [--copies 20] [--samples 10] [--robot puma560] [--repeat 1]
 
 Prints the wall time of each run, the sum of the per-submission wall times, the
-ratio jobs-1 / jobs-2 (ideal: 2 when two cores are free), and the CPU time of the runs
-(the grader, its workers and the tested code: what a loaded machine does not inflate).
+ratio jobs-1 / jobs-2, and the CPU time of the runs (the grader, its workers and the
+tested code: what a loaded machine inflates far less than wall time). On an idle 2-core
+machine the ratio is at most 2 / u, u the cores one submission keeps busy at --jobs 1
+(verify overlaps its own work with the tested code's; ``profile_grade.py`` prints u); on
+a loaded one it mostly measures the run's share of the cores against the other jobs (two
+jobs are more processes asking for a core), and it can pass 2.
 The cache is not used, so every run grades every copy; all runs must give the same
 JSON. With ``--repeat N`` the two settings alternate N times (a shared machine's load
 then hits both alike) and the medians are compared.
