@@ -275,6 +275,7 @@ def verify_command(
             'give the IK to test with exactly one of --ik TARGET or --ik-cmd "COMMAND"'
         )
     model = robot_argument(robot)
+    from ..sandbox import prestart
     from ..sandbox.target import Command
     from ..verification.report import deterministic
     from ..verification.run import verify
@@ -298,6 +299,7 @@ def verify_command(
                 model,
                 target,
                 progress=advance,
+                prestarted=prestart.claim(),  # the worker __main__ started, if any
                 confine=confine,
                 forbid=[m.strip() for m in forbid.split(",") if m.strip()],
                 confine_context="run",

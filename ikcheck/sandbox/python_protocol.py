@@ -36,6 +36,7 @@ from .transport import (
     Transport,
     describe_exit,
     start_python_worker,
+    worker_start,
 )
 
 #: Poses per chunk sent to the worker (256 x 128 B = 32 KiB).
@@ -174,16 +175,15 @@ class PythonProtocol(TargetProtocol):
     def start(self) -> None:
         load, limits = self.load, self.limits
         init = {k: v for k, v in load.items() if k not in ("func", "fallback")}
-        init.update(
-            robot=self.robot_dict,
-            n=self.n,
-            memory_mb=limits.memory_mb,
-            no_network=limits.no_network,
-            confine=limits.confinement,
-        )
+        init.update(robot=self.robot_dict, n=self.n, confine=limits.confinement)
         preloaded = load["func"] if load["kind"] == "fork" else None
         transport = self.transport
-        transport.attach(start_python_worker(transport.workdir, transport.env, preloaded))
+        start = worker_start(limits.confinement is not None, limits.no_network, limits.memory_mb)
+        early = transport.take_prestarted(start) if preloaded is None else None
+        if early is None:
+            early = start_python_worker(transport.workdir, transport.env, start, preloaded)
+        transport.attach(early)  # a worker started ahead (prestart.py) loads from now on
+        # from now: a worker started ahead waited for ikcheck, not ikcheck for it
         self.load_deadline = time.monotonic() + limits.load_timeout
         transport.queue(_w.frame(_w.M_INIT, json.dumps(init).encode()))
         transport.write_pending()

@@ -203,6 +203,29 @@ def _as_poses(poses) -> np.ndarray:
     return np.ascontiguousarray(P)
 
 
+def _session_args(spec, robot, timeout: float, load_timeout: float):
+    """(protocol class, load instructions, robot dict, n) of a ``TargetSession``; raises
+    ``IkcheckError`` for bad timeouts, ``TargetLoadError`` for a spec naming nothing."""
+    if isinstance(robot, dict):
+        robot_dict, n = json.loads(json.dumps(robot)), len(robot["joints"])
+    else:
+        robot_dict, n = robot.to_dict(), robot.n
+    if not (timeout > 0 and load_timeout > 0):
+        raise IkcheckError(
+            f"timeouts must be positive, got timeout={timeout}, load_timeout={load_timeout}"
+        )
+    if isinstance(spec, Command):
+        return CommandProtocol, spec, robot_dict, n
+    if isinstance(spec, str):
+        return PythonProtocol, _spec_from_string(spec), robot_dict, n
+    if callable(spec):
+        return PythonProtocol, _spec_from_callable(spec), robot_dict, n
+    raise TargetLoadError(
+        f"cannot load {spec!r}: expected 'file.py:function', "
+        "'package.module:function', a callable or a Command"
+    )
+
+
 class TargetSession:
     """A tested implementation loaded in its worker, for one or more runs.
 
@@ -213,10 +236,13 @@ class TargetSession:
             cases = ...                      # ikcheck's own work, in parallel
             run = session.run(poses)         # waits for the load if needed
 
-    Parameters are those of ``run_target``. Raises ``TargetLoadError`` at once for a spec
-    that names no file or module or a command that cannot start, and from the first ``run``
-    (or ``wait_loaded``) for one that fails while loading. Later runs reuse the loaded
-    worker (restarted as needed). ``close`` kills it and removes its directory.
+    Parameters are those of ``run_target``, and ``prestarted``: a ``Transport`` on which a
+    worker was started ahead (``prestart.py``; used when its settings are this session's,
+    else discarded; closed with the session either way). Raises ``TargetLoadError`` at
+    once for a spec that names no file or module or a command that cannot start, and from
+    the first ``run`` (or ``wait_loaded``) for one that fails while loading. Later runs
+    reuse the loaded worker (restarted as needed). ``close`` kills it and removes its
+    directory.
     """
 
     def __init__(
@@ -231,28 +257,20 @@ class TargetSession:
         confine: bool = False,
         forbid: Sequence[str] = (),
         confine_context: str = "run",
+        prestarted: Transport | None = None,
     ):
-        if isinstance(robot, dict):
-            robot_dict, n = json.loads(json.dumps(robot)), len(robot["joints"])
-        else:
-            robot_dict, n = robot.to_dict(), robot.n
-        if not (timeout > 0 and load_timeout > 0):
-            raise IkcheckError(
-                f"timeouts must be positive, got timeout={timeout}, load_timeout={load_timeout}"
-            )
-        protocol_cls: type[TargetProtocol]
-        if isinstance(spec, Command):
-            protocol_cls, load = CommandProtocol, spec
-        elif isinstance(spec, str):
-            protocol_cls, load = PythonProtocol, _spec_from_string(spec)
-        elif callable(spec):
-            protocol_cls, load = PythonProtocol, _spec_from_callable(spec)
-        else:
-            raise TargetLoadError(
-                f"cannot load {spec!r}: expected 'file.py:function', "
-                "'package.module:function', a callable or a Command"
-            )
-        transport = Transport(home=confine)
+        try:
+            protocol_cls, load, robot_dict, n = _session_args(spec, robot, timeout, load_timeout)
+        except BaseException:
+            if prestarted is not None:
+                prestarted.close()
+            raise
+        if prestarted is not None and (
+            protocol_cls is not PythonProtocol or prestarted.home != confine
+        ):
+            prestarted.close()  # not a worker this session can use
+            prestarted = None
+        transport = prestarted if prestarted is not None else Transport(home=confine)
         try:
             plan = (
                 _confine.make_plan(

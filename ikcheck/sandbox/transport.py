@@ -15,6 +15,7 @@ The pipe roles of a ``WorkerProcess``: ``cmd`` (ikcheck writes: commands or requ
 
 from __future__ import annotations
 
+import json
 import os
 import selectors
 import shutil
@@ -240,10 +241,16 @@ def open_pipe() -> tuple[int, int]:
     return r, w
 
 
-def start_python_worker(workdir: str, env: dict, preloaded=None) -> WorkerProcess:
+def worker_start(confined: bool, no_network: bool, memory_mb) -> dict:
+    """What a Python worker needs before its ``M_INIT`` (``worker.child_main``'s ``start``):
+    whether INIT will carry a confinement plan, the network namespace, the memory limit."""
+    return {"confined": bool(confined), "no_network": bool(no_network), "memory_mb": memory_mb}
+
+
+def start_python_worker(workdir: str, env: dict, start: dict, preloaded=None) -> WorkerProcess:
     """Start ``worker.py`` in a fresh interpreter (or, with ``preloaded``, a function
     already in memory, in a fork) in ``workdir`` with ``env``, in its own session, stdin
-    on /dev/null."""
+    on /dev/null; ``start``: `worker_start`'s settings, applied at once."""
     cmd_r, cmd_w = open_pipe()
     res_r, res_w = open_pipe()
     out_r, out_w = open_pipe()
@@ -251,11 +258,12 @@ def start_python_worker(workdir: str, env: dict, preloaded=None) -> WorkerProces
     child_ends = (cmd_r, res_w, out_w, err_w)
     try:
         if preloaded is not None:
-            pid = _fork_worker(preloaded, cmd_r, res_w, out_w, err_w, workdir)
+            pid = _fork_worker(preloaded, cmd_r, res_w, out_w, err_w, workdir, start)
             popen = None
         else:
+            args = [WORKER_PY, str(cmd_r), str(res_w), json.dumps(start)]
             popen = subprocess.Popen(
-                [sys.executable, "-u", "-X", "faulthandler", WORKER_PY, str(cmd_r), str(res_w)],
+                [sys.executable, "-u", "-X", "faulthandler", *args],
                 stdin=subprocess.DEVNULL,
                 stdout=out_w,
                 stderr=err_w,
@@ -306,7 +314,9 @@ def start_launcher(argv: list[str], config: str, workdir: str, env: dict) -> Wor
     )
 
 
-def _fork_worker(func, cmd_r: int, res_w: int, out_w: int, err_w: int, cwd: str) -> int:
+def _fork_worker(
+    func, cmd_r: int, res_w: int, out_w: int, err_w: int, cwd: str, start: dict
+) -> int:
     """Fork a worker that runs ``func`` (already in memory); returns its pid.
 
     Used only for callables a fresh interpreter cannot import. The child gets its own
@@ -341,7 +351,7 @@ def _fork_worker(func, cmd_r: int, res_w: int, out_w: int, err_w: int, cwd: str)
         for name, value in WORKER_ENV.items():
             os.environ[name] = value
         os.environ["TMPDIR"] = cwd
-        _w.child_main(cmd_r, res_w, preloaded=func)
+        _w.child_main(cmd_r, res_w, start, preloaded=func)
     finally:
         os._exit(_w.EXIT_EOF)
 
@@ -381,8 +391,10 @@ class Transport:
 
     def __init__(self, *, home: bool = False) -> None:
         self.workdir = tempfile.mkdtemp(prefix="ikcheck-target-")
+        self.home = home
         self.env = worker_env(self.workdir, home=home)
         self.process: WorkerProcess | None = None
+        self._early: tuple[WorkerProcess, dict] | None = None  # see prestart
         self.ready = False
         self.ended = False
         self.results = bytearray()
@@ -390,6 +402,24 @@ class Transport:
         self._selector = selectors.DefaultSelector()
         self._idle_polls = IDLE_POLLS  # empty polls in a row (see pump)
         self._stdout, self._stderr = _Sink(), _Sink()
+
+    def prestart(self, start: dict) -> None:
+        """Start a Python worker with ``start`` (`worker_start`) now, to be attached by the
+        first ``take_prestarted`` that asks for the same settings: its interpreter starts
+        and imports numpy meanwhile, and waits for its M_INIT."""
+        self._early = (start_python_worker(self.workdir, self.env, start), start)
+
+    def take_prestarted(self, start: dict) -> WorkerProcess | None:
+        """The worker ``prestart`` started, if it was started with ``start``; else None (and
+        a worker started with other settings is killed)."""
+        early, self._early = self._early, None
+        if early is None:
+            return None
+        process, settings = early
+        if settings != start:
+            process.kill()
+            return None
+        return process
 
     @property
     def has_process(self) -> bool:
@@ -522,7 +552,11 @@ class Transport:
         return stdout, stderr
 
     def close(self, calls: Sequence[CallProcess] = ()) -> None:
-        """Stop the worker (see ``stop``), remove the working directory."""
+        """Stop the worker (see ``stop``) and one started ahead and never taken, remove
+        the working directory."""
         self.stop(calls)
+        if self._early is not None:
+            self._early[0].kill()
+            self._early = None
         self._selector.close()
         shutil.rmtree(self.workdir, ignore_errors=True)

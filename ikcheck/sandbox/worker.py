@@ -1,19 +1,21 @@
 """The child side of ``ikcheck.target``: the process that runs a tested IK implementation.
 
 ikcheck never runs the tested code in its own process. ``target.run_target`` starts this
-file as a fresh interpreter (``python -u -X faulthandler worker.py CMD_FD RES_FD``) in its
-own session and temporary working directory, with stdin on ``/dev/null`` and stdout/stderr
-on pipes that the parent drains and summarises. Two further pipes carry the protocol, so
-nothing the tested code prints can stall or corrupt it. Before loading the tested code it
-arranges to die with ikcheck (PR_SET_PDEATHSIG), adopts orphans (PR_SET_CHILD_SUBREAPER,
-so ikcheck can find and kill detached children), moves into an empty network namespace
-where Linux allows, and sets resource limits (``set_limits``).
+file as a fresh interpreter (``python -u -X faulthandler worker.py CMD_FD RES_FD
+START_JSON``) in its own session and temporary working directory, with stdin on
+``/dev/null`` and stdout/stderr on pipes that the parent drains and summarises. Two
+further pipes carry the protocol, so nothing the tested code prints can stall or corrupt
+it. Before loading the tested code it arranges to die with ikcheck (PR_SET_PDEATHSIG),
+adopts orphans (PR_SET_CHILD_SUBREAPER, so ikcheck can find and kill detached children),
+moves into an empty network namespace where Linux allows, and sets resource limits
+(``set_limits``): all of it, and importing numpy, as soon as it starts, with what
+START_JSON says (``child_main``); the rest waits for ``M_INIT``.
 
 Protocol (all integers little-endian). Every message is a frame ``<I body length> <B type>
 body``.
 
 parent -> worker (trusted):
-    ``M_INIT``  JSON: what to load, the robot dict, the limits.
+    ``M_INIT``  JSON: what to load, the robot dict, the confinement plan.
     ``M_CHUNK`` ``<III generation first count>`` then ``count`` poses as raw float64, shape
                 (count, 4, 4), row-major.
     ``M_CHUNK_Q0`` the same, followed by ``count`` start configurations as raw float64,
@@ -789,27 +791,39 @@ def _end_like(status: int) -> None:
     os._exit(os.WEXITSTATUS(status) if os.WIFEXITED(status) else 1)
 
 
-def child_main(cmd_fd: int, res_fd: int, preloaded=None) -> None:
-    """The worker's life: read INIT, isolate, confine, report, load, serve. Never returns."""
+def child_main(cmd_fd: int, res_fd: int, start: dict, preloaded=None) -> None:
+    """The worker's life: isolate and limit itself, import numpy, read INIT, confine,
+    report, load, serve. Never returns.
+
+    ``start`` (the command line's START_JSON): ``confined`` (INIT will carry a
+    confinement plan), ``no_network``, ``memory_mb``: what the steps before INIT need, so
+    that they run as soon as the interpreter is up, whenever INIT comes (a worker started
+    ahead of its run, ``prestart.py``, waits for it with numpy imported)."""
     for fd in (cmd_fd, res_fd):
         os.set_inheritable(fd, False)  # programs the tested code starts do not get them
-    msg = read_frame(cmd_fd)
-    if msg is None or msg[0] != M_INIT:
-        os._exit(EXIT_EOF)
-    init = json.loads(msg[1])
     t0 = time.perf_counter()
     die_with_parent()
     become_subreaper()
-    plan, memory_mb = init.get("confine"), init.get("memory_mb")
-    if plan is not None:
-        spaces = isolate(bool(init.get("no_network")))
+    confined, memory_mb = bool(start.get("confined")), start.get("memory_mb")
+    if confined:
+        spaces = isolate(bool(start.get("no_network")))
     else:
-        spaces = {"network": isolate_network() if init.get("no_network") else False}
+        spaces = {"network": isolate_network() if start.get("no_network") else False}
     set_limits(memory_mb)
     try:
         import numpy as np
     except MemoryError:
         text = f"numpy cannot even be imported within the memory limit ({memory_mb} MB)"
+        write_all(res_fd, frame(R_LOADERR, text.encode()))
+        read_frame(cmd_fd)  # INIT: the parent's write of it never meets a closed pipe
+        os._exit(0)
+    msg = read_frame(cmd_fd)
+    if msg is None or msg[0] != M_INIT:
+        os._exit(EXIT_EOF)
+    init = json.loads(msg[1])
+    plan = init.get("confine")
+    if (plan is not None) != confined:  # never run with other protections than planned
+        text = "ikcheck's worker was started for another confinement than its run's"
         write_all(res_fd, frame(R_LOADERR, text.encode()))
         os._exit(0)
     loaded = os.pipe()  # made before the confinement, which allows no new pipe
@@ -865,7 +879,7 @@ def main(argv: list[str]) -> None:
     if len(argv) >= 4 and argv[1] == "--exec":
         split = argv.index("--")
         exec_main(int(argv[2]), json.loads(argv[3]), argv[split + 1 :])
-    child_main(int(argv[1]), int(argv[2]))
+    child_main(int(argv[1]), int(argv[2]), json.loads(argv[3]))
 
 
 if __name__ == "__main__":

@@ -827,6 +827,18 @@ def run_checks(
     )
 
 
+def _stacked(answers: list, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The rows of ``answers`` (each (k, n), or anything ``np.asarray(.., float)`` makes k
+    rows of), stacked: (M, n) float, and each one's k. The sandbox's answers are float (k, n)
+    arrays already, stacked at once; anything else is converted answer by answer."""
+    if answers and all(type(a) is np.ndarray and a.ndim == 2 and a.shape[1] == n for a in answers):
+        counts = np.fromiter(map(len, answers), int, len(answers))
+        return np.concatenate(answers, axis=0).astype(float, copy=False), counts
+    blocks = [np.asarray(a, dtype=float).reshape(-1, n) for a in answers]
+    counts = np.array([len(b) for b in blocks], dtype=int)
+    return np.concatenate(blocks or [np.zeros((0, n))], axis=0), counts
+
+
 def _answers(robot, cases, outcomes, tol_translation, tol_rotation, strict) -> SimpleNamespace:
     """The answers as flat arrays, and check 2 on them: every solution through the
     reference FK, in one batch. Per solution (M): ``S`` (M, n), ``owner`` its case,
@@ -837,9 +849,8 @@ def _answers(robot, cases, outcomes, tol_translation, tol_rotation, strict) -> S
     status, nan_rows = _statuses(outcomes, N, strict)
     ok = status == "ok"
     ok_idx = np.flatnonzero(ok)
-    blocks = [np.asarray(outcomes[i].solutions, dtype=float).reshape(-1, n) for i in ok_idx]
-    owner = np.repeat(ok_idx, [len(b) for b in blocks]).astype(int)
-    S = np.concatenate(blocks or [np.zeros((0, n))], axis=0)
+    S, counts = _stacked([outcomes[i].solutions for i in ok_idx.tolist()], n)
+    owner = np.repeat(ok_idx, counts).astype(int)
     with np.errstate(invalid="ignore", over="ignore"):
         e_t, e_r = (
             pose_error(cases.T[owner], fk(robot, S)) if len(S) else (np.zeros(0), np.zeros(0))

@@ -34,6 +34,7 @@ def verify(
     progress=None,
     cases=None,
     reference=None,
+    prestarted=None,
     **names,
 ) -> VerifyReport:
     """Verify an IK implementation on ``robot`` (docs/verify.md).
@@ -55,6 +56,9 @@ def verify(
     reference : Solutions, optional
         With ``cases``: ``solver.reference.solve(robot, cases.T)``, when the caller has it
         (grade and compare solve once for all the IKs they verify on the same cases).
+    prestarted : sandbox.transport.Transport, optional
+        A worker started ahead (``sandbox.prestart``: the command line starts it before
+        its own imports), for the run's ``TargetSession``; closed by the run.
     **names
         Any field of ``VerifyOptions`` by name, replacing the one of ``options``:
         ``verify(robot, "ik.py", seed=3, strict=True)``.
@@ -70,15 +74,20 @@ def verify(
     Raises ``IkcheckError`` for a robot without a reference IK (``geometry``), bad options or
     a target that cannot be loaded.
     """
-    opts = VerifyOptions.of(options, **names)
-    opts.check()
-    start = parse_start(opts.start)
-    check_verifiable(robot)
-    if reference is not None and (cases is None or len(reference.q) != len(cases)):
-        raise IkcheckError("reference needs the cases it solves (one row per case)")
+    try:
+        opts = VerifyOptions.of(options, **names)
+        opts.check()
+        start = parse_start(opts.start)
+        check_verifiable(robot)
+        if reference is not None and (cases is None or len(reference.q) != len(cases)):
+            raise IkcheckError("reference needs the cases it solves (one row per case)")
+    except BaseException:
+        if prestarted is not None:
+            prestarted.close()
+        raise
     t0 = time.perf_counter()
     run, cases, ref, starts, checks, timing, checked_at = _run(
-        robot, target, opts, start, progress, cases, reference
+        robot, target, opts, start, progress, cases, reference, prestarted
     )
     report = build_report(
         robot,
@@ -110,13 +119,15 @@ def verify(
     return report
 
 
-def _run(robot, target, opts: VerifyOptions, start, progress, cases, reference=None):
+def _run(
+    robot, target, opts: VerifyOptions, start, progress, cases, reference=None, prestarted=None
+):
     """Sample (unless ``cases``), solve, call the tested IK and check, overlapping the three:
     the worker loads the tested code in the background while ikcheck samples and solves,
     and ikcheck checks the answers in hand while the worker computes the next ones.
     ``reference``: the reference solutions of ``cases`` when the caller has them.
-    Returns (run, cases, reference, starts, checks, timing, the perf_counter time when
-    the checks ended)."""
+    ``prestarted``: see ``verify``. Returns (run, cases, reference, starts, checks,
+    timing, the perf_counter time when the checks ended)."""
     from ..sandbox.target import GiveUp, TargetSession
     from ..solver.reference import solve
 
@@ -132,6 +143,7 @@ def _run(robot, target, opts: VerifyOptions, start, progress, cases, reference=N
         confine=opts.confine,
         forbid=opts.forbid,
         confine_context=opts.confine_context,
+        prestarted=prestarted,
     ) as session:
         if cases is None:
             cases = build_cases(robot, int(opts.samples), int(opts.seed), solve=solve)
