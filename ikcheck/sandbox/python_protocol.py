@@ -182,8 +182,9 @@ class PythonProtocol(TargetProtocol):
         early = transport.take_prestarted(start) if preloaded is None else None
         if early is None:
             early = start_python_worker(transport.workdir, transport.env, start, preloaded)
-        transport.attach(early)  # a worker started ahead (prestart.py) loads from now on
-        # from now: a worker started ahead waited for ikcheck, not ikcheck for it
+        transport.attach(early)
+        # the load time counts from here, for a worker started ahead (prestart.py) too: the
+        # time it waited for this INIT was ikcheck's, not its own
         self.load_deadline = time.monotonic() + limits.load_timeout
         transport.queue(_w.frame(_w.M_INIT, json.dumps(init).encode()))
         transport.write_pending()
