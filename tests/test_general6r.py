@@ -298,3 +298,48 @@ def test_refuses_prismatic_and_wrong_dof():
     )
     with pytest.raises(IkcheckError, match="exactly 6 joints"):
         solve_general(five, np.eye(4)[None])
+
+
+def test_fk_products_are_fk_and_blas_free():
+    """The solver's own FK (``_chain_frames``: Newton's residual, Jacobian and the
+    acceptance check) gives ``fk``'s TCP to the bit, and its axes and origins are
+    ``fk_frames``' (no BLAS in either)."""
+    from ikcheck.model.kinematics import fk_frames
+
+    for name in ("general6r_16", "random0", "puma560"):
+        robot = _load(name)
+        q = np.random.default_rng(5).uniform(-np.pi, np.pi, (300, 6))
+        G = general._chain_frames(general.general_model(robot).program, q)
+        F = fk_frames(robot, q)  # (M, 7, 4, 4): base, joint frames, TCP
+        np.testing.assert_array_equal(G[12:].transpose(2, 1, 0), fk(robot, q)[:, :3])
+        np.testing.assert_array_equal(G[:6].transpose(2, 0, 1), F[:, :6, :3, 2])
+        np.testing.assert_array_equal(G[6:12].transpose(2, 0, 1), F[:, :6, :3, 3])
+
+
+_FK_DIGEST = """
+import hashlib, sys
+import numpy as np
+from ikcheck.model.robot import load_robot
+from ikcheck.solver import general
+robot = load_robot(sys.argv[1])
+q = np.random.default_rng(0).uniform(-3, 3, (3000, 6))
+G = general._chain_frames(general.general_model(robot).program, q)
+print(hashlib.sha256(np.ascontiguousarray(G).tobytes()).hexdigest())
+"""
+
+
+def test_fk_products_same_bits_on_every_blas_kernel():
+    # the solver's FK multiplies without BLAS: the same bytes whichever OpenBLAS kernel
+    # (FMA or not); a kernel the machine cannot run falls back to one it can
+    import os
+    import subprocess
+
+    digests = {}
+    for kernel in ("Haswell", "Sandybridge", "Prescott", "SkylakeX"):
+        env = {**os.environ, "OPENBLAS_CORETYPE": kernel, "OPENBLAS_NUM_THREADS": "1"}
+        done = subprocess.run(
+            [sys.executable, "-c", _FK_DIGEST, ROBOT16], env=env, capture_output=True, text=True
+        )
+        assert done.returncode == 0, done.stderr[-2000:]
+        digests[kernel] = done.stdout.strip()
+    assert len(set(digests.values())) == 1, digests

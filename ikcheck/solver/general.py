@@ -69,9 +69,9 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import IkcheckError
+from ..model.chain_program import ChainProgram, chain_program
 from ..model.angles import TWO_PI
 from ..model.kinematics import (
-    pose_error,
     rot_x,
     rot_z,
     trans,
@@ -148,6 +148,7 @@ class GeneralModel:
     main: _Elimination
     retry: _Elimination  # other offsets (exact) or another perturbation
     scale: float  # m: a length of the arm's size (search bounds, tolerances)
+    program: ChainProgram  # the chain compiled (every frame): FK without BLAS
 
 
 # ---------------------------------------------------------------- chains
@@ -340,91 +341,112 @@ SPURIOUS_GAP = 1e-6
 # ---------------------------------------------------------------- the model
 
 
-def _chain_fk(B: np.ndarray, L: np.ndarray, q: np.ndarray):
-    """TCP poses (M, 4, 4), joint axes (M, 6, 3) and points on them (M, 6, 3) for ``q`` (M, 6).
+def _columns(T: np.ndarray) -> np.ndarray:
+    """The top 3 rows of poses ``T`` (M, 4, 4) as columns, coordinates, poses: (4, 3, M)."""
+    return np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0))
 
-    The frames are kept as their top 3 rows (M, 3, 4). Products are stacked (one
-    small product per row, never one large one across rows): a row's result then does
-    not depend on its batch.
+
+def _chain_frames(program: ChainProgram, q: np.ndarray) -> np.ndarray:
+    """Joint axes, points on them and the TCP frame at joint vectors ``q`` (M, 6).
+
+    Shape (16, 3, M), coordinates by rows, the joint vectors last: rows 0-5 the z axes
+    of joints 1-6, rows 6-11 their frames' origins, rows 12-15 the TCP frame's columns
+    (x, y, z axis, origin). ``program`` is the robot's compiled chain
+    (``model.chain_program``, every frame): element-wise operations, no BLAS, so the
+    same bits on every kernel, thread count and batch, and the TCP is ``fk``'s to the
+    bit (Newton then converges in the arithmetic that judges the solutions).
     """
-    n = q.shape[0]
-    F = np.empty((n, 6, 3, 4))  # frame of joint i before its turn
-    F[:, 0] = B[:3]
-    c, s = np.cos(q), np.sin(q)
-    J = np.empty((n, 3, 4))
-    for i in range(6):
-        M = F[:, i]
-        # M @ Rz(q_i): columns x and y turn
-        ci, si = c[:, i, None], s[:, i, None]
-        J[:, :, 0] = ci * M[:, :, 0] + si * M[:, :, 1]
-        J[:, :, 1] = ci * M[:, :, 1] - si * M[:, :, 0]
-        J[:, :, 2:] = M[:, :, 2:]
-        nxt = J @ L[i]
-        if i < 5:
-            F[:, i + 1] = nxt
-    T = np.zeros((n, 4, 4))
-    T[:, :3] = nxt
-    T[:, 3, 3] = 1.0
-    return T, F[:, :, :, 2], F[:, :, :, 3]
+    qt = np.ascontiguousarray(q.T)
+    entries = program.columns(np.cos(qt), np.sin(qt), qt)  # 7 frames x (R00 R01 R02 p0 R10 ...)
+    G = np.empty((16, 3, q.shape[0]))
+    for f in range(7):
+        for r in range(3):
+            if f < 6:
+                G[f, r] = entries[12 * f + 4 * r + 2]
+                G[6 + f, r] = entries[12 * f + 4 * r + 3]
+            else:
+                for k in range(4):
+                    G[12 + k, r] = entries[12 * f + 4 * r + k]
+    return G
 
 
-def _residual(T: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(translation, rotation vector) taking ``F`` to ``T`` (both (M, 4, 4)): shape (M, 6)."""
-    dR = T[:, :3, :3] @ np.swapaxes(F[:, :3, :3], -1, -2)
-    w = 0.5 * np.stack(
-        [dR[:, 2, 1] - dR[:, 1, 2], dR[:, 0, 2] - dR[:, 2, 0], dR[:, 1, 0] - dR[:, 0, 1]], -1
-    )
-    cos = np.clip((np.trace(dR, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0)
-    sin = np.sqrt((w * w).sum(-1))
+def _residual(Tc: np.ndarray, Fc: np.ndarray):
+    """Residual from the frames ``Fc`` to the poses ``Tc``, both (4, 3, M) (``_columns``).
+
+    Returns ``(e (6, M): translation and rotation vector taking Fc to Tc, dt (M,): the
+    distance of the origins (m), dr (M,): the angle of R_T R_F^T (rad))``; ``dt``, ``dr``
+    are the pose error of the notes (``kinematics.pose_error``), element-wise.
+    """
+    # dR = R_T R_F^T: dR_ij = sum_k T_ik F_jk, k the column
+    dR = Tc[0, :, None] * Fc[0, None] + Tc[1, :, None] * Fc[1, None] + Tc[2, :, None] * Fc[2, None]
+    w = 0.5 * np.stack([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0], dR[1, 0] - dR[0, 1]])
+    cos = 0.5 * (dR[0, 0] + dR[1, 1] + dR[2, 2] - 1.0)
+    sin = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
     angle = np.arctan2(sin, cos)
+    dp = Tc[3] - Fc[3]
+    dt = np.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
     # w = sin(angle) axis; angle / sin -> 1 for small angles (near pi the direction is
     # rough, which only slows a far start; converging candidates are near 0)
     factor = np.where(sin > 1e-12, angle / np.maximum(sin, 1e-300), 1.0)
-    return np.concatenate([T[:, :3, 3] - F[:, :3, 3], w * factor[:, None]], -1)
+    return np.concatenate([dp, w * factor]), dt, angle
 
 
-def _polish(B, L, T, q, iterations):
-    """Damped Newton (Levenberg-Marquardt) on the full FK: ``q`` (M, 6) -> (M, 6), and
-    which rows converged (M,) bool.
+def _jacobian_t(G: np.ndarray) -> np.ndarray:
+    """``J^T`` (6, 6, M) from ``_chain_frames``' output: row i is (z_i x (p - o_i), z_i)."""
+    z = G[:6]  # (6, 3, M)
+    r = G[15] - G[6:12]
+    A = np.empty((6, 6, G.shape[-1]))
+    A[:, 0] = z[:, 1] * r[:, 2] - z[:, 2] * r[:, 1]
+    A[:, 1] = z[:, 2] * r[:, 0] - z[:, 0] * r[:, 2]
+    A[:, 2] = z[:, 0] * r[:, 1] - z[:, 1] * r[:, 0]
+    A[:, 3:] = z
+    return A
+
+
+def _pose_errors(program, T, q):
+    """(dt, dr), both (M,): the pose error of ``q`` (M, 6) at ``T`` (M, 4, 4)."""
+    return _residual(_columns(T), _chain_frames(program, q)[12:])[1:]
+
+
+def _polish(program, T, q, iterations):
+    """Damped Newton (Levenberg-Marquardt) on the full FK: ``q`` (M, 6) -> (M, 6), which
+    rows converged (M,) bool, and the pose error (dt, dr) (M,) each of the returned rows.
 
     ``T`` (M, 4, 4). The damping shrinks with the error: Newton steps near a solution
     (quadratic convergence), short damped ones far away; steps are capped at 0.5 rad.
     A row stops (converged) after a step of at most ``POLISHED`` rad on every joint
-    (see there), so most rows take 1-2 of the ``iterations``.
+    (see there), so most rows take 1-2 of the ``iterations``; the FK after a row's last
+    step gives its pose error.
     """
     q = np.array(q, dtype=float)
-    active = np.arange(q.shape[0])
-    for _ in range(iterations):
+    Tc = _columns(T)
+    n = q.shape[0]
+    dt, dr = np.empty(n), np.empty(n)
+    converged = np.zeros(n, bool)
+    active = np.arange(n)  # rows whose FK is evaluated in this round
+    for it in range(iterations + 1):
         if not active.size:
             break
-        F, z, o = _chain_fk(B, L, q[active])
-        e = _residual(T[active], F)
-        err = np.sqrt((e * e).sum(-1))
-        A = _jacobian_t(F, z, o)
-        JtJ = A @ np.swapaxes(A, -1, -2)
+        F = _chain_frames(program, q[active])
+        e, dt[active], dr[active] = _residual(Tc[..., active], F[12:])
+        moving = ~converged[active]
+        if it == iterations or not moving.any():
+            break
+        active, F, e = active[moving], F[..., moving], e[:, moving]
+        A = _jacobian_t(F)  # (6, 6, m)
+        JtJ = (A[:, None] * A[None, :]).sum(2)  # (6, 6, m), element-wise (no BLAS)
+        err = np.sqrt((e * e).sum(0))
         lam = np.minimum(1e-1, err) ** 2 + 1e-15
-        JtJ[:, range(6), range(6)] += lam[:, None]
-        step = np.linalg.solve(JtJ, A @ e[..., None])[..., 0]
+        JtJ[range(6), range(6)] += lam
+        g = (A * e[None]).sum(1)  # (6, m)
+        step = np.linalg.solve(JtJ.transpose(2, 0, 1), g.T[..., None])[..., 0]
         big = np.abs(step).max(-1, keepdims=True)
         q[active] += step * np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))
-        active = active[big[:, 0] > POLISHED]
-    converged = np.ones(q.shape[0], bool)
-    converged[active] = False
-    return q, converged
+        converged[active[big[:, 0] <= POLISHED]] = True
+    return q, converged, dt, dr
 
 
-def _jacobian_t(F: np.ndarray, z: np.ndarray, o: np.ndarray) -> np.ndarray:
-    """``J^T`` (M, 6, 6) from ``_chain_fk``'s output: row i is (z_i x (p - o_i), z_i)."""
-    r = F[:, None, :3, 3] - o
-    A = np.empty((len(F), 6, 6))
-    A[..., 0] = z[..., 1] * r[..., 2] - z[..., 2] * r[..., 1]
-    A[..., 1] = z[..., 2] * r[..., 0] - z[..., 0] * r[..., 2]
-    A[..., 2] = z[..., 0] * r[..., 1] - z[..., 1] * r[..., 0]
-    A[..., 3:] = z
-    return A
-
-
-def _settle(B, L, T, q):
+def _settle(program, T, q):
     """Gauss-Newton with J's pseudo-inverse for candidates ``q`` (M, 6) near a double
     root, ``T`` (M, 4, 4): returns (M, 6), each row's residual no larger than before.
 
@@ -439,15 +461,16 @@ def _settle(B, L, T, q):
     below ``POLISHED``.
     """
     q = np.array(q, dtype=float)
+    Tc = _columns(T)
     active = np.arange(q.shape[0])
-    F, z, o = _chain_fk(B, L, q)
-    e = _residual(T, F)
-    err = np.sqrt((e * e).sum(-1))
+    F = _chain_frames(program, q)
+    e = _residual(Tc, F[12:])[0]
+    err = np.sqrt((e * e).sum(0))
     for _ in range(SETTLE_ITERATIONS):
         if not active.size:
             break
-        J = np.swapaxes(_jacobian_t(F, z, o), -1, -2)
-        step = (np.linalg.pinv(J, rcond=SETTLE_RCOND) @ e[..., None])[..., 0]
+        J = _jacobian_t(F).transpose(2, 1, 0)  # (m, 6, 6)
+        step = (np.linalg.pinv(J, rcond=SETTLE_RCOND) @ e.T[..., None])[..., 0]
         big = np.abs(step).max(-1)
         step *= np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))[:, None]
         moved = np.zeros(active.size, bool)
@@ -456,23 +479,17 @@ def _settle(B, L, T, q):
             if not rest.size:
                 break
             trial = q[active[rest]] + step[rest]
-            Ft, zt, ot = _chain_fk(B, L, trial)
-            et = _residual(T[active[rest]], Ft)
-            errt = np.sqrt((et * et).sum(-1))
+            Ft = _chain_frames(program, trial)
+            et = _residual(Tc[..., active[rest]], Ft[12:])[0]
+            errt = np.sqrt((et * et).sum(0))
             down = errt < err[rest]
             take = rest[down]
             q[active[take]] = trial[down]
-            F[take], z[take], o[take], e[take], err[take] = (
-                Ft[down],
-                zt[down],
-                ot[down],
-                et[down],
-                errt[down],
-            )
+            F[..., take], e[:, take], err[take] = Ft[..., down], et[:, down], errt[down]
             moved[take] = True
             step[rest[~down]] *= 0.5
         keep = moved & (big > POLISHED)
-        active, F, z, o, e, err = (active[keep], F[keep], z[keep], o[keep], e[keep], err[keep])
+        active, F, e, err = active[keep], F[..., keep], e[:, keep], err[keep]
     return q
 
 
@@ -531,10 +548,11 @@ def general_model(robot) -> GeneralModel:
             f" (joint {which} is prismatic)"
         )
     scale = 1.0 + float(np.abs(L[:, :3, 3]).sum())
+    program = chain_program(robot, every_frame=True)
     quality, main = _best_direction(B, L, OFFSETS)
     if quality > PROBE_MIN:
         retry = _elimination(B, L, main.reverse, OFFSETS_RETRY)
-        return GeneralModel(B, L, True, main, retry, scale)
+        return GeneralModel(B, L, True, main, retry, scale, program)
     # Degenerate: eliminate on two slightly perturbed copies of the arm. Each isolated
     # solution of the arm is the limit of a real solution of the perturbed arm (implicit
     # function theorem), within ~PERTURBATION x its sensitivity: a Newton seed.
@@ -542,7 +560,7 @@ def general_model(robot) -> GeneralModel:
         _best_direction(B, L, offsets, np.random.default_rng(seed))[1]
         for seed, offsets in ((99, OFFSETS), (98, OFFSETS_RETRY))
     ]
-    return GeneralModel(B, L, False, pair[0], pair[1], scale)
+    return GeneralModel(B, L, False, pair[0], pair[1], scale, program)
 
 
 def _best_direction(B, L, offsets, rng=None) -> tuple[float, _Elimination]:
@@ -686,17 +704,19 @@ def _null_vectors(E: np.ndarray, n: np.ndarray, z: np.ndarray, flipped: np.ndarr
     ``flipped``. ``INVERSE_STEPS`` of inverse iteration at the root: cheaper than the
     companion's eigenvectors, and as accurate.
     """
-    w = np.stack([np.ones_like(z), z, z * z])  # (3, M): weights of E0, E1, E2
-    w[:, flipped] = w[::-1][:, flipped]  # reversed polynomial: E2 + E1 z + E0 z^2
-    En = E[:, n]  # (3, M, 6, 12)
-    top = w[0, :, None, None] * En[0] + w[1, :, None, None] * En[1] + w[2, :, None, None] * En[2]
-    Mz = np.zeros((len(z), 12, 12))
+    # the reversed polynomial (flipped) is E2 + E1 z + E0 z^2: Horner from the other end
+    hi = np.where(flipped, 0, 2)
+    top = E[hi, n] * z[:, None, None] + E[1, n]
+    top *= z[:, None, None]
+    top += E[2 - hi, n]
+    m = len(z)
+    Mz = np.zeros((m, 12, 12))
     Mz[:, :6] = top
     Mz[:, 6:, 3:] = top[..., :9]
     # a shift at rounding level keeps the solve regular (some M(z) are exactly singular
     # in floating point) without moving the null direction
-    Mz[:, range(12), range(12)] += 1e-13 * np.abs(top).max(axis=(1, 2))[:, None]
-    v = np.broadcast_to(_START_VECTOR, (len(z), 12))[..., None]
+    Mz.reshape(m, 144)[:, ::13] += 1e-13 * np.abs(top).max(axis=(1, 2))[:, None]
+    v = np.broadcast_to(_START_VECTOR, (m, 12))[..., None]
     for _ in range(INVERSE_STEPS):
         v = _solve_or_null(Mz, v)
         v = v / np.linalg.norm(v, axis=1, keepdims=True)
@@ -793,11 +813,11 @@ def _eliminate(el: _Elimination, H: np.ndarray):
 # ---------------------------------------------------------------- solve
 
 
-def _accepted(model: GeneralModel, T: np.ndarray, q: np.ndarray):
-    """Which of ``q`` (M, 6) reach ``T`` (M, 4, 4) within the acceptance tolerances,
-    which of those are still above rounding level (``SETTLED``), both (M,) bool, and
-    the error (M,): the larger of translation / arm size and rotation (rad)."""
-    dt, dr = pose_error(T, _chain_fk(model.B, model.L, q)[0])
+def _judged(model: GeneralModel, dt: np.ndarray, dr: np.ndarray):
+    """Which of the candidates with pose errors ``dt``, ``dr`` (M,) reach their pose within
+    the acceptance tolerances, which of those are still above rounding level
+    (``SETTLED``), both (M,) bool, and the error (M,): the larger of translation / arm
+    size and rotation (rad)."""
     ok = (dt <= ACCEPT_TRANSLATION) & (dr <= ACCEPT_ROTATION)
     err = np.maximum(dt / model.scale, dr)
     return ok, ok & (err > SETTLED), err
@@ -806,7 +826,7 @@ def _accepted(model: GeneralModel, T: np.ndarray, q: np.ndarray):
 def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray, iterations: int):
     """Polish the masked candidates of ``q`` (N, K, 6) towards ``T`` (N, 4, 4), in place.
 
-    Returns the error (N, K) of ``_accepted`` for the accepted candidates, inf for the
+    Returns the error (N, K) of ``_judged`` for the accepted candidates, inf for the
     others (``np.isfinite`` is the accepted mask). A candidate that reaches the pose but has not
     converged, or whose error is still above rounding level, is settled (``_settle``):
     near a double root (a fold) Newton converges linearly and its damped step stalls,
@@ -819,13 +839,13 @@ def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray,
     rows, cols = np.nonzero(mask)
     out = np.full(mask.shape, np.inf)
     if rows.size:
-        qq, converged = _polish(model.B, model.L, T[rows], q[rows, cols], iterations)
-        accepted, rough, err = _accepted(model, T[rows], qq)
+        qq, converged, dt, dr = _polish(model.program, T[rows], q[rows, cols], iterations)
+        accepted, rough, err = _judged(model, dt, dr)
         settle = np.flatnonzero(rough | (accepted & ~converged))
         if settle.size:  # a settled point that no longer passes keeps its place before
             Ts = T[rows[settle]]
-            settled = _settle(model.B, model.L, Ts, qq[settle])
-            better, _, err_settled = _accepted(model, Ts, settled)
+            settled = _settle(model.program, Ts, qq[settle])
+            better, _, err_settled = _judged(model, *_pose_errors(model.program, Ts, settled))
             qq[settle[better]] = settled[better]
             err[settle[better]] = err_settled[better]
         q[rows, cols] = qq
