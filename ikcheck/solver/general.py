@@ -750,20 +750,20 @@ INVERSE_STEPS = 1
 _START_VECTOR = np.cos(np.arange(1, 13) * 1.7)
 
 
-def _eliminate(el: _Elimination, H: np.ndarray):
-    """Candidate chain joint vectors from the eigenvalues.
-
-    ``H`` (N, 4, 4). Returns ``(q (N, 24, 6), candidate (N, 24) bool, sure (N, 24)
-    bool: clearly real roots, suspect (N,) bool, close (N,) bool: two clearly real
-    roots closer than ROOT_GAP)``. A ``close`` row is suspect only if its roots do not
-    end as that many distinct solutions (``solve_general``).
+def _roots(el: _Elimination, H: np.ndarray):
+    """The roots in x3 of one block of poses ``H`` (N, 4, 4), and what the back
+    substitution needs: ``(psi3 (N, R): th3 - phi3 of every root, z (N, R): its real
+    part, flipped (N,), candidate (N, R) bool, sure (N, R) bool: clearly real roots,
+    suspect (N,) bool, close (N,) bool: two clearly real roots closer than ROOT_GAP,
+    E (3, N, 6, 12): the pencil's equations, pinv (N, 4, 14): rows c2, s2, c1, s1 of
+    the pseudo-inverse of Q's 8 non-constant columns, Q0 (N, 14): Q's constant column,
+    h0 (N, 3): H's first column)``.
     """
-    N = H.shape[0]
     C, E, rank_ratio, (U, Rinv, Q0) = _pencil(el, H)
     K, flipped, cond = _companion(C, el.deflate)
     finite = np.isfinite(K).all(axis=(1, 2))
     K[~finite] = 0.0
-    vals = np.linalg.eigvals(K)  # (N, R); eigenvectors below, for the candidates only
+    vals = np.linalg.eigvals(K)  # (N, R); null vectors for the candidates only
     R = vals.shape[1]  # 16 roots (deflated), or 24 with the spurious +-i
     mag = 1.0 + np.abs(vals)
     cand = np.abs(vals.imag) <= IMAG_TOL * mag
@@ -779,15 +779,35 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     close = (gaps < ROOT_GAP).any(-1)
     suspect = (rank_ratio < RANK_TOL) | (cond > COND_MAX) | ~finite
     suspect |= (sure & (vals.imag != 0)).any(-1)
+    # th1, th2 below: least squares of Q8 m12 = P(th3) m45 - q_const; only c2, s2, c1,
+    # s1 (m12 entries 0, 1, 2, 5) are needed: rows of the pseudo-inverse R^-1 U8^T
+    pinv = Rinv[:, [0, 1, 2, 5], :] @ np.swapaxes(U[:, :, :8], 1, 2)  # (N, 4, 14)
+    return psi3, z, flipped, cand, sure, suspect, close, E, pinv, Q0, H[:, :3, 0]
+
+
+def _eliminate(el: _Elimination, H: np.ndarray):
+    """Candidate chain joint vectors from the eigenvalues.
+
+    ``H`` (N, 4, 4). Returns ``(q (N, R, 6), candidate (N, R) bool, sure (N, R)
+    bool: clearly real roots, suspect (N,) bool, close (N,) bool: two clearly real
+    roots closer than ROOT_GAP)``, R = 16 (24 without the deflation). A ``close`` row
+    is suspect only if its roots do not end as that many distinct solutions
+    (``solve_general``). The eigenproblems are solved in blocks of ``BLOCK`` poses
+    (their stacks stay in cache), the back substitution for all candidates at once
+    (its many small operations cost per call, not per row).
+    """
+    N = H.shape[0]
+    parts = [_roots(el, H[lo : lo + BLOCK]) for lo in range(0, N, BLOCK)]
+    psi3, z, flipped, cand, sure, suspect, close, E, pinv, Q0, h0 = (
+        np.concatenate(x, axis=1 if i == 7 else 0) for i, x in enumerate(zip(*parts))
+    )
+    R = z.shape[1]
     # back substitution for the candidates only (flat: typically 4-8 of the 24)
     n, k = np.nonzero(cand)
     v = _null_vectors(E, n, z[n, k], flipped[n]).reshape(-1, 4, 3)
     psi4 = _ratio_angle(v[:, 1:, :], v[:, :3, :], (-2, -1))
     psi5 = _ratio_angle(v[:, :, 1:], v[:, :, :2], (-2, -1))
     q3, q4, q5 = psi3[n, k] + el.offsets[0], psi4 + el.offsets[1], psi5 + el.offsets[2]
-    # th1, th2: least squares of Q8 m12 = P(th3) m45 - q_const; only c2, s2, c1, s1
-    # (m12 entries 0, 1, 2, 5) are needed: rows of the pseudo-inverse R^-1 U8^T
-    pinv = Rinv[:, [0, 1, 2, 5], :] @ np.swapaxes(U[:, :, :8], 1, 2)  # (N, 4, 14)
     m45 = (_trig3(q4)[:, :, None] * _trig3(q5)[:, None, :]).reshape(-1, 9)
     # P(th3) m45 - q_const: the robot's P, and Q's constant column (m45[0] = t3[0] = 1)
     t3m45 = (_trig3(q3)[:, :, None] * m45[:, None, :]).reshape(-1, 27)
@@ -797,7 +817,7 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     q2 = np.arctan2(m12[:, 1], m12[:, 0])
     # Rz(th6) = (A1 ... A5)^-1 H: its first column is R5^T ... R1^T times H's, with
     # R_i^T = Rx(alpha_i)^T Rz(th_i)^T applied in turn
-    v0, v1, v2 = H[n, 0, 0], H[n, 1, 0], H[n, 2, 0]
+    v0, v1, v2 = h0[n, 0], h0[n, 1], h0[n, 2]
     for i, qi in enumerate((q1, q2, q3, q4, q5)):
         t = qi + el.dh[i, 0]
         c, s = np.cos(t), np.sin(t)
@@ -869,6 +889,8 @@ def _from_elimination(model: GeneralModel, el: _Elimination, T: np.ndarray):
     the candidates from clearly real roots); R = 16 (24 without the deflation).
     """
     Tc = transform_inverse(T) if el.reverse else T
+    # the polish of all candidates at once: its rounds cost ~90 µs each however few
+    # rows they have, and a few rows take all the rounds
     q, cand, sure, suspect, close = _eliminate(el, _chain_h(el, Tc))
     if el.reverse:  # chain joint k is robot joint 7 - k, turned the other way
         q = -q[..., ::-1]
@@ -979,17 +1001,20 @@ def solve_general(robot, T) -> tuple[np.ndarray, np.ndarray]:
     T = np.asarray(T, dtype=float)
     if T.ndim != 3 or T.shape[1:] != (4, 4):
         raise IkcheckError(f"poses must have shape (N, 4, 4), got {T.shape}")
-    if T.shape[0] <= BLOCK:
+    if T.shape[0] <= CHUNK:
         return _solve_block(model, T)
-    # every step is row by row, so blocks give the same answers; blocks keep the
-    # (N, 24, 24) and (M, 12, 12) temporaries in cache (10,000 poses at once ran at
-    # 1.7x the per-pose time of 1,000)
-    parts = [_solve_block(model, T[lo : lo + BLOCK]) for lo in range(0, T.shape[0], BLOCK)]
+    # every step is row by row, so chunks give the same answers; chunks bound the
+    # memory of the polish (~16 candidates' frames per pose)
+    parts = [_solve_block(model, T[lo : lo + CHUNK]) for lo in range(0, T.shape[0], CHUNK)]
     return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
-#: Poses solved together (memory locality only: results do not depend on it).
+#: Poses whose eigenproblems are solved together (memory locality only: results do not
+#: depend on it; 10,000 poses at once ran at 1.7x the per-pose time of 1,000).
 BLOCK = 128
+#: Poses whose candidates are polished and merged together (each round of the polish
+#: has a fixed cost; the results do not depend on it).
+CHUNK = 2048
 
 
 def _solve_block(model: GeneralModel, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
