@@ -136,6 +136,7 @@ class _Elimination:
     PW: np.ndarray  # (3, 14, 12): P, W3 and W45 in one map: equation e -> x3^k x4^i x5^j
     const: np.ndarray  # (3, 12): where Q's constant column goes (coefficient of 1 * 1 * 1)
     P27: np.ndarray  # (27, 14): P with (1, c3, s3) x m45 flattened, for the back substitution
+    nodes: np.ndarray  # (27, 4): ``_node_frames``, for ``_rhs_coefficients``
 
 
 @dataclass(frozen=True)
@@ -262,13 +263,19 @@ _NODE_BASIS = np.einsum("ka,kb->kab", _trig3(_NODE_TH[:, 0]), _trig3(_NODE_TH[:,
 _NODE_INV = np.linalg.inv(_NODE_BASIS)
 
 
-def _rhs_coefficients(dh: np.ndarray, H: np.ndarray) -> np.ndarray:
-    """``Q`` (N, 14, 9): ``rhs(th1, th2) = Q m12`` for the poses ``H`` (N, 4, 4)."""
+def _node_frames(dh: np.ndarray) -> np.ndarray:
+    """Rows 0-2 of ``A2^-1 A1^-1`` at the 9 interpolation nodes, stacked: (27, 4)."""
     A = _dh_links(dh[:2], _NODE_TH)  # (9, 2, 4, 4)
     Ainv = transform_inverse(A[:, 1]) @ transform_inverse(A[:, 0])  # (9, 4, 4)
-    G = np.einsum("kij,njl->nkil", Ainv[:, :3, :], H[:, :, 2:])  # (N, 9, 3, 2)
+    return np.ascontiguousarray(Ainv[:, :3, :].reshape(27, 4))
+
+
+def _rhs_coefficients(nodes: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """``Q`` (N, 14, 9): ``rhs(th1, th2) = Q m12`` for the poses ``H`` (N, 4, 4);
+    ``nodes`` is ``_node_frames`` of the arm."""
+    G = (nodes @ H[:, :, 2:]).reshape(-1, 9, 3, 2)  # one small product per pose
     F = _fourteen(G[..., 0], G[..., 1])  # columns 3 and 4 of A2^-1 A1^-1 H
-    return np.einsum("nki,mk->nim", F, _NODE_INV)
+    return np.swapaxes(F, 1, 2) @ _NODE_INV.T
 
 
 def _half_angle(phi: float) -> np.ndarray:
@@ -300,7 +307,8 @@ def _elimination(B, L, reverse, offsets, rng=None) -> _Elimination:
     const = W3[0][:, None] * W45[0][None, :]
     P27 = P.transpose(0, 2, 1).reshape(27, 14)
     return _Elimination(
-        dh, B0, tool, P, W3, W45, offsets, reverse, _deflation(P, W3, W45), PW, const, P27
+        dh, B0, tool, P, W3, W45, offsets, reverse, _deflation(P, W3, W45), PW, const, P27,
+        _node_frames(dh),
     )
 
 
@@ -600,7 +608,7 @@ def _pencil(el: _Elimination, H: np.ndarray):
     (N, 14) Q's constant column.
     """
     N = H.shape[0]
-    Q = _rhs_coefficients(el.dh, H)  # (N, 14, 9)
+    Q = _rhs_coefficients(el.nodes, H)  # (N, 14, 9)
     # complete QR, not SVD (3.5x cheaper): the last 6 columns of U span the left null
     # space; R's Frobenius condition stands in for the singular value ratio
     U, R = np.linalg.qr(Q[:, :, 1:], mode="complete")  # U (N, 14, 14), R (N, 14, 8)
@@ -937,13 +945,19 @@ def _merge(q: np.ndarray, err: np.ndarray):
     q = wrap_angle(np.take_along_axis(q, first[..., None], 1))
     ok = np.take_along_axis(ok, first, 1)
     N, K, _ = q.shape
-    far = np.zeros((N, K, K), bool)
-    for j in range(6):  # joint by joint: (N, K, K) memory, not (N, K, K, 6)
-        # both in (-pi, pi]: the difference modulo 2 pi is |d| or 2 pi - |d|
-        d = np.abs(q[:, :, None, j] - q[:, None, :, j])
-        far |= (d > DUPLICATE_TOL) & (d < TWO_PI - DUPLICATE_TOL)
-    same = ~far & ok[:, :, None] & ok[:, None, :]
-    earlier = np.tril(same, -1).any(-1)  # (n, j): some accepted i < j equals j
+    # pairs (a, b), b < a, both accepted and equal on q1, then on the other joints in
+    # turn (few pairs are left after q1); both in (-pi, pi]: the difference modulo
+    # 2 pi is |d| or 2 pi - |d|
+    d = np.abs(q[:, :, None, 0] - q[:, None, :, 0])
+    same = ~((d > DUPLICATE_TOL) & (d < TWO_PI - DUPLICATE_TOL))
+    same &= ok[:, :, None] & ok[:, None, :] & np.tri(K, K, -1, bool)
+    n, a, b = np.nonzero(same)
+    for j in range(1, 6):
+        d = np.abs(q[n, a, j] - q[n, b, j])
+        equal = ~((d > DUPLICATE_TOL) & (d < TWO_PI - DUPLICATE_TOL))
+        n, a, b = n[equal], a[equal], b[equal]
+    earlier = np.zeros((N, K), bool)  # (n, a): some accepted b < a equals a
+    earlier[n, a] = True
     keep = ok & ~earlier
     key = np.where(keep, q[..., 0], np.inf)
     order = np.argsort(key, axis=1, kind="stable")[:, :SLOTS]
