@@ -442,11 +442,11 @@ def _polish(program, T, q, iterations):
             break
         active, F, e = active[moving], F[..., moving], e[:, moving]
         A = _jacobian_t(F)  # (6, 6, m)
-        JtJ = (A[:, None] * A[None, :]).sum(2)  # (6, 6, m), element-wise (no BLAS)
+        JtJ = np.einsum("ikm,jkm->ijm", A, A)  # (6, 6, m): no BLAS, each sum in k order
         err = np.sqrt((e * e).sum(0))
         lam = np.minimum(1e-1, err) ** 2 + 1e-15
         JtJ[range(6), range(6)] += lam
-        g = (A * e[None]).sum(1)  # (6, m)
+        g = np.einsum("ikm,km->im", A, e)  # (6, m)
         step = np.linalg.solve(JtJ.transpose(2, 0, 1), g.T[..., None])[..., 0]
         big = np.abs(step).max(-1, keepdims=True)
         q[active] += step * np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))
