@@ -760,12 +760,12 @@ _START_VECTOR = np.cos(np.arange(1, 13) * 1.7)
 
 def _roots(el: _Elimination, H: np.ndarray):
     """The roots in x3 of one block of poses ``H`` (N, 4, 4), and what the back
-    substitution needs: ``(psi3 (N, R): th3 - phi3 of every root, z (N, R): its real
-    part, flipped (N,), candidate (N, R) bool, sure (N, R) bool: clearly real roots,
-    suspect (N,) bool, close (N,) bool: two clearly real roots closer than ROOT_GAP,
-    E (3, N, 6, 12): the pencil's equations, pinv (N, 4, 14): rows c2, s2, c1, s1 of
-    the pseudo-inverse of Q's 8 non-constant columns, Q0 (N, 14): Q's constant column,
-    h0 (N, 3): H's first column)``.
+    substitution needs: ``(psi3 (N, R): th3 - phi3 of every root, candidate (N, R)
+    bool, sure (N, R) bool: clearly real roots, suspect (N,) bool, close (N,) bool: two
+    clearly real roots closer than ROOT_GAP, v (M, 12): the null vectors of the M
+    candidates (``np.nonzero`` order), pinv (N, 4, 14): rows c2, s2, c1, s1 of the
+    pseudo-inverse of Q's 8 non-constant columns, Q0 (N, 14): Q's constant column, h0
+    (N, 3): H's first column)``.
     """
     C, E, rank_ratio, (U, Rinv, Q0) = _pencil(el, H)
     K, flipped, cond = _companion(C, el.deflate)
@@ -790,7 +790,11 @@ def _roots(el: _Elimination, H: np.ndarray):
     # th1, th2 below: least squares of Q8 m12 = P(th3) m45 - q_const; only c2, s2, c1,
     # s1 (m12 entries 0, 1, 2, 5) are needed: rows of the pseudo-inverse R^-1 U8^T
     pinv = Rinv[:, [0, 1, 2, 5], :] @ np.swapaxes(U[:, :, :8], 1, 2)  # (N, 4, 14)
-    return psi3, z, flipped, cand, sure, suspect, close, E, pinv, Q0, H[:, :3, 0]
+    # null vectors for the candidates only (typically 4-8 of the 16), in the order of
+    # np.nonzero(cand); here, where the block's pencil is still in cache
+    n, k = np.nonzero(cand)
+    v = _null_vectors(E, n, z[n, k], flipped[n])
+    return psi3, cand, sure, suspect, close, v, pinv, Q0, H[:, :3, 0]
 
 
 def _eliminate(el: _Elimination, H: np.ndarray):
@@ -800,19 +804,17 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     bool: clearly real roots, suspect (N,) bool, close (N,) bool: two clearly real
     roots closer than ROOT_GAP)``, R = 16 (24 without the deflation). A ``close`` row
     is suspect only if its roots do not end as that many distinct solutions
-    (``solve_general``). The eigenproblems are solved in blocks of ``BLOCK`` poses
-    (their stacks stay in cache), the back substitution for all candidates at once
-    (its many small operations cost per call, not per row).
+    (``solve_general``). The eigenproblems and null vectors are solved in blocks of
+    ``BLOCK`` poses (their stacks stay in cache), the rest of the back substitution for
+    all candidates at once (its many small operations cost per call, not per row).
     """
     N = H.shape[0]
     parts = [_roots(el, H[lo : lo + BLOCK]) for lo in range(0, N, BLOCK)]
-    psi3, z, flipped, cand, sure, suspect, close, E, pinv, Q0, h0 = (
-        np.concatenate(x, axis=1 if i == 7 else 0) for i, x in enumerate(zip(*parts))
-    )
-    R = z.shape[1]
-    # back substitution for the candidates only (flat: typically 4-8 of the 24)
+    psi3, cand, sure, suspect, close, v, pinv, Q0, h0 = (np.concatenate(x) for x in zip(*parts))
+    R = cand.shape[1]
+    # back substitution for the candidates (flat, in the order of their null vectors)
     n, k = np.nonzero(cand)
-    v = _null_vectors(E, n, z[n, k], flipped[n]).reshape(-1, 4, 3)
+    v = v.reshape(-1, 4, 3)
     psi4 = _ratio_angle(v[:, 1:, :], v[:, :3, :], (-2, -1))
     psi5 = _ratio_angle(v[:, :, 1:], v[:, :, :2], (-2, -1))
     q3, q4, q5 = psi3[n, k] + el.offsets[0], psi4 + el.offsets[1], psi5 + el.offsets[2]
