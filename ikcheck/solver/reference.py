@@ -471,18 +471,16 @@ def quartic_fallback(robot, model: _Model, arm, res: dict, sin_t, valid) -> np.n
 def _near_duplicates(q: np.ndarray, valid: np.ndarray, revolute: np.ndarray) -> np.ndarray:
     """(R,) rows of ``q`` (R, K, n) with two valid slots within twice DUPLICATE_TOL (the
     general path's ``_dedupe`` would merge them, or decide by rounding). Prefiltered on
-    joint 5, as ``_dedupe``."""
-    near = np.zeros(len(q), bool)
-    q5 = q[:, :, 4]
-    for j in range(1, q.shape[1]):  # the pairs of slots, not a loop over poses
-        for i in range(j):
-            close5 = np.abs(wrap_angle(q5[:, i] - q5[:, j])) <= 2 * DUPLICATE_TOL
-            rows = np.nonzero(valid[:, i] & valid[:, j] & close5)[0]
-            if rows.size:
-                d = q[rows, i] - q[rows, j]
-                d = np.where(revolute, wrap_angle(d), d)
-                near[rows] |= (np.abs(d) <= 2 * DUPLICATE_TOL).all(-1)
-    return near
+    joint 5 and all pairs of slots at once, as ``_dedupe``."""
+    i, j = _slot_pairs(q.shape[1])
+    near = valid[:, i] & valid[:, j]
+    near &= np.abs(wrap_angle(q[:, i, 4] - q[:, j, 4])) <= 2 * DUPLICATE_TOL
+    rows, pairs = np.nonzero(near)
+    d = q[rows, i[pairs]] - q[rows, j[pairs]]
+    d = np.where(revolute, wrap_angle(d), d)
+    out = np.zeros(len(q), bool)
+    out[rows[(np.abs(d) <= 2 * DUPLICATE_TOL).all(-1)]] = True
+    return out
 
 
 def _concat_arms(parts: list) -> ArmSolutions:
