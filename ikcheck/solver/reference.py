@@ -392,18 +392,17 @@ def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarr
     arm = _concat_arms(
         [solve_arm(model.arm, p[s : s + GENERAL_CHUNK]) for s in range(0, len(p), GENERAL_CHUNK)]
     )
+    # The arm solutions that exist first (stable): the poses kept below then have their
+    # valid slots first (each existing arm solution gives two valid slots there), so the
+    # slot order is _compact's of the general path's, at the cost of (N, 4, 3) moves.
+    moved = _valid_first(arm.ok, {"q": arm.q, "ok": arm.ok})
+    arm.q, arm.ok = moved["q"], moved["ok"]
     res = solve_quartic_finish(qfm, T, p, arm)
     valid = res["ok"] & (res["t_err"] <= ACCEPT_TRANSLATION) & (res["r_err"] <= ACCEPT_ROTATION)
     reachable = valid.any(-1)
-    res["sin_t"] = np.repeat(res["sin_t"], 2, axis=1)
-    fallback = quartic_fallback(robot, model, arm, res, res["sin_t"], valid)
-    # valid slots first here, on the numbers (cheaper than on the names in _compact)
-    res["valid"] = valid
-    res = _valid_first(
-        valid, {k: res[k] for k in ("q", "t_err", "r_err", "code", "within", "valid", "sin_t")}
-    )
-    q, t_err, r_err, code, sin_t = res["q"], res["t_err"], res["r_err"], res["code"], res["sin_t"]
-    valid = res["valid"]
+    sin_t = res["sin_t"] = np.repeat(res["sin_t"], 2, axis=1)
+    fallback = quartic_fallback(robot, model, arm, res, sin_t, valid)
+    q, t_err, r_err, code = res["q"], res["t_err"], res["r_err"], res["code"]
     config = CONFIG_NAMES[code]
     repeat = np.nonzero(_names_repeat(code, valid) & ~fallback)[0]
     if repeat.size:  # distinct solutions with one name: #2, #3 (the general path's rule)
