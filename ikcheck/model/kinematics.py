@@ -26,8 +26,8 @@ Conventions, stated once for the whole package:
 * FK uses no BLAS: ``chain_program`` compiles the chain once per robot into
   element-wise ``+ - *`` on contiguous columns (and the same program on one vector's
   floats), in a fixed order, so its bits are the same on every BLAS kernel (FMA or
-  not), thread count and batch size (tested). The other 3x3/4x4 products here
-  (``pose_error``, ``transform_inverse``) still go through numpy's matmul/einsum.
+  not), thread count and batch size (tested). ``pose_error`` and ``transform_inverse``
+  are element-wise in a fixed order too (``products``): nothing here calls BLAS.
 * The FK kernel is the compiled chain walk: ``fk``, ``fk_frames``, ``chain_walk`` and
   ``chain_end`` (the solver's and sampling's partial chains) run the same operations,
   so they agree bit for bit. (The solver's lean FK error check,
@@ -43,6 +43,7 @@ import numpy as np
 
 from ..errors import IkcheckError
 from .chain_program import chain_program
+from .products import matvec
 
 __all__ = [
     "axis_angle_to_matrix",
@@ -60,6 +61,7 @@ __all__ = [
     "rot_z",
     "rigid_defects",
     "rotation_angle",
+    "rotation_error",
     "rpy_to_matrix",
     "transform_inverse",
     "trans",
@@ -110,7 +112,7 @@ def transform_inverse(T: np.ndarray) -> np.ndarray:
     """
     T = np.asarray(T, dtype=float)
     Rt = np.swapaxes(T[..., :3, :3], -1, -2)
-    return make_transform(Rt, -np.einsum("...ij,...j->...i", Rt, T[..., :3, 3]))
+    return make_transform(Rt, -matvec(Rt, T[..., :3, 3]))
 
 
 #: Rows per chunk of ``rigid_defects``: 16 contiguous 1-D arrays of this many doubles stay
@@ -444,6 +446,46 @@ def pose_error(T_ref, T_test) -> tuple[np.ndarray, np.ndarray]:
     """
     T_ref = np.asarray(T_ref, dtype=float)
     T_test = np.asarray(T_test, dtype=float)
-    dt = np.linalg.norm(T_ref[..., :3, 3] - T_test[..., :3, 3], axis=-1)
-    dR = T_ref[..., :3, :3] @ np.swapaxes(T_test[..., :3, :3], -1, -2)
-    return dt, rotation_angle(dR)
+    d = T_ref[..., :3, 3] - T_test[..., :3, 3]
+    dt = np.sqrt(d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1] + d[..., 2] * d[..., 2])
+    return dt, rotation_error(T_ref[..., :3, :3], T_test[..., :3, :3])
+
+
+def rotation_error(A, B) -> np.ndarray:
+    """Angle (rad, [0, pi]) of ``A B^T`` for rotations ``A``, ``B`` (..., 3, 3), no BLAS.
+
+    ``atan2(sin, cos)``, as ``rotation_angle``, with both parts taken from A and B
+    directly, element-wise in a fixed order, so the bits do not depend on the BLAS
+    kernel. ``cos = (tr(A B^T) - 1) / 2`` with ``tr(A B^T) = sum_ik A_ik B_ik``, and
+    ``sin * axis = vee(A B^T - B A^T) / 2``. Below 90 degrees that skew part is taken
+    as ``vee(A E^T - E A^T) / 2`` with ``E = B - A`` (the same number: the ``A A^T``
+    terms cancel exactly). Near angle 0 the entries of ``A B^T`` are 1 or nearly 0
+    and their skew part would lose its leading digits; ``E`` is instead the small
+    difference of two close numbers (exact where they are within a factor 2), so the
+    angle keeps its relative accuracy (a few ulp) however small it is. From 90 degrees
+    on (near pi included) ``A B^T``'s own skew part is the more accurate: about 1 ulp
+    of the angle (``benchmarks/rotation_error_accuracy.py``; docs/verify.md).
+    """
+    A = np.asarray(A, dtype=float)
+    B = np.asarray(B, dtype=float)
+    a = [[A[..., i, k] for k in range(3)] for i in range(3)]
+    b = [[B[..., i, k] for k in range(3)] for i in range(3)]
+    tr = [_sum_of_terms(a[i][k] * b[i][k] for k in range(3)) for i in range(3)]
+    c = 0.5 * (tr[0] + tr[1] + tr[2] - 1.0)
+    near = c >= 0.0
+    x = [[np.where(near, b[i][k] - a[i][k], b[i][k]) for k in range(3)] for i in range(3)]
+
+    def skew(i, j):  # (A X^T - X A^T)_ij = sum_k a_ik x_jk - x_ik a_jk, X = E or B
+        return _sum_of_terms(a[i][k] * x[j][k] - x[i][k] * a[j][k] for k in range(3))
+
+    vx, vy, vz = skew(2, 1), skew(0, 2), skew(1, 0)
+    return np.arctan2(0.5 * np.sqrt(vx * vx + vy * vy + vz * vz), c)
+
+
+def _sum_of_terms(terms) -> np.ndarray:
+    """``(0 + t_0) + t_1 + ...`` of already computed terms, left to right."""
+    terms = iter(terms)
+    acc = next(terms) + 0.0
+    for t in terms:
+        acc = acc + t
+    return acc

@@ -28,6 +28,7 @@ from .kinematics import (
     rpy_to_matrix,
     trans,
 )
+from .products import matmul, matmuls
 
 __all__ = ["Joint", "Robot", "bundled_robots", "load_chain", "load_robot", "robot_from_dict"]
 
@@ -209,16 +210,16 @@ def _canonical_chain(robot: Robot) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         # A_i = Rz(theta+q) Tz(d) Tx(a) Rx(alpha) = J(q) [Rz(theta) Tz(d) Tx(a) Rx(alpha)]
         B = robot.base.copy()
         for i, j in enumerate(js):
-            links[i] = rot_z(j.theta) @ trans(0, 0, j.d) @ trans(j.a, 0, 0) @ rot_x(j.alpha)
+            links[i] = matmuls(rot_z(j.theta), trans(0, 0, j.d), trans(j.a, 0, 0), rot_x(j.alpha))
     else:
         # A_i = Rx(alpha_{i-1}) Tx(a_{i-1}) J(q) [Rz(theta_i) Tz(d_i)]: the leading
         # Rx Tx of row i+1 closes link i; row 1's goes into B.
-        B = robot.base @ rot_x(js[0].alpha) @ trans(js[0].a, 0, 0)
+        B = matmuls(robot.base, rot_x(js[0].alpha), trans(js[0].a, 0, 0))
         for i, j in enumerate(js):
-            links[i] = rot_z(j.theta) @ trans(0, 0, j.d)
+            links[i] = matmul(rot_z(j.theta), trans(0, 0, j.d))
             if i + 1 < n:
-                links[i] = links[i] @ rot_x(js[i + 1].alpha) @ trans(js[i + 1].a, 0, 0)
-    links[n - 1] = links[n - 1] @ robot.tool
+                links[i] = matmuls(links[i], rot_x(js[i + 1].alpha), trans(js[i + 1].a, 0, 0))
+    links[n - 1] = matmul(links[n - 1], robot.tool)
     prismatic = np.array([not j.revolute for j in js])
     return B, links, prismatic
 

@@ -65,6 +65,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import IkcheckError
+from ..model.products import dot, matmul, matvec, norm, solve, vecmat
 from .limits import wrap_angle
 from .quartic import quartic_roots
 
@@ -154,11 +155,11 @@ class ArmModel:
         """``u(q3) = U0 + U1 x1 + U2 x2`` with (x1, x2) = (cos q3, sin q3), or (q3, 0)."""
         R2, t2, w = self.R2, self.t2, self.w
         if self.prismatic3:
-            return R2 @ w + t2, R2[:, 2], np.zeros(3)
+            return matvec(R2, w) + t2, R2[:, 2], np.zeros(3)
         return (
             R2[:, 2] * w[2] + t2,
-            R2 @ np.array([w[0], w[1], 0.0]),
-            R2 @ np.array([-w[1], w[0], 0.0]),
+            matvec(R2, np.array([w[0], w[1], 0.0])),
+            matvec(R2, np.array([-w[1], w[0], 0.0])),
         )
 
     def u(self, q3: np.ndarray) -> np.ndarray:
@@ -202,7 +203,7 @@ def arm_model(robot, w_arm: np.ndarray) -> ArmModel:
     p3 = bool(prismatic[2])
     model = ArmModel("", R1, t1, R2, t2, w, 0.0, p3, scale)
     U0, U1, U2 = model.U
-    if np.linalg.norm(U1) + np.linalg.norm(U2) < STRUCTURE_TOL * scale:
+    if norm(U1) + norm(U2) < STRUCTURE_TOL * scale:
         raise IkcheckError(
             "joint 3 does not move the wrist centre (its axis passes through W): "
             "the arm cannot position the wrist"
@@ -210,7 +211,7 @@ def arm_model(robot, w_arm: np.ndarray) -> ArmModel:
     _check_rank(model)
     n = R1[:, 2]  # axis 2 in the frame after J1
     r = R1[2, :]  # e3 (axis 1) in the frame where joint 2 acts
-    a_dir = R1.T @ t1
+    a_dir = matvec(R1.T, t1)
     if abs(n[2]) < STRUCTURE_TOL and max(abs(U1[2]), abs(U2[2])) < STRUCTURE_TOL * scale:
         return _replace(model, case="q1-first")
     if np.hypot(r[0], r[1]) < STRUCTURE_TOL:
@@ -225,7 +226,7 @@ def arm_model(robot, w_arm: np.ndarray) -> ArmModel:
     # Axes 1 and 2 not parallel: the foot on axis 1 of their common normal, at height h.
     h, s = foot_on_z(t1, n)
     t1h = t1 - np.array([0.0, 0.0, h])
-    gap = np.linalg.norm(t1h + s * n)
+    gap = norm(t1h + s * n)
     if gap < STRUCTURE_TOL * scale:
         return _replace(model, case="intersecting", t1=t1h, h=h)
     general = _replace(model, case="general", t1=t1h, h=h)
@@ -265,7 +266,7 @@ def foot_on_z(point: np.ndarray, direction: np.ndarray) -> tuple[float, float]:
     denom = 1.0 - dz * dz
     if denom < 1e-12:
         return float(point[2]), 0.0
-    s = -(point @ direction - dz * point[2]) / denom
+    s = -(float(dot(point, direction)) - dz * point[2]) / denom
     return float(point[2] + s * dz), float(s)
 
 
@@ -364,15 +365,15 @@ def _norm_eq_q3(model: ArmModel, target2: np.ndarray, extra: np.ndarray | None =
     U0, U1, U2 = model.U
     e = np.zeros(3) if extra is None else extra
     if model.prismatic3:  # |U0 + x U1|^2 + 2 e.(U0 + x U1) = target2, |U1| = 1
-        b = U0 @ U1 + e @ U1
-        c = U0 @ U0 + 2 * e @ U0 - target2
+        b = dot(U0, U1) + dot(e, U1)
+        c = dot(U0, U0) + dot(2 * e, U0) - target2
         # the discriminant b^2 - c is in m^2
         return _quadratic_roots(np.full_like(target2, b), c, model.scale**2)
     size2 = model.scale**4  # kc^2 + ks^2 - k0^2 is in m^4
     # |u|^2 = |U0|^2 + |U1|^2 (= |U2|^2) + 2 c U0.U1 + 2 s U0.U2 (U1 . U2 = 0)
-    kc = 2 * (U0 @ U1 + e @ U1)
-    ks = 2 * (U0 @ U2 + e @ U2)
-    k0 = target2 - (U0 @ U0 + U1 @ U1 + 2 * e @ U0)
+    kc = 2 * (dot(U0, U1) + dot(e, U1))
+    ks = 2 * (dot(U0, U2) + dot(e, U2))
+    k0 = target2 - (dot(U0, U0) + dot(U1, U1) + dot(2 * e, U0))
     return trig_roots(kc, ks, k0, size2)
 
 
@@ -380,10 +381,10 @@ def _solve_q1_first(model: ArmModel, p: np.ndarray):
     N = p.shape[0]
     n = model.R1[:, 2].copy()
     n[2] = 0.0
-    n /= np.linalg.norm(n)
+    n /= np.sqrt(dot(n, n))
     U0 = model.U[0]
     # n . v = n . t1 + (R1^T n) . Rz(q2) u = n . t1 + u_z, as R1^T n = e3
-    kappa = model.R1[:, 2] @ model.t1 + U0[2]
+    kappa = dot(model.R1[:, 2], model.t1) + U0[2]
     # (Rz(q1) n) . p = kappa: cos q1 (n . p_xy) + sin q1 (n x p_xy)_z = kappa
     kc = n[0] * p[:, 0] + n[1] * p[:, 1]
     ks = n[0] * p[:, 1] - n[1] * p[:, 0]
@@ -392,7 +393,7 @@ def _solve_q1_first(model: ArmModel, p: np.ndarray):
     c1, s1 = np.cos(q1), np.sin(q1)
     px, py, pz = p[:, None, 0], p[:, None, 1], p[:, None, 2]
     local = np.stack([c1 * px + s1 * py, -s1 * px + c1 * py, np.broadcast_to(pz, c1.shape)], -1)
-    y = (local - model.t1) @ model.R1  # (N, 2, 3): R1^T x as x @ R1
+    y = vecmat(local - model.t1, model.R1)  # (N, 2, 3): R1^T x as x @ R1
     q3, ok3, dbl3 = _norm_eq_q3(model, np.einsum("...i,...i->...", y, y))  # (N, 2, 2)
     u = model.u(q3)  # (N, 2, 2, 3)
     q2 = _q2_in_plane(u, y[:, :, None, :])
@@ -407,9 +408,9 @@ def _solve_q1_first(model: ArmModel, p: np.ndarray):
 def _solve_intersecting(model: ArmModel, p: np.ndarray):
     N = p.shape[0]
     t1 = model.t1
-    a = model.R1.T @ t1  # along axis 2: a = (0, 0, a_z)
+    a = matvec(model.R1.T, t1)  # along axis 2: a = (0, 0, a_z)
     # E1: |u|^2 + 2 a_z u_z = |p|^2 - |t1|^2
-    target = np.einsum("ij,ij->i", p, p) - t1 @ t1
+    target = np.einsum("ij,ij->i", p, p) - dot(t1, t1)
     q3, ok3, dbl3 = _norm_eq_q3(model, target, extra=np.array([0.0, 0.0, a[2]]))  # (N, 2)
     u = model.u(q3)  # (N, 2, 3)
     r = model.R1[2, :]
@@ -443,14 +444,14 @@ def _solve_parallel(model: ArmModel, p: np.ndarray):
         q3, ok3, dbl3 = trig_roots(np.full(N, U1[2]), np.full(N, U2[2]), k0, model.scale**2)
         ok3 = np.stack([ok3, ok3], -1)
     u = model.u(np.nan_to_num(q3))
-    a = model.R1.T @ t1
+    a = matvec(model.R1.T, t1)
     # E1: 2 a . Rz(q2) u = |p|^2 - |u|^2 - |t1|^2
     kc = 2 * (a[0] * u[..., 0] + a[1] * u[..., 1])
     ks = 2 * (a[1] * u[..., 0] - a[0] * u[..., 1])
     k0 = (
         np.einsum("ij,ij->i", p, p)[:, None]
         - np.einsum("...i,...i->...", u, u)
-        - t1 @ t1
+        - dot(t1, t1)
         - 2 * a[2] * u[..., 2]
     )
     q2, ok2, dbl2 = trig_roots(kc, ks, k0, model.scale**4)
@@ -469,7 +470,7 @@ def _v(model: ArmModel, q2: np.ndarray, q3: np.ndarray) -> np.ndarray:
     u = model.u(q3)
     c, s = np.cos(q2), np.sin(q2)
     ru = np.stack([c * u[..., 0] - s * u[..., 1], s * u[..., 0] + c * u[..., 1], u[..., 2]], -1)
-    return ru @ model.R1.T + model.t1
+    return vecmat(ru, model.R1.T) + model.t1
 
 
 def _pieper_terms(model: ArmModel, p: np.ndarray, q3: np.ndarray):
@@ -479,7 +480,7 @@ def _pieper_terms(model: ArmModel, p: np.ndarray, q3: np.ndarray):
     """
     u = model.u(q3)
     t1 = model.t1
-    a = model.R1.T @ t1
+    a = matvec(model.R1.T, t1)
     r = model.R1[2, :]
     ux, uy, uz = u[..., 0], u[..., 1], u[..., 2]
     A1 = 2 * (a[0] * ux + a[1] * uy)
@@ -487,7 +488,7 @@ def _pieper_terms(model: ArmModel, p: np.ndarray, q3: np.ndarray):
     C1 = (
         np.einsum("...i,...i->...", p, p)
         - np.einsum("...i,...i->...", u, u)
-        - t1 @ t1
+        - dot(t1, t1)
         - 2 * a[2] * uz
     )
     A2 = r[0] * ux + r[1] * uy
@@ -499,7 +500,7 @@ def _pieper_terms(model: ArmModel, p: np.ndarray, q3: np.ndarray):
 def _pieper_f(model: ArmModel, p: np.ndarray, q3: np.ndarray) -> np.ndarray:
     """The eliminant f(q3) of the module docstring; ``p`` (..., 3), ``q3`` (...)."""
     (_, _, C1), (_, _, C2), u = _pieper_terms(model, p, q3)
-    a = model.R1.T @ model.t1
+    a = matvec(model.R1.T, model.t1)
     r = model.R1[2, :]
     aa, rr = a[0] ** 2 + a[1] ** 2, r[0] ** 2 + r[1] ** 2
     ar = a[0] * r[0] + a[1] * r[1]
@@ -605,14 +606,14 @@ def pieper_table(model: ArmModel) -> tuple[np.ndarray, tuple[float, float, float
     """
     U0, U1, U2 = model.U
     t1 = model.t1
-    a = model.R1.T @ t1
+    a = matvec(model.R1.T, t1)
     r = model.R1[2, :]
     rr, ar, aa = r[0] ** 2 + r[1] ** 2, a[0] * r[0] + a[1] * r[1], a[0] ** 2 + a[1] ** 2
     axr = a[0] * r[1] - a[1] * r[0]
     uz = np.array([U0[2], U1[2], U2[2]])
     # |u|^2 = |U0|^2 + |U1|^2 + 2 U0.U1 cos + 2 U0.U2 sin (|U1| = |U2|, U1 . U2 = 0)
-    uu = np.array([U0 @ U0 + U1 @ U1, 2 * U0 @ U1, 2 * U0 @ U2])
-    K1 = uu + 2 * a[2] * uz + np.array([t1 @ t1, 0.0, 0.0])
+    uu = np.array([dot(U0, U0) + dot(U1, U1), dot(2 * U0, U1), dot(2 * U0, U2)])
+    K1 = uu + 2 * a[2] * uz + np.array([dot(t1, t1), 0.0, 0.0])
     K2 = r[2] * uz
     ux, uy = np.array([U0[0], U1[0], U2[0]]), np.array([U0[1], U1[1], U2[1]])
     rho = _lin_times(ux, ux) + _lin_times(uy, uy)  # u_x^2 + u_y^2
@@ -761,11 +762,12 @@ def arm_forward(model: ArmModel, q: np.ndarray):
     q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
     c1, s1 = np.cos(q1), np.sin(q1)
     Rz1 = _rz(c1, s1)
-    R_a = Rz1 @ model.R1  # rotation of the frame where joint 2 acts
+    R_a = matmul(Rz1, model.R1)  # rotation of the frame where joint 2 acts
     o2 = np.einsum("...ij,j->...i", Rz1, model.t1)
     Rz2 = _rz(np.cos(q2), np.sin(q2))
-    R_b = R_a @ Rz2 @ model.R2  # frame where joint 3 acts
-    o3 = o2 + np.einsum("...ij,j->...i", R_a @ Rz2, model.t2)
+    R_a2 = matmul(R_a, Rz2)
+    R_b = matmul(R_a2, model.R2)  # frame where joint 3 acts
+    o3 = o2 + np.einsum("...ij,j->...i", R_a2, model.t2)
     if model.prismatic3:
         wl = model.w + q3[..., None] * np.array([0.0, 0.0, 1.0])
     else:
@@ -925,7 +927,7 @@ def _lstsq3(J: np.ndarray, b: np.ndarray) -> np.ndarray:
     The tiny damping (relative 1e-14) only matters at singular Jacobians (W on
     axis 1, double roots), where it keeps the step bounded.
     """
-    JtJ = np.swapaxes(J, -1, -2) @ J
+    JtJ = matmul(np.swapaxes(J, -1, -2), J)
     lam = 1e-14 * (np.trace(JtJ, axis1=-2, axis2=-1) + 1e-300)
     JtJ = JtJ + lam[:, None, None] * np.eye(3)
-    return np.linalg.solve(JtJ, np.einsum("...ji,...j->...i", J, b)[..., None])[..., 0]
+    return solve(JtJ, np.einsum("...ji,...j->...i", J, b))

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.products import dot, matvec
 from .arm import DISCRIMINANT_TOL, ROOT_MERGE_TOL
 from .limits import limit_kinds, representative
 from .wrist import WRIST_FAMILY_TOL
@@ -174,9 +175,9 @@ def fast_model(robot, ref_model) -> FastModel | None:
     ident = np.allclose(B[:3, :3], np.eye(3), atol=0, rtol=0)
     n = arm.R1[:, 2].copy()
     n[2] = 0.0
-    n /= np.linalg.norm(n)
+    n /= np.sqrt(dot(n, n))
     U0, U1, U2 = arm.U
-    kc3, ks3 = 2 * U0 @ U1, 2 * U0 @ U2
+    kc3, ks3 = dot(2 * U0, U1), dot(2 * U0, U2)
     r3 = float(np.hypot(kc3, ks3)) if not arm.prismatic3 else 1.0
     A = snap(wrist.A)
     Bm = snap(wrist.Bm)
@@ -184,7 +185,7 @@ def fast_model(robot, ref_model) -> FastModel | None:
     phi = wrist.phi_a - wrist.phi_b
     # Flip of wrist slot 0: (z4 x z6) . z5 at psi = +pi/2, q4 = 0 (its sign is that of sin psi).
     c5, s5 = np.cos(np.pi / 2 + phi), np.sin(np.pi / 2 + phi)
-    z6 = A @ np.array([c5 * b[0] - s5 * b[1], s5 * b[0] + c5 * b[1], b[2]])
+    z6 = matvec(A, np.array([c5 * b[0] - s5 * b[1], s5 * b[0] + c5 * b[1], b[2]]))
     z5 = A[:, 2]
     flip0 = bool((z5[1] * z6[0] - z5[0] * z6[1]) < 0)
     names = ref_model.names
@@ -195,9 +196,9 @@ def fast_model(robot, ref_model) -> FastModel | None:
     def along(
         g, shift
     ):  # g . (R1 Rz(q2) E2 + t1) - shift = k0 + kc c2 + ks s2, g in frame after J1
-        gl = R1.T @ g
+        gl = matvec(R1.T, g)
         return (
-            gl[2] * E2[2] + g @ t1 - shift,
+            gl[2] * E2[2] + dot(g, t1) - shift,
             gl[0] * E2[0] + gl[1] * E2[1],
             gl[1] * E2[0] - gl[0] * E2[1],
         )
@@ -210,9 +211,9 @@ def fast_model(robot, ref_model) -> FastModel | None:
         tB=B[:3, 3].copy(),
         R6t=L[5][:3, :3].T.copy(),
         w_tcp=ref_model.w_tcp,
-        c_tool=L[5][:3, :3] @ ref_model.w_tcp,
+        c_tool=matvec(L[5][:3, :3], ref_model.w_tcp),
         n=n,
-        kappa=float(arm.R1[:, 2] @ arm.t1 + U0[2]),
+        kappa=float(dot(arm.R1[:, 2], arm.t1) + U0[2]),
         R1t=snap(arm.R1.T),
         R1=snap(arm.R1),
         t1=arm.t1.copy(),
@@ -223,9 +224,9 @@ def fast_model(robot, ref_model) -> FastModel | None:
         U1=U1,
         U2=U2,
         prismatic3=arm.prismatic3,
-        b3=float(U0 @ U1),
-        slide_up=float(E2 @ U1 - U0 @ U1),
-        c0=float(U0 @ U0 if arm.prismatic3 else U0 @ U0 + U1 @ U1),
+        b3=float(dot(U0, U1)),
+        slide_up=float(dot(E2, U1) - dot(U0, U1)),
+        c0=float(dot(U0, U0) if arm.prismatic3 else dot(U0, U0) + dot(U1, U1)),
         r3=r3,
         cb3=float(kc3 / r3),
         sb3=float(ks3 / r3),
@@ -240,7 +241,7 @@ def fast_model(robot, ref_model) -> FastModel | None:
         S1=S1,
         mvec=mvec,
         ez=along(np.array([0.0, 0.0, 1.0]), S1[2]),
-        em=along(mvec, S1 @ mvec),
+        em=along(mvec, dot(S1, mvec)),
         up=names["up"],
         scale=arm.scale,
         lower=lo,
@@ -413,7 +414,7 @@ def formulas(fm: FastModel, out, *entries) -> None:
         # Rz(q1)^T N0 then R1^T: shared by both elbow roots.
         Mq1 = _cmul_cols(fm.R1t, [_rzt(c1, s1, col) for col in N0])
         wz = lpt[2] - fm.S1[2]
-        wm = lpt[0] * fm.mvec[0] + lpt[1] * fm.mvec[1] - fm.S1 @ fm.mvec
+        wm = lpt[0] * fm.mvec[0] + lpt[1] * fm.mvec[1] - dot(fm.S1, fm.mvec)
         for j in range(2):
             a = 2 * i + j
             ok_a = ok_i & ok3 & ~(merge3 & (j == 1))

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..model.angles import wrap_angle
 from ..model.kinematics import transform_inverse
+from ..model.products import dot, matvec, norm
 
 #: Lines closer than this (relative to the robot's size, >= 1 m) intersect. Real
 #: wrists meet exactly (zero in the D-H table); 1e-9 only absorbs rounding of
@@ -57,13 +58,13 @@ def _axis_meets_z(L: np.ndarray, scale: float) -> tuple[float | None, str]:
     """The z-coordinate where the line (origin L[:3,3], direction L[:3,2]) meets the z axis."""
     p, d = L[:3, 3], L[:3, 2]
     cross = np.cross([0.0, 0.0, 1.0], d)
-    sin = np.linalg.norm(cross)
+    sin = float(norm(cross))
     if sin < PARALLEL_TOL:
         return None, "parallel"
-    if abs(p @ cross) / sin > INTERSECT_TOL * scale:
-        return None, f"{abs(p @ cross) / sin:.3g} m apart"
+    if abs(dot(p, cross)) / sin > INTERSECT_TOL * scale:
+        return None, f"{abs(dot(p, cross)) / sin:.3g} m apart"
     # p + t d = (0, 0, z): solve the x, y components in least squares.
-    t = -(p[:2] @ d[:2]) / (d[:2] @ d[:2])
+    t = -dot(p[:2], d[:2]) / dot(d[:2], d[:2])
     return float(p[2] + t * d[2]), ""
 
 
@@ -83,15 +84,15 @@ def spherical_wrist(robot) -> SphericalWrist:
     if z56 is None:
         return SphericalWrist(False, f"axes 5 and 6 do not meet ({why})")
     # The 4/5 intersection expressed in the frame after J5 (J5 fixes its own axis).
-    p45 = transform_inverse(L[3]) @ np.array([0.0, 0.0, z45, 1.0])
-    gap = np.linalg.norm(p45[:3] - [0.0, 0.0, z56])
+    p45 = matvec(transform_inverse(L[3]), np.array([0.0, 0.0, z45, 1.0]))
+    gap = norm(p45[:3] - [0.0, 0.0, z56])
     if gap > INTERSECT_TOL * scale:
         return SphericalWrist(
             False, f"axes 4, 5, 6 meet pairwise but not in one point ({gap:.3g} m apart)"
         )
     w5 = np.array([0.0, 0.0, z56, 1.0])
-    w_tcp = (transform_inverse(L[5]) @ w5)[:3]
-    w_arm = (L[2] @ np.array([0.0, 0.0, z45, 1.0]))[:3]  # W on axis 4 (z of frame after L3)
+    w_tcp = matvec(transform_inverse(L[5]), w5)[:3]
+    w_arm = matvec(L[2], np.array([0.0, 0.0, z45, 1.0]))[:3]  # W on axis 4 (z of frame after L3)
     return SphericalWrist(True, "", w_arm=w_arm, w_tcp=w_tcp)
 
 
@@ -266,9 +267,9 @@ def parallel_axes(robot) -> tuple[ParallelAxes | None, str]:
     if z56 is None:
         return None, f"axes 2, 3, 4 parallel but axes 5 and 6 do not meet ({why})"
     x0 = np.array([0.0, 0.0, z56, 1.0])  # on axis 5, frame after J5 (Rz(q5) keeps it)
-    p6 = transform_inverse(L[4]) @ x0  # on axis 6, frame where J6 acts (Rz(q6) keeps it)
-    p_tcp = (transform_inverse(L[5]) @ p6)[:3]
-    p_4 = (L[3] @ x0)[:3]
+    p6 = matvec(transform_inverse(L[4]), x0)  # on axis 6, frame where J6 acts (Rz(q6) keeps it)
+    p_tcp = matvec(transform_inverse(L[5]), p6)[:3]
+    p_4 = matvec(L[3], x0)[:3]
     h = float(L[1][2, 3] + s2 * (L[2][2, 3] + s3 * p_4[2]))
     return ParallelAxes(p_tcp=p_tcp, p_4=p_4, h=h, s2=s2, s3=s3, u1=L[0][:3, 2].copy()), ""
 
@@ -283,11 +284,7 @@ def _derive(robot) -> RobotGeometry:
         reach = (
             np.inf
             if prismatic[:3].any()
-            else float(
-                np.linalg.norm(L[0, :3, 3])
-                + np.linalg.norm(L[1, :3, 3])
-                + np.linalg.norm(wrist.w_arm)
-            )
+            else float(norm(L[0, :3, 3]) + norm(L[1, :3, 3]) + norm(wrist.w_arm))
         )
         return RobotGeometry(
             kind=IkClass.SPHERICAL_WRIST,
@@ -303,7 +300,7 @@ def _derive(robot) -> RobotGeometry:
     par, why = parallel_axes(robot)
     if par is not None:
         # |P - o1| <= |t(L1)| + |t(L2)| + |t(L3)| + |P in the frame after J4|.
-        reach = float(sum(np.linalg.norm(L[i, :3, 3]) for i in range(3)) + np.linalg.norm(par.p_4))
+        reach = float(sum(norm(L[i, :3, 3]) for i in range(3)) + norm(par.p_4))
         return RobotGeometry(
             kind=IkClass.PARALLEL,
             reason=f"no spherical wrist ({wrist.reason})",

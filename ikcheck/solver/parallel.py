@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..model.products import dot, matmul, matmuls, matvec, vecmat
 from .geometry import ParallelAxes
 from .limits import representatives, shrunk, wrap_angle
 from .wrist import WRIST_FAMILY_TOL
@@ -140,19 +141,21 @@ def _planar(robot, K_R, K_t, q5, q6):
     translation (..., 3)), q5 and q6 (...). Returns ``(q2, q3, q4)`` each (..., 2) (two
     elbows), ``ok`` (...), ``slack`` (...) (m, 0 at the elbow boundary)."""
     _, L, _ = robot.chain
-    G_R = L[3][:3, :3] @ _rz(q5) @ L[4][:3, :3] @ _rz(q6)
-    G_t = np.einsum("ij,...j->...i", L[3][:3, :3], _rz(q5) @ L[4][:3, 3]) + L[3][:3, 3]
-    H_R = K_R @ np.swapaxes(G_R, -1, -2)
+    G_R = matmuls(L[3][:3, :3], _rz(q5), L[4][:3, :3], _rz(q6))
+    G_t = np.einsum("ij,...j->...i", L[3][:3, :3], matvec(_rz(q5), L[4][:3, 3])) + L[3][:3, 3]
+    H_R = matmul(K_R, np.swapaxes(G_R, -1, -2))
     X = K_t - np.einsum("...ij,...j->...i", H_R, G_t)
     t2, R2, t3, R3 = L[1][:3, 3], L[1][:3, :3], L[2][:3, 3], L[2][:3, :3]
-    g = R2[:2, :2].T @ t2[:2]
-    alpha = g @ t3[:2]
+    g = matvec(R2[:2, :2].T, t2[:2])
+    alpha = dot(g, t3[:2])
     beta = g[1] * t3[0] - g[0] * t3[1]
     X2 = X[..., 0] ** 2 + X[..., 1] ** 2
-    rhs = 0.5 * (X2 - t2[:2] @ t2[:2] - t3[:2] @ t3[:2])
+    rhs = 0.5 * (X2 - dot(t2[:2], t2[:2]) - dot(t3[:2], t3[:2]))
     q3, ok, slack = _roots(np.full_like(rhs, alpha), np.full_like(rhs, beta), rhs)
     c3, s3 = np.cos(q3), np.sin(q3)
-    V = t2[:2] + np.stack([c3 * t3[0] - s3 * t3[1], s3 * t3[0] + c3 * t3[1]], -1) @ R2[:2, :2].T
+    V = t2[:2] + vecmat(
+        np.stack([c3 * t3[0] - s3 * t3[1], s3 * t3[0] + c3 * t3[1]], -1), R2[:2, :2].T
+    )
     q2 = np.arctan2(X[..., None, 1], X[..., None, 0]) - np.arctan2(V[..., 1], V[..., 0])
     # rot(H) = Rz(q2) R2 Rz(q3) R3 Rz(q4) with R_i = Rz(beta_i) (Rx(pi) when s_i = -1), and
     # Rx(pi) Rz(x) = Rz(-x) Rx(pi): rot(H) = Rz(q2 + b2 + s2 (q3 + b3) + s2 s3 q4) (Rx(pi))^k,
@@ -169,11 +172,11 @@ def _q1_equation(robot, par: ParallelAxes, T: np.ndarray):
     """Step 1's ``A cos q1 + B sin q1 = C`` for poses ``T`` (N, 4, 4): ``(P0 (N, 3), A, B,
     C (N,))``, P0 the point where axes 5 and 6 meet in the base frame (m)."""
     B, L, _ = robot.chain
-    P0 = np.einsum("ji,nj->ni", B[:3, :3], T[:, :3, :3] @ par.p_tcp + T[:, :3, 3] - B[:3, 3])
+    P0 = np.einsum("ji,nj->ni", B[:3, :3], matvec(T[:, :3, :3], par.p_tcp) + T[:, :3, 3] - B[:3, 3])
     u1, t1 = par.u1, L[0][:3, 3]
     A = u1[0] * P0[:, 0] + u1[1] * P0[:, 1]
     Bq = u1[0] * P0[:, 1] - u1[1] * P0[:, 0]
-    C = par.h + u1 @ t1 - u1[2] * P0[:, 2]
+    C = par.h + dot(u1, t1) - u1[2] * P0[:, 2]
     return P0, A, Bq, C
 
 
@@ -200,7 +203,7 @@ def planar_measure(robot, q3: np.ndarray) -> np.ndarray:
     _, L, _ = robot.chain
     t2, R2, t3 = L[1][:3, 3], L[1][:2, :2], L[2][:3, 3]
     c, s = np.cos(q3), np.sin(q3)
-    V = np.stack([c * t3[0] - s * t3[1], s * t3[0] + c * t3[1]], -1) @ R2.T
+    V = vecmat(np.stack([c * t3[0] - s * t3[1], s * t3[0] + c * t3[1]], -1), R2.T)
     return t2[0] * V[..., 1] - t2[1] * V[..., 0]
 
 
@@ -215,7 +218,7 @@ def candidates(robot, par: ParallelAxes, T: np.ndarray) -> dict:
     """
     B, L, _ = robot.chain
     N = T.shape[0]
-    R0 = B[:3, :3].T @ T[:, :3, :3]  # TCP rotation in the base frame
+    R0 = matmul(B[:3, :3].T, T[:, :3, :3])  # TCP rotation in the base frame
     P0, A, Bq, C = _q1_equation(robot, par, T)
     u1, t1 = par.u1, L[0][:3, 3]
     scale = max(1.0, float(np.abs(L[:, :3, 3]).max()))
@@ -230,7 +233,7 @@ def candidates(robot, par: ParallelAxes, T: np.ndarray) -> dict:
     n1 = _rz_apply(c1, s1, np.broadcast_to(u1, (N, 2, 3)))  # axis 2 direction, base frame
 
     # Step 2: q5.
-    z6 = R0 @ L[5][2, :3]  # axis 6 direction (R(L6)^T e3) in the base frame, (N, 3)
+    z6 = matvec(R0, L[5][2, :3])  # axis 6 direction (R(L6)^T e3) in the base frame, (N, 3)
     sgn = par.s2 * par.s3
     w, v = L[3][2, :3], L[4][:3, 2]
     q5, ok5 = _q5_roots(
@@ -257,12 +260,12 @@ def candidates(robot, par: ParallelAxes, T: np.ndarray) -> dict:
     q6 = np.where(family, pref, q6)
 
     # Steps 4-5: K = L1^-1 Rz(-q1) B^-1 T L6^-1, per q1 root.
-    M_R = R0 @ R6.T  # rotation of the frame after J6, base frame
+    M_R = matmul(R0, R6.T)  # rotation of the frame after J6, base frame
     Tt = np.einsum("ji,nj->ni", B[:3, :3], T[:, :3, 3] - B[:3, 3])  # B^-1 T translation
     M_t = Tt - np.einsum("nij,j->ni", M_R, L[5][:3, 3])
     R1 = L[0][:3, :3]
     Rz1T = np.swapaxes(_rz(q1), -1, -2)  # (N, 2, 3, 3)
-    K_R = R1.T @ Rz1T @ M_R[:, None]
+    K_R = matmuls(R1.T, Rz1T, M_R[:, None])
     K_t = np.einsum("ji,naj->nai", R1, np.einsum("naij,nj->nai", Rz1T, M_t) - t1)
     K_R5, K_t5 = K_R[:, :, None], K_t[:, :, None]  # broadcast over the q5 roots
     q2, q3, q4, ok23, slack3 = _planar(robot, K_R5, K_t5, q5, q6)  # (N,2,2,2), (N,2,2)
@@ -367,12 +370,12 @@ def config_codes(robot, par: ParallelAxes, P0: np.ndarray, q: np.ndarray, family
     c2, s2 = np.cos(q2), np.sin(q2)
     E = np.stack([c2 * t2[0] - s2 * t2[1], s2 * t2[0] + c2 * t2[1]], -1)
     c3, s3 = np.cos(q3), np.sin(q3)
-    V = np.stack([c3 * t3[0] - s3 * t3[1], s3 * t3[0] + c3 * t3[1]], -1) @ R2[:2, :2].T
+    V = vecmat(np.stack([c3 * t3[0] - s3 * t3[1], s3 * t3[0] + c3 * t3[1]], -1), R2[:2, :2].T)
     F = np.stack([c2 * V[..., 0] - s2 * V[..., 1], s2 * V[..., 0] + c2 * V[..., 1]], -1)
     X = E + F
     up = up_sign * L[0][2, :2]  # z_up in frame S (R1^T e3), xy part
     uhat = X / np.maximum(np.linalg.norm(X, axis=-1, keepdims=True), 1e-300)
-    hgt = E @ up - (uhat @ up) * np.einsum("...i,...i->...", uhat, E)
+    hgt = dot(E, up) - dot(uhat, up) * np.einsum("...i,...i->...", uhat, E)
     bend = par.s2 * (E[..., 0] * F[..., 1] - E[..., 1] * F[..., 0])
     scale = max(1.0, float(np.abs(L[:, :3, 3]).max()))
     tie = np.abs(hgt) <= 1e-9 * scale
@@ -381,6 +384,8 @@ def config_codes(robot, par: ParallelAxes, P0: np.ndarray, q: np.ndarray, family
     A, Bm = L[3][:3, :3], L[4][:3, :3]
     q5 = q[..., 4]
     z5 = A[:, 2]
-    z6 = _rz_apply(np.cos(q5), np.sin(q5), np.broadcast_to(Bm[:, 2], q.shape[:-1] + (3,))) @ A.T
+    z6 = vecmat(
+        _rz_apply(np.cos(q5), np.sin(q5), np.broadcast_to(Bm[:, 2], q.shape[:-1] + (3,))), A.T
+    )
     down = ((z5[1] * z6[..., 0] - z5[0] * z6[..., 1]) < 0) & ~family
     return (4 * right + 2 * ~elbow_up + down).astype(np.int8)

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.products import dot
 from .fast import SlotBuffers, _angle, _cmul, off_by_more, snap
 from .geometry import ParallelAxes
 from .limits import limit_kinds, representative
@@ -107,7 +108,7 @@ def parallel_fast_model(robot, par: ParallelAxes) -> ParallelFastModel | None:
     ident = np.allclose(B[:3, :3], np.eye(3), atol=0, rtol=0)
     t2, t3 = L[1][:3, 3], L[2][:3, 3]
     g = t2[:2]  # R2 = I: g = R2^T t2
-    alpha, beta = g @ t3[:2], g[1] * t3[0] - g[0] * t3[1]
+    alpha, beta = dot(g, t3[:2]), g[1] * t3[0] - g[0] * t3[1]
     r3 = float(np.hypot(alpha, beta))
     up_sign = 1.0 if B[2, 2] >= 0 else -1.0
     return ParallelFastModel(
@@ -115,7 +116,7 @@ def parallel_fast_model(robot, par: ParallelAxes) -> ParallelFastModel | None:
         tB=B[:3, 3].copy(),
         p_tcp=par.p_tcp.copy(),
         u1=par.u1.copy(),
-        c_q1=float(par.h + par.u1 @ L[0][:3, 3]),
+        c_q1=float(par.h + dot(par.u1, L[0][:3, 3])),
         l6z=L[5][2, :3].copy(),
         R6=snap(L[5][:3, :3]),
         t6=L[5][:3, 3].copy(),
@@ -132,7 +133,7 @@ def parallel_fast_model(robot, par: ParallelAxes) -> ParallelFastModel | None:
         t2=t2.copy(),
         t3=t3.copy(),
         z23=float(t2[2] + t3[2]),
-        c0=float(t2[:2] @ t2[:2] + t3[:2] @ t3[:2]),
+        c0=float(dot(t2[:2], t2[:2]) + dot(t3[:2], t3[:2])),
         r3=r3,
         cb3=float(alpha / r3) if r3 > 0 else 1.0,
         sb3=float(beta / r3) if r3 > 0 else 0.0,

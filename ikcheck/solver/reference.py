@@ -92,6 +92,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import IkcheckError
+from ..model import products
 from ..model.angles import TWO_PI, highest_turn, lowest_turn, turn_range
 from ..model.kinematics import (
     chain_end,
@@ -101,6 +102,7 @@ from ..model.kinematics import (
     pose_error,
     rigid_defects,
 )
+from ..model.products import dot, matmul, matmuls, matvec, norm, vecmat
 from ..tolerances import DUPLICATE_TOL, POSE_ORTHONORMAL_TOL, SINGULAR_FAMILY_TOL
 from .arm import ArmModel, arm_model, foot_on_z, rows_times, solve_arm
 from .fast import CHUNK, FastModel, fast_model, snap, solve_fast
@@ -307,7 +309,7 @@ def _solve_general(robot, model: _Model, T: np.ndarray) -> Solutions:
     B, L, prismatic = robot.chain
     n = robot.n
     R_T = T[:, :3, :3]
-    W = R_T @ model.w_tcp + T[:, :3, 3]
+    W = matvec(R_T, model.w_tcp) + T[:, :3, 3]
     p = rows_times(W - B[:3, 3], B[:3, :3])  # B^-1 W, (N, 3), row by row (batch-independent)
 
     arm = solve_arm(model.arm, p)
@@ -529,7 +531,7 @@ def _arm_and_wrist(robot, model: _Model, R_T: np.ndarray, q123: np.ndarray):
     _, L, _ = robot.chain
     R3 = _arm_rotation(robot, q123)  # rot(F3), (N, ..., 3, 3)
     R_Tb = R_T.reshape(R_T.shape[:1] + (1,) * (q123.ndim - 2) + (3, 3))
-    M = np.swapaxes(R3, -1, -2) @ R_Tb @ L[5][:3, :3].T
+    M = matmuls(np.swapaxes(R3, -1, -2), R_Tb, L[5][:3, :3].T)
     qw, okw, sin_t = solve_wrist(model.wrist, M)  # (N, ..., 2, 3)
     arm = np.broadcast_to(q123[..., None, :], qw.shape)
     sin2 = np.broadcast_to(sin_t[..., None], okw.shape)
@@ -751,12 +753,14 @@ def _polish_full(robot, T: np.ndarray, q: np.ndarray) -> np.ndarray:
         Jv = np.where(prismatic[None, :, None], z, np.cross(z, tcp[:, None, :3, 3] - o))
         Jw = np.where(prismatic[None, :, None], 0.0, z)
         J = np.concatenate([Jv, Jw], -1).swapaxes(-1, -2)  # (M, 6, n)
-        axis, angle = matrix_to_axis_angle(T[:, :3, :3] @ np.swapaxes(tcp[:, :3, :3], -1, -2))
+        axis, angle = matrix_to_axis_angle(
+            matmul(T[:, :3, :3], np.swapaxes(tcp[:, :3, :3], -1, -2))
+        )
         res = np.concatenate([T[:, :3, 3] - tcp[:, :3, 3], axis * angle[:, None]], -1)
-        JtJ = np.swapaxes(J, -1, -2) @ J
+        JtJ = matmul(np.swapaxes(J, -1, -2), J)
         lam = 1e-14 * np.trace(JtJ, axis1=-2, axis2=-1) + 1e-300
         JtJ = JtJ + lam[:, None, None] * np.eye(q.shape[1])
-        q = q + np.linalg.solve(JtJ, np.einsum("mji,mj->mi", J, res)[..., None])[..., 0]
+        q = q + products.solve(JtJ, np.einsum("mji,mj->mi", J, res))
     return q
 
 
@@ -897,20 +901,20 @@ def _name_constants(robot) -> dict:
     n = np.cross([0.0, 0.0, 1.0], d2)
     _, s = foot_on_z(t1, d2)
     S1 = t1 + s * d2  # shoulder point, frame after J1
-    if np.linalg.norm(n) < 1e-12:  # axes 1, 2 parallel: from axis 1 towards axis 2
+    if norm(n) < 1e-12:  # axes 1, 2 parallel: from axis 1 towards axis 2
         n = np.array([t1[0], t1[1], 0.0])
     else:
-        n = n / np.linalg.norm(n)
-        gap = S1[:2] @ n[:2]
+        n = n / norm(n)
+        gap = dot(S1[:2], n[:2])
         if abs(gap) > 1e-9:
             n = n * np.sign(gap)
-    nn = np.linalg.norm(n)
+    nn = norm(n)
     n = n / nn if nn > 0 else np.array([1.0, 0.0, 0.0])
     # S in the frame where joint 2 acts is (0, 0, s); axis 3 there (after Rz(q2)): t2 + l R2 e3.
     R2, t2 = L[1][:3, :3], L[1][:3, 3]
     d3 = R2[:, 2]
     if abs(d3[2]) > 1 - 1e-12:  # axis 3 parallel to axis 2: foot of the perpendicular from S
-        lam = -((t2 - np.array([0.0, 0.0, s])) @ d3)
+        lam = -dot(t2 - np.array([0.0, 0.0, s]), d3)
     else:
         _, lam = foot_on_z(t2, d3)
     E2 = t2 + lam * d3
@@ -944,7 +948,7 @@ def _names(robot, model: _Model, p, q, family) -> np.ndarray:
     S = rz(c["S1"], c1, s1)
     # E: frame after J1 = L1 Rz(q2) E2
     q2 = q[..., 1]
-    E_local = rz(c["E2"], np.cos(q2), np.sin(q2)) @ L[0][:3, :3].T + L[0][:3, 3]
+    E_local = vecmat(rz(c["E2"], np.cos(q2), np.sin(q2)), L[0][:3, :3].T) + L[0][:3, 3]
     E = rz(E_local, c1, s1)
     # Work in the plane in which joint 2 swings the upper arm (normal z2): there the
     # two elbow solutions of an arm whose axes 2, 3 are parallel are mirror images
@@ -963,7 +967,7 @@ def _names(robot, model: _Model, p, q, family) -> np.ndarray:
         "...i,...i->...", u, se
     )
     # Tie: the bend about axis 3. z3 in frame B = Rz(q1) R1 Rz(q2) R2 e3.
-    z3_local = rz(L[1][:3, 2], np.cos(q2), np.sin(q2)) @ L[0][:3, :3].T
+    z3_local = vecmat(rz(L[1][:3, 2], np.cos(q2), np.sin(q2)), L[0][:3, :3].T)
     z3 = rz(z3_local, c1, s1)
     bend = np.einsum("...i,...i->...", np.cross(se, P - E), z3)
     tie = np.abs(h) <= 1e-9 * max(1.0, float(np.abs(L[:3, :3, 3]).max()))
@@ -974,7 +978,7 @@ def _names(robot, model: _Model, p, q, family) -> np.ndarray:
     q4, q5 = q[..., 3], q[..., 4]
     A, Bm = model.wrist.A, model.wrist.Bm
     z5 = rz(A[:, 2], np.cos(q4), np.sin(q4))
-    z6 = rz(rz(Bm[:, 2], np.cos(q5), np.sin(q5)) @ A.T, np.cos(q4), np.sin(q4))
+    z6 = rz(vecmat(rz(Bm[:, 2], np.cos(q5), np.sin(q5)), A.T), np.cos(q4), np.sin(q4))
     # (e3 x z6) . z5; at the wrist singularity (axes 4, 6 aligned) it is 0: noflip.
     flip = ((z5[..., 1] * z6[..., 0] - z5[..., 0] * z6[..., 1]) < 0) & ~family
     return (4 * ~front + 2 * ~up + flip).astype(np.int8)

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.angles import TWO_PI, lowest_turn
+from ..model.products import vecmat
 from .limits import LIMIT_TOL, shrunk, wrap_angle
 
 __all__ = ["WristModel", "family_split", "solve_wrist", "wrist_model"]
@@ -163,7 +164,7 @@ def solve_wrist(model: WristModel, M: np.ndarray):
     rb = np.stack(
         [c5 * b[0] - s5 * b[1], s5 * b[0] + c5 * b[1], np.broadcast_to(b[2], c5.shape)], -1
     )
-    g = rb @ model.A.T
+    g = vecmat(rb, model.A.T)
     mx, my = m[..., None, 0], m[..., None, 1]
     q4 = np.arctan2(g[..., 0] * my - g[..., 1] * mx, g[..., 0] * mx + g[..., 1] * my)
     family = sin_t < WRIST_FAMILY_TOL
@@ -179,9 +180,9 @@ def solve_wrist(model: WristModel, M: np.ndarray):
         ],
         -1,
     )
-    x = x @ model.A  # A^T x
+    x = vecmat(x, model.A)  # A^T x
     x = np.stack([c5 * x[..., 0] + s5 * x[..., 1], -s5 * x[..., 0] + c5 * x[..., 1], x[..., 2]], -1)
-    x = x @ model.Bm  # Bm^T x
+    x = vecmat(x, model.Bm)  # Bm^T x
     q6 = np.arctan2(x[..., 1], x[..., 0])
     if family.any():  # the representative inside the limits (rare: exact singularity)
         f = np.nonzero(family)

@@ -62,6 +62,7 @@ from types import SimpleNamespace
 
 import numpy as np
 
+from ..model import products
 from ..model.angles import TWO_PI, lowest_turn, wrap_angle
 from ..model.kinematics import fk, fk_frames, pose_error
 from ..solver.geometry import IkClass, robot_geometry
@@ -322,7 +323,7 @@ def _jacobian_offset(robot, q: np.ndarray) -> np.ndarray:
         linear = np.where(revolute[:, None], np.cross(z, p - o), z)
         angular = np.where(revolute[:, None], z, 0.0)
         J = np.concatenate([linear, angular], axis=2).transpose(0, 2, 1)  # (R, 6, n)
-        det = np.linalg.det(J).reshape(1 + 2 * n, len(part))
+        det = products.det(J).reshape(1 + 2 * n, len(part))
         grad = (det[1::2] - det[2::2]) / (2 * h)
         with np.errstate(invalid="ignore", divide="ignore"):
             out[start : start + len(part)] = np.abs(det[0]) / np.linalg.norm(grad, axis=0)

@@ -35,6 +35,7 @@ import numpy as np
 
 from ..model.angles import TWO_PI, lowest_turn, wrap_angle
 from ..model.kinematics import chain_walk, fk, make_transform, quat_to_matrix
+from ..model.products import det3, dot, lstsq2, vecmat
 from ..solver.geometry import IkClass, robot_geometry, wrist_extremes
 from ..solver.parallel import planar_measure, shoulder_offset
 
@@ -263,7 +264,7 @@ def _axis1_offset(robot, W) -> np.ndarray:
     B = robot.chain[0]
     r = W - B[:3, 3]
     z = B[:3, 2]
-    return r - np.outer(r @ z, z)
+    return r - np.outer(dot(r, z), z)
 
 
 def shoulder_distance(robot, T) -> np.ndarray:
@@ -340,7 +341,7 @@ def arm_columns(robot, z, o, W) -> tuple[np.ndarray, list[np.ndarray], np.ndarra
             c = c / np.maximum(r, 1e-300)
             r = r[:, 0]
         cols.append(c)
-    return np.linalg.det(np.stack(cols, axis=-1)), cols, r
+    return det3(np.stack(cols, axis=-1)), cols, r
 
 
 def _central_steps(q: np.ndarray, joints, h: float) -> np.ndarray:
@@ -415,7 +416,7 @@ def _shoulder_search(robot, q: np.ndarray, lo, hi) -> tuple[np.ndarray, np.ndarr
         qs = _central_steps(q[idx], (1, 2), h)
         r, r2p, r2m, r3p, r3m = np.split(_axis1_offset(robot, _arm(robot, qs, w)[2]), 5)
         J = np.stack([(r2p - r2m) / (2 * h), (r3p - r3m) / (2 * h)], axis=-1)
-        step = np.clip(np.einsum("nij,nj->ni", np.linalg.pinv(J), r), -0.5, 0.5)
+        step = np.clip(lstsq2(J, r), -0.5, 0.5)
         q[idx, 1:3] -= step
         active[idx] = np.abs(step).max(axis=1) > STEP_TOL
     dist = np.linalg.norm(_axis1_offset(robot, _arm(robot, q, w)[2]), axis=1)
@@ -528,7 +529,7 @@ def _side_offset(robot, q: np.ndarray) -> np.ndarray:
     par = robot_geometry(robot).parallel
     B = robot.chain[0]
     P = _arm(robot, q)[2]
-    P0 = (P - B[:3, 3]) @ B[:3, :3]
+    P0 = vecmat(P - B[:3, 3], B[:3, :3])
     c, s = np.cos(q[:, 0]), np.sin(q[:, 0])
     n1x, n1y = c * par.u1[0] - s * par.u1[1], s * par.u1[0] + c * par.u1[1]
     return n1x * P0[:, 1] - n1y * P0[:, 0]

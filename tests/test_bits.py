@@ -1,0 +1,79 @@
+"""Reproducible to the last digit: the same bytes on every BLAS kernel and thread count.
+
+ikcheck's numbers (FK, the reference solver, the sampled cases, pose errors, verify's
+report) are element-wise arithmetic in a fixed order (``model/products.py``,
+``model/chain_program.py``), so nothing depends on which OpenBLAS kernel numpy picks for
+the CPU (FMA or not, its order of additions) or on its thread count. Each check runs in
+fresh interpreters under ``OPENBLAS_CORETYPE`` set to kernels with and without FMA; a
+kernel the machine cannot run falls back to one it can (the test then compares fewer
+distinct kernels, never fails for it). The tested IK here is the reference solver
+(``tests/targets/ref_ik.py``), which calls no BLAS either: a student's IK that uses ``@``
+gets answers that depend on the kernel, and so would its report.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+#: (kernel, threads): FMA (Haswell, SkylakeX with AVX512) and not (Sandybridge, Prescott).
+CONFIGS = [
+    ("Haswell", "1"),
+    ("Haswell", "2"),
+    ("SkylakeX", "1"),
+    ("Sandybridge", "1"),
+    ("Prescott", "2"),
+]
+
+_DIGEST = """
+import hashlib
+import numpy as np, ikcheck
+from ikcheck.model.kinematics import fk, pose_error, transform_inverse
+from ikcheck.solver.geometry import IkClass, robot_geometry
+digest = hashlib.sha256()
+rng = np.random.default_rng(0)
+for name in sorted(ikcheck.bundled_robots()):
+    robot = ikcheck.load_robot(name)
+    if robot_geometry(robot).kind is IkClass.GENERAL:
+        continue  # its eigenproblem is LAPACK's (docs/solver.md)
+    q = rng.uniform(-3, 3, (1500, robot.n))
+    q[::7, 4] = 0.0  # wrist singular
+    T = fk(robot, q)
+    sol = ikcheck.solve(robot, T)
+    ok = np.nan_to_num(sol.q)
+    Tq = fk(robot, ok.reshape(-1, robot.n)).reshape(*ok.shape[:2], 4, 4)
+    for part in (sol.q, sol.valid, sol.translation_error, sol.rotation_error,
+                 *pose_error(T[:, None], Tq), transform_inverse(T)):
+        digest.update(np.ascontiguousarray(part).tobytes())
+    digest.update(repr(sol.config.tolist()).encode())
+print(digest.hexdigest())
+"""
+
+
+def _run(args: list[str], kernel: str, threads: str) -> str:
+    env = {**os.environ, "OPENBLAS_CORETYPE": kernel, "OPENBLAS_NUM_THREADS": threads}
+    done = subprocess.run(args, env=env, capture_output=True, text=True, cwd=ROOT)
+    assert done.returncode in (0, 1), done.stderr[-2000:]
+    return done.stdout
+
+
+def test_solver_and_pose_error_bits_are_the_same_on_every_blas_kernel():
+    outs = {c: _run([sys.executable, "-c", _DIGEST], *c) for c in CONFIGS}
+    assert len(set(outs.values())) == 1, outs
+
+
+@pytest.mark.parametrize(
+    ("robot", "target"), [("puma560", "elbow_sign_error"), ("ur5", "ik"), ("kuka_kr6", "ik")]
+)
+def test_verify_json_is_the_same_bytes_on_every_blas_kernel(robot, target):
+    # The failing PUMA run also covers the failing cases, the diagnosis and its tables.
+    args = [sys.executable, "-m", "ikcheck", "verify", robot, "--samples", "3", "--json", "-"]
+    args += ["--ik", f"tests/targets/ref_ik.py:{target}"]
+    outs = {c: _run(args, *c) for c in CONFIGS}
+    assert '"passed"' in outs[CONFIGS[0]]
+    assert len(set(outs.values())) == 1, {c: hash(o) for c, o in outs.items()}
