@@ -17,12 +17,15 @@ polish are dropped (they are spurious roots), so every returned solution
 reaches the pose to 1e-9 m and 1e-9 rad. Solutions that agree on every joint
 within ``DUPLICATE_TOL`` (modulo 2 pi) are one.
 
-Two evaluation paths give the same answer (``tests/test_reference_fast.py``):
+Three evaluation paths give the same answer (``tests/test_reference_fast.py``,
+``tests/test_quartic_fast.py``):
 ``fast_ik`` for the common industrial geometry (axis 2 perpendicular to axis 1,
 axes 2 and 3 parallel, an orthogonal wrist: PUMA, KUKA, ABB...), closed forms in
-cache-sized chunks; and the general path here for every other supported arm
-(and for the few poses the fast path hands back: an FK error above 1e-13, a tie
-or repeat in the names).
+cache-sized chunks; ``quartic_fast`` for general arms (Pieper's quartic) with an
+orthogonal wrist, the same wrist, names and FK check after ``arm_ik``'s solutions;
+and the general path here for every other supported arm (and for the few poses the
+fast paths hand back: an FK error above 1e-13, a tie or repeat in the names, a
+singular family, a double root).
 
 Flags (per pose): ``wrist`` when, for some solution, axes 4 and 6 are within
 ``SINGULAR_FLAG_TOL`` of alignment; ``shoulder`` when W is within
@@ -104,8 +107,9 @@ from ..model.kinematics import (
 )
 from ..model.products import dot, matmul, matmuls, matvec, norm, vecmat
 from ..tolerances import DUPLICATE_TOL, POSE_ORTHONORMAL_TOL, SINGULAR_FAMILY_TOL
-from .arm import ArmModel, arm_model, foot_on_z, rows_times, solve_arm
-from .fast import CHUNK, FastModel, fast_model, snap, solve_fast
+from .arm import ArmModel, ArmSolutions, arm_model, foot_on_z, rows_times, solve_arm
+from .fast import FastModel, fast_model, solve_fast
+from .fk_check import fk_errors
 from .geometry import IkClass, robot_geometry, spherical_wrist
 from .limits import (
     LIMIT_TOL,
@@ -119,6 +123,7 @@ from .parallel import CONFIG_NAMES as PARALLEL_NAMES
 from .parallel import candidates as parallel_candidates
 from .parallel import config_codes as parallel_codes
 from .parallel_fast import ParallelFastModel, parallel_fast_model, solve_parallel_fast
+from .quartic_fast import QuarticFastModel, quartic_fast_model, solve_quartic_finish
 from .solutions import Solutions, reasons
 from .wrist import WRIST_FAMILY_TOL, WristModel, solve_wrist, wrist_model
 
@@ -163,6 +168,7 @@ class _Model:
     wrist: WristModel
     names: dict
     fast: FastModel | None
+    quartic: QuarticFastModel | None
 
 
 @lru_cache(maxsize=32)
@@ -174,9 +180,20 @@ def _model(robot) -> _Model:
         raise IkcheckError(sw.message)
     arm = arm_model(robot, sw.w_arm)
     model = _Model(
-        w_tcp=sw.w_tcp, arm=arm, wrist=wrist_model(robot), names=_name_constants(robot), fast=None
+        w_tcp=sw.w_tcp,
+        arm=arm,
+        wrist=wrist_model(robot),
+        names=_name_constants(robot),
+        fast=None,
+        quartic=None,
     )
-    return _Model(**{**model.__dict__, "fast": fast_model(robot, model)})
+    return _Model(
+        **{
+            **model.__dict__,
+            "fast": fast_model(robot, model),
+            "quartic": quartic_fast_model(robot, model),
+        }
+    )
 
 
 def _as_poses(T) -> np.ndarray:
@@ -248,6 +265,8 @@ def solve(robot, T, *, all_turns: bool = False) -> Solutions:
         T = _as_poses(T)
         if model.fast is not None:
             sol = _solve_fast_path(robot, model, model.fast, T)
+        elif model.quartic is not None:
+            sol = _solve_quartic_path(robot, model, model.quartic, T)
         else:
             sol = _solve_general_chunked(robot, model, T)
     elif geo.kind is IkClass.PARALLEL:
@@ -306,12 +325,10 @@ def _chunked(solver, T: np.ndarray) -> Solutions:
 def _solve_general(robot, model: _Model, T: np.ndarray) -> Solutions:
     """The general path (any supported geometry): 8 slots per pose, not compacted."""
     N = T.shape[0]
-    B, L, prismatic = robot.chain
+    _, _, prismatic = robot.chain
     n = robot.n
     R_T = T[:, :3, :3]
-    W = matvec(R_T, model.w_tcp) + T[:, :3, 3]
-    p = rows_times(W - B[:3, 3], B[:3, :3])  # B^-1 W, (N, 3), row by row (batch-independent)
-
+    p = _wrist_centre(robot, model, T)
     arm = solve_arm(model.arm, p)
     q123 = np.nan_to_num(arm.q)  # (N, 4, 3)
     q, okw, sin_t = _arm_and_wrist(robot, model, R_T, q123)  # (N, 4, 2, n)
@@ -360,6 +377,125 @@ def _solve_general(robot, model: _Model, T: np.ndarray) -> Solutions:
         wrist_singular=wrist_sing,
         shoulder_singular=on_axis & reachable,
         boundary=boundary & reachable,
+    )
+
+
+def _wrist_centre(robot, model: _Model, T: np.ndarray) -> np.ndarray:
+    """p = B^-1 W (eq. (28)-(29)), (N, 3), for poses T (N, 4, 4): W = T [w_tcp, 1]."""
+    B = robot.chain[0]
+    W = matvec(T[:, :3, :3], model.w_tcp) + T[:, :3, 3]
+    return rows_times(W - B[:3, 3], B[:3, :3])  # row by row (batch-independent)
+
+
+def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarray) -> Solutions:
+    """The quartic path (``quartic_fast``) for the poses it covers, the general path for
+    the rest (``quartic_fallback``)."""
+    p = _wrist_centre(robot, model, T)
+    arm = _concat_arms(
+        [solve_arm(model.arm, p[s : s + GENERAL_CHUNK]) for s in range(0, len(p), GENERAL_CHUNK)]
+    )
+    res = solve_quartic_finish(qfm, T, p, arm)
+    valid = res["ok"] & (res["t_err"] <= ACCEPT_TRANSLATION) & (res["r_err"] <= ACCEPT_ROTATION)
+    reachable = valid.any(-1)
+    res["sin_t"] = np.repeat(res["sin_t"], 2, axis=1)
+    fallback = quartic_fallback(robot, model, arm, res, res["sin_t"], valid)
+    # valid slots first here, on the numbers (cheaper than on the names in _compact)
+    res["valid"] = valid
+    res = _valid_first(
+        valid, {k: res[k] for k in ("q", "t_err", "r_err", "code", "within", "valid", "sin_t")}
+    )
+    q, t_err, r_err, code, sin_t = res["q"], res["t_err"], res["r_err"], res["code"], res["sin_t"]
+    valid = res["valid"]
+    config = CONFIG_NAMES[code]
+    repeat = np.nonzero(_names_repeat(code, valid) & ~fallback)[0]
+    if repeat.size:  # distinct solutions with one name: #2, #3 (the general path's rule)
+        near = _near_duplicates(q[repeat], valid[repeat], robot.revolute)
+        fallback[repeat[near]] = True
+        keep = repeat[~near]
+        config[keep] = _disambiguate(config[keep], valid[keep])
+    wrist_sing = (valid & (sin_t <= SINGULAR_FLAG_TOL) & model.wrist.can_be_singular).any(-1)
+    on_axis = arm.axis1_distance <= SINGULAR_FLAG_TOL
+    flags = (wrist_sing, on_axis & reachable, arm.boundary & reachable)
+    return _fast_solutions(
+        T,
+        q,
+        valid,
+        res["within"],
+        config,
+        t_err,
+        r_err,
+        flags,
+        fallback,
+        lambda rows: _solve_general_chunked(robot, model, rows),
+    )
+
+
+#: The quartic path's fallback guards (``quartic_fast`` module docstring): an FK error
+#: above this fraction of POLISH_TRIGGER (the general path polishes above POLISH_TRIGGER;
+#: the two evaluations of the error differ by ~1e-16); sin(theta) of the wrist within
+#: SIN_T_GUARD of the family bound or of the singular flag's; a wrist joint within
+#: LIMIT_GUARD (rad) of a limit bound (LIMIT_TOL outside the limit), q4 and q6 within
+#: LIMIT_GUARD + SPLIT_GUARD / sin(theta): near the wrist singularity only q4 + -q6 is
+#: well defined, each of them carries the rounding of M's entries (~1e-16) / sin(theta)
+#: (2e-4 rad at sin(theta) = 1e-12), and the two evaluations round M differently.
+POLISH_MARGIN = 0.5
+SIN_T_GUARD = 1e-14
+LIMIT_GUARD = 1e-12
+SPLIT_GUARD = 1e-13
+
+
+def quartic_fallback(robot, model: _Model, arm, res: dict, sin_t, valid) -> np.ndarray:
+    """(N,) the poses of ``solve_quartic_finish``'s result ``res`` that the general path
+    solves: those whose listing it decides by a rule the finishing does not apply, or
+    where the two evaluations could round to different decisions."""
+    ok = res["ok"]
+    trigger = POLISH_MARGIN * POLISH_TRIGGER
+    off = ok & ((res["t_err"] > trigger) | (res["r_err"] > trigger))
+    off |= ok & (sin_t < WRIST_FAMILY_TOL + SIN_T_GUARD)
+    off |= ok & (np.abs(sin_t - SINGULAR_FLAG_TOL) <= SIN_T_GUARD)
+    q = res["q"]
+    for j, kind in enumerate(limit_kinds(robot)[3:], start=3):
+        if kind != "none":
+            split = SPLIT_GUARD / np.maximum(sin_t, WRIST_FAMILY_TOL)  # smaller: handed on
+            guard = LIMIT_GUARD if j == 4 else LIMIT_GUARD + split
+            for bound in (robot.lower[j] - LIMIT_TOL, robot.upper[j] + LIMIT_TOL):
+                # modulo 2 pi: the in-limit turn of the joint changes there too
+                off |= ok & (np.abs(wrap_angle(q[..., j] - bound)) <= guard)
+    return (
+        off.any(-1)
+        | res["tie"]
+        | arm.near_double
+        | (arm.axis1_distance <= SHOULDER_FAMILY_TOL * model.arm.scale)
+        | (arm.ok.any(-1) & ~valid.any(-1))
+    )
+
+
+def _near_duplicates(q: np.ndarray, valid: np.ndarray, revolute: np.ndarray) -> np.ndarray:
+    """(R,) rows of ``q`` (R, K, n) with two valid slots within twice DUPLICATE_TOL (the
+    general path's ``_dedupe`` would merge them, or decide by rounding). Prefiltered on
+    joint 5, as ``_dedupe``."""
+    near = np.zeros(len(q), bool)
+    q5 = q[:, :, 4]
+    for j in range(1, q.shape[1]):  # the pairs of slots, not a loop over poses
+        for i in range(j):
+            close5 = np.abs(wrap_angle(q5[:, i] - q5[:, j])) <= 2 * DUPLICATE_TOL
+            rows = np.nonzero(valid[:, i] & valid[:, j] & close5)[0]
+            if rows.size:
+                d = q[rows, i] - q[rows, j]
+                d = np.where(revolute, wrap_angle(d), d)
+                near[rows] |= (np.abs(d) <= 2 * DUPLICATE_TOL).all(-1)
+    return near
+
+
+def _concat_arms(parts: list) -> ArmSolutions:
+    """One ``ArmSolutions`` of chunks' (concatenated along the poses)."""
+    if len(parts) == 1:
+        return parts[0]
+    return ArmSolutions(
+        **{
+            k: np.concatenate([getattr(a, k) for a in parts])
+            for k in ArmSolutions.__dataclass_fields__
+        }
     )
 
 
@@ -687,61 +823,6 @@ def _errors(robot, T, q, ok):
     return t_err, r_err
 
 
-def fk_errors(robot, T: np.ndarray, q: np.ndarray):
-    """``pose_error(T, fk(robot, q))`` for T (M, 4, 4), q (M, n), computed lean.
-
-    The chain ``B J1 L1 ... Jn Ln`` is multiplied entry by entry on 1-D arrays of
-    a cache-sized chunk of rows, skipping zero entries of the constant transforms
-    (``fast_ik._cmul``; 90-degree twists snapped), instead of batched 4x4 matmuls.
-    Returns ``(translation (M,), rotation (M,))`` in m and rad.
-    """
-    B, L, prismatic = robot.chain
-    consts = [(snap(Li[:3, :3]), Li[:3, 3]) for Li in L]
-    RB = snap(B[:3, :3])
-    dt = np.empty(len(q))
-    dr = np.empty(len(q))
-    for start in range(0, len(q), CHUNK):  # cache-sized chunks, not a loop over poses
-        rows = slice(start, start + CHUNK)
-        qc = q[rows].T
-        cols = [[RB[i, j] for i in range(3)] for j in range(3)]  # cols[j][i] = R_ij
-        p = [B[i, 3] for i in range(3)]
-        for k in range(robot.n):
-            if prismatic[k]:
-                p = [p[i] + cols[2][i] * qc[k] for i in range(3)]
-            else:
-                c, s = np.cos(qc[k]), np.sin(qc[k])
-                cols = [
-                    [c * x + s * y for x, y in zip(cols[0], cols[1])],
-                    [c * y - s * x for x, y in zip(cols[0], cols[1])],
-                    cols[2],
-                ]
-            Lr, Lt = consts[k]
-            rows_of = [[cols[j][i] for j in range(3)] for i in range(3)]  # R row i
-            p = [p[i] + sum_terms(rows_of[i], Lt) for i in range(3)]
-            cols = [[sum_terms(rows_of[i], Lr[:, j]) for i in range(3)] for j in range(3)]
-        Tc = T[rows]
-        d = [Tc[:, i, 3] - p[i] for i in range(3)]
-        dt[rows] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-        # D = R_T R^T: D_ij = row i of R_T . row j of R.
-        RT = [[Tc[:, i, k] for k in range(3)] for i in range(3)]
-        D = [[sum(RT[i][k] * cols[k][j] for k in range(3)) for j in range(3)] for i in range(3)]
-        vx, vy, vz = D[2][1] - D[1][2], D[0][2] - D[2][0], D[1][0] - D[0][1]
-        dr[rows] = np.arctan2(
-            0.5 * np.sqrt(vx * vx + vy * vy + vz * vz), 0.5 * (D[0][0] + D[1][1] + D[2][2] - 1.0)
-        )
-    return dt, dr
-
-
-def sum_terms(values, coeffs):
-    """``sum(v * c)`` over pairs, skipping c = 0 and multiplications by +-1."""
-    acc = 0.0
-    for v, c in zip(values, coeffs):
-        if c == 0.0:
-            continue
-        acc = acc + (v if c == 1.0 else -v if c == -1.0 else c * v)
-    return acc
-
-
 def _polish_full(robot, T: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Damped Newton steps on the full pose: ``T`` (M, 4, 4), ``q`` (M, n)."""
     _, _, prismatic = robot.chain
@@ -775,21 +856,29 @@ def _dedupe(q, valid, revolute):
     """Drop later slots equal to an earlier valid one. Returns (valid, merged (N, K))."""
     valid = valid.copy()
     merged = np.zeros_like(valid)
-    K = q.shape[1]
+    N, K = valid.shape
+    i, j = _slot_pairs(K)  # (P,) each: every pair of slots i < j
     # Prefilter on joint 5 (distinct solutions almost always differ there), then
-    # compare whole joint vectors only for the rows that pass.
-    q5 = q[:, :, 4]
-    for j in range(1, K):  # a loop over the 8 slots, not over poses
-        dup = np.zeros(q.shape[0], bool)
-        for i in range(j):
-            near5 = np.abs(wrap_angle(q5[:, i] - q5[:, j])) <= DUPLICATE_TOL
-            rows = np.nonzero(valid[:, i] & valid[:, j] & near5)[0]
-            if rows.size:
-                dup[rows] |= _same(q[rows, i], q[rows, j], revolute)
-        dup &= valid[:, j]
-        merged[:, j] = dup
-        valid[:, j] &= ~dup
+    # compare whole joint vectors only for the pairs that pass: all pairs at once.
+    near = valid[:, i] & valid[:, j]
+    near &= np.abs(wrap_angle(q[:, i, 4] - q[:, j, 4])) <= DUPLICATE_TOL
+    rows, pairs = np.nonzero(near)
+    if not rows.size:  # the common case: no two valid slots are close
+        return valid, merged
+    same = np.zeros((N, K, K), bool)  # same[:, i, j]: slots i < j are equal
+    same[rows, i[pairs], j[pairs]] = _same(q[rows, i[pairs]], q[rows, j[pairs]], revolute)
+    for jj in range(1, K):  # a loop over the 8 slots, not over poses: an earlier slot
+        # only counts if it was not dropped itself
+        dup = (valid[:, :jj] & same[:, :jj, jj]).any(1) & valid[:, jj]
+        merged[:, jj] = dup
+        valid[:, jj] &= ~dup
     return valid, merged
+
+
+@lru_cache(maxsize=8)
+def _slot_pairs(K: int):
+    """The pairs of slots ``i < j`` among ``K``: two (P,) index arrays."""
+    return np.triu_indices(K, 1)
 
 
 def _add_turns(robot, sol: Solutions) -> Solutions:
