@@ -77,3 +77,43 @@ def test_verify_json_is_the_same_bytes_on_every_blas_kernel(robot, target):
     outs = {c: _run(args, *c) for c in CONFIGS}
     assert '"passed"' in outs[CONFIGS[0]]
     assert len(set(outs.values())) == 1, {c: hash(o) for c, o in outs.items()}
+
+
+#: ``samples/puma560_ik.py``'s products, written with ``einsum`` (numpy's own loop, not
+#: BLAS) so that the student's side is kernel-independent too; grade forbids importing
+#: ikcheck, so the reference-solver target cannot be a submission.
+_NO_BLAS = [
+    ("-R.T @ t)", '-np.einsum("ij,j->i", R.T, t))'),
+    ("rot_z(t1) @ rot_x(np.pi / 2) @ rot_z(t2 + t3) @ rot_x(-np.pi / 2)",
+     "_mm(rot_z(t1), rot_x(np.pi / 2), rot_z(t2 + t3), rot_x(-np.pi / 2))"),
+    ("rot_y(t5) @ rot_z(-t4) @ M", "_mm(rot_y(t5), rot_z(-t4), M)"),
+    ('inverse(p["base"]) @ T @ inverse(p["tool"])',
+     '_mm(inverse(p["base"]), T, inverse(p["tool"]))'),
+    ('T06 @ inverse(p["L6"])', '_mm(T06, inverse(p["L6"]))'),
+    ("arm_rotation(t1, t2, t3).T @ R", "_mm(arm_rotation(t1, t2, t3).T, R)"),
+]  # fmt: skip
+_MM = """
+
+def _mm(*ms):
+    out = ms[0]
+    for m in ms[1:]:
+        out = np.einsum("ij,jk->ik", out, m)
+    return out
+"""
+
+
+def test_grade_json_is_the_same_bytes_on_every_blas_kernel(tmp_path):
+    source = (ROOT / "samples" / "puma560_ik.py").read_text(encoding="utf-8")
+    for old, new in _NO_BLAS:
+        assert source.count(old) == 1, old  # the sample changed: update _NO_BLAS
+        source = source.replace(old, new)
+    (tmp_path / "correct.py").write_text(source + _MM, encoding="utf-8")
+    lazy = (
+        source + _MM + "\n\n_all = ik\n\n\ndef ik(T, robot=None):\n    return _all(T, robot)[:3]\n"
+    )
+    (tmp_path / "three_only.py").write_text(lazy, encoding="utf-8")
+    args = [sys.executable, "-m", "ikcheck", "grade", "puma560", str(tmp_path), "--samples", "3"]
+    args += ["--no-cache", "--json", "-"]
+    outs = {c: _run(args, *c) for c in CONFIGS}
+    assert '"score": 100.0' in outs[CONFIGS[0]] and '"three_only"' in outs[CONFIGS[0]]
+    assert len(set(outs.values())) == 1, {c: hash(o) for c, o in outs.items()}
