@@ -100,3 +100,36 @@ def check_exact(robot, T, sol):
     )  # same error, rounding apart
     assert np.allclose(sol.rotation_error[idx], dr, rtol=0, atol=1e-13)
     assert np.isnan(sol.q[~sol.valid]).all()
+
+
+#: The peer IK libraries the tests ask where installed, and the module each needs.
+PEER_MODULES = {"eaik": "eaik", "ik-geo": "ik_geo"}
+
+
+def peer_adapter(peer: str, robot):
+    """``benchmarks.peers``' adapter of ``peer`` for ``robot``; the test skips, with the
+    reason, when the library is not installed or cannot model the robot."""
+    import sys
+
+    import pytest
+
+    pytest.importorskip(PEER_MODULES[peer], reason=f"{peer} is not installed")
+    root = str(Path(__file__).resolve().parents[1])
+    if root not in sys.path:
+        sys.path.insert(0, root)
+    from benchmarks.peers import PeerUnsupported, build_peer
+
+    try:
+        return build_peer(peer, robot)
+    except PeerUnsupported as exc:
+        pytest.skip(str(exc))
+
+
+def peer_exact(robot, adapter, T: np.ndarray, tol: float) -> list[np.ndarray]:
+    """The peer's solutions of poses T (N, 4, 4) that reach them within ``tol`` (m and
+    rad): a list of N arrays (k, n)."""
+    got = adapter.solve(T)
+    N, K, n = got.q.shape
+    dt, dr = pose_error(np.repeat(T, K, 0), fk(robot, np.nan_to_num(got.q).reshape(-1, n)))
+    exact = got.filled & (dt.reshape(N, K) <= tol) & (dr.reshape(N, K) <= tol)
+    return [got.q[i][exact[i]] for i in range(N)]

@@ -28,12 +28,9 @@ ikcheck's within s / 2 (their solutions are accurate to ~1e-10 / s ~ 2e-6 there)
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
-from helpers import EXACT_M, EXACT_RAD, wrap
+from helpers import EXACT_M, EXACT_RAD, PEER_MODULES, peer_adapter, peer_exact, wrap
 from numeric_ik import numeric_solutions
 
 from ikcheck.model.kinematics import fk, fk_frames, matrix_to_axis_angle, pose_error
@@ -41,7 +38,6 @@ from ikcheck.model.robot import bundled_robots, load_robot
 from ikcheck.solver.reference import solve
 from ikcheck.verification.sampling import _arm, _shoulder_search, sampling_ranges
 
-ROOT = Path(__file__).resolve().parents[1]
 BUNDLED = sorted(bundled_robots())
 #: Distances inside the boundary (m along the normal of the pose space, rad for the
 #: orientation part) of the fold-twin poses.
@@ -176,12 +172,7 @@ AXIS_ARMS = [
     "kuka_kr6",
     "abb_irb120",
     "abb_irb2400",
-    pytest.param(
-        "random1",
-        marks=pytest.mark.xfail(
-            strict=True, reason="the quartic path loses one side of axis 1 (being fixed)"
-        ),
-    ),
+    "random1",  # a general (quartic-path) arm: main lost one side of the axis here
 ]
 
 
@@ -251,35 +242,20 @@ def test_both_sides_of_axis_1_are_listed(name):
             assert min(counts) >= 1  # the constructed solution itself, at least
 
 
-PEERS = {"numeric": None, "eaik": "eaik", "ik-geo": "ik_geo"}
-
-
-@pytest.mark.parametrize("peer", sorted(PEERS))
+@pytest.mark.parametrize("peer", ["numeric", *sorted(PEER_MODULES)])
 @pytest.mark.parametrize("name", ["general6r", "puma560", "kuka_kr6", "ur5", "random0"])
 def test_peer_solutions_near_a_fold_are_listed(name, peer):
     """1e-10 inside a fold (twins ~1e-4 apart): every FK-exact solution of the numerical IK
     (256 starts) and, where installed, of EAIK and ik-geo is among ikcheck's."""
     robot = _robot(name)
+    adapter = None if peer == "numeric" else peer_adapter(peer, robot)
     T, qa, qb, s = _fold_twins(robot, 1e-10)
     T, s = T[:12], s[:12]
     sol = solve(robot, T)
-    if PEERS[peer] is None:
+    if adapter is None:
         theirs = numeric_solutions(robot, T, starts=256, iterations=60, seed=3)
     else:
-        pytest.importorskip(PEERS[peer], reason=f"{peer} is not installed")
-        if str(ROOT) not in sys.path:
-            sys.path.insert(0, str(ROOT))
-        from benchmarks.peers import PeerUnsupported, build_peer
-
-        try:
-            adapter = build_peer(peer, robot)
-        except PeerUnsupported as exc:
-            pytest.skip(str(exc))
-        got = adapter.solve(T)
-        N, K, n = got.q.shape
-        dt, dr = pose_error(np.repeat(T, K, 0), fk(robot, np.nan_to_num(got.q).reshape(-1, n)))
-        exact = got.filled & (dt.reshape(N, K) <= 1e-10) & (dr.reshape(N, K) <= 1e-10)
-        theirs = [got.q[i][exact[i]] for i in range(N)]
+        theirs = peer_exact(robot, adapter, T, 1e-10)
     checked = 0
     plain = ~(sol.shoulder_singular | sol.wrist_singular)
     for i in np.nonzero(plain)[0]:

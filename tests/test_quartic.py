@@ -12,12 +12,9 @@
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
-from helpers import EXACT_M, EXACT_RAD, wrap
+from helpers import EXACT_M, EXACT_RAD, PEER_MODULES, peer_adapter, peer_exact, wrap
 from numeric_ik import numeric_solutions
 
 from ikcheck.model.kinematics import fk, pose_error
@@ -26,8 +23,6 @@ from ikcheck.solver import arm
 from ikcheck.solver.quartic import quartic_roots
 from ikcheck.solver.reference import _model, solve
 from ikcheck.verification.sampling import build_cases
-
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _random_arm(seed: int, prismatic3: bool = False, wrist=(90, -90)):
@@ -287,29 +282,17 @@ def test_solutions_against_a_numerical_ik(robot):
         assert inside.all(), (i, qs[~inside])
 
 
-@pytest.mark.parametrize("peer", ["eaik", "ik-geo"])
+@pytest.mark.parametrize("peer", sorted(PEER_MODULES))
 def test_solutions_against_the_peers(robot, peer):
     """EAIK and ik-geo (where installed) on random and near-singular poses: their exact
     solutions are ikcheck's, and ikcheck lists no more than they do on random poses."""
-    pytest.importorskip({"eaik": "eaik", "ik-geo": "ik_geo"}[peer])
-    if str(ROOT) not in sys.path:
-        sys.path.insert(0, str(ROOT))
-    from benchmarks.peers import PeerUnsupported, build_peer
-
-    try:
-        adapter = build_peer(peer, robot)
-    except PeerUnsupported as exc:
-        pytest.skip(str(exc))
+    adapter = peer_adapter(peer, robot)
     random = 400
     T = _poses(robot, random=random, seed=7)
     sol = solve(robot, T)
     assert _exact(robot, T, sol)
-    got = adapter.solve(T)
-    N, K, n = got.q.shape
-    dt, dr = pose_error(np.repeat(T, K, 0), fk(robot, np.nan_to_num(got.q).reshape(-1, n)))
-    exact = got.filled & (dt.reshape(N, K) <= 1e-6) & (dr.reshape(N, K) <= 1e-6)
-    for i in range(N):
-        theirs = got.q[i][exact[i]]
+    found = peer_exact(robot, adapter, T, 1e-6)
+    for i, theirs in enumerate(found):
         assert _contains(sol.q[i], sol.valid[i], theirs, 1e-5).all(), i
         if i < random:  # generic poses: the same number of distinct solutions
             distinct = [

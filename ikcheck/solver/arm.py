@@ -44,8 +44,12 @@ Which structural case applies is decided once per robot (``arm_model``):
   real: the workspace boundary, W on axis 1) takes the roots of
   ``z = exp(i q3)`` from the eigenvalues of the companion matrix instead, whose
   rounding decides there which of the two merging branches are listed.
-  q2 from the 2x2 linear system, q1 by atan2. Up to 4 solutions. A prismatic
-  joint 3 makes f an ordinary quartic in q3 (fitted on 5 nodes), solved alike.
+  q2 from the 2x2 linear system, q1 by atan2. With W next to axis 1 (within
+  ``AXIS_PAIR`` of the arm size, not on it) the two solutions either side of the
+  axis are such a pair, too close in q2, q3 for their roots to tell them apart:
+  ``_axis_pairs`` gives each member its own q1 from the pair's first-order geometry.
+  Up to 4 solutions. A prismatic joint 3 makes f an ordinary quartic in q3 (fitted
+  on 5 nodes), solved alike.
 
 q1 always follows from ``Rz(q1) v_xy = p_xy`` by atan2. If W is on axis 1
 (``p_xy = 0``) q1 is free: the atan2 of zeros (or of W's rounding-level offset)
@@ -112,6 +116,16 @@ CIRCLE_TOL = 1e-5
 #: or clearly complex and the two methods list the same solutions. Two roots of a random
 #: pose are this close for ~0.1% of poses (0.05-0.2% on the arms tried).
 NEAR_DOUBLE = 1e-3
+#: W closer to axis 1 than this (relative to the arm size) and farther than
+#: ``ON_AXIS``: the two solutions on either side of the axis share q3 and q2 to ~d (their
+#: roots are a pair closer than any root finder resolves, ~1e-8), and differ in q1 by up
+#: to pi; ``_axis_pairs`` gives each member of such a pair its own side. 1e-6 is far above
+#: the largest distance at which a pair was seen unresolved (1e-9) and far below the size
+#: at which the pair's first-order geometry stops holding (~1e-3).
+AXIS_PAIR = 1e-6
+#: W this close to axis 1 (relative to the arm size) is on it: q1 is free there and
+#: ``reference`` chooses it (its ``SHOULDER_FAMILY_TOL``); no side to give.
+ON_AXIS = 1e-12
 #: A closed-form factorization whose residual (on the scaled quartic, coefficients <= 1)
 #: exceeds this also goes to the eigenvalues (never seen; a guard).
 FACTOR_RESIDUAL = 1e-12
@@ -527,6 +541,17 @@ def _solve_general(model: ArmModel, p: np.ndarray):
     rows = np.nonzero(hard)[0]
     if rows.size:  # near a double root: the eigenvalues decide (NEAR_DOUBLE)
         q3[rows], cand[rows] = _eig_roots(model, p[rows])
+    q = _q21_from_q3(model, p, q3)
+    axis = np.hypot(p[:, 0], p[:, 1])
+    rows = np.nonzero(hard & (axis > ON_AXIS * model.scale) & (axis < AXIS_PAIR * model.scale))[0]
+    if rows.size:  # W next to axis 1: each member of a close pair on its own side
+        q[rows] = _axis_pairs(model, p[rows], q[rows], cand[rows])
+    return q, cand, np.zeros(N, bool), hard
+
+
+def _q21_from_q3(model: ArmModel, p: np.ndarray, q3: np.ndarray) -> np.ndarray:
+    """(q1, q2, q3) (N, 4, 3) for roots q3 (N, 4): q2 from the 2x2 system of E1, E2, q1
+    by atan2."""
     # q2 from the 2x2 system [[A1, B1], [A2, B2]] (c2, s2) = (C1, C2)
     (A1, B1, C1), (A2, B2, C2), u = _pieper_terms(model, p[:, None, :], q3)
     det = A1 * B2 - A2 * B1
@@ -536,8 +561,69 @@ def _solve_general(model: ArmModel, p: np.ndarray):
     q2 = np.arctan2(sgn * s2, sgn * c2)
     v = _v(model, q2, q3)
     q1 = _q1_from(v, p[:, None, :])
-    q = np.stack([q1, q2, q3], -1)
-    return q, cand, np.zeros(N, bool), hard
+    return np.stack([q1, q2, q3], -1)
+
+
+#: The three ways of splitting 4 root slots into 2 pairs.
+_PAIRINGS = ((0, 1, 2, 3), (0, 2, 1, 3), (0, 3, 1, 2))
+
+
+def _axis_pairs(model: ArmModel, p: np.ndarray, q: np.ndarray, cand: np.ndarray):
+    """Both sides of axis 1 for the close root pairs of poses with W next to the axis.
+
+    There the two solutions of a pair have (q2, q3) within ~d (W's distance from the
+    axis) of each other and q1 far apart, so their q3 roots (a near-double root, found
+    to ~1e-8 at best) cannot tell which q1 each has: both slots may land on one side. At
+    a point ``c`` = (q2, q3) of the pair, ``v(c + D) = v(c) + L D`` to first order with
+    ``L = dv/d(q2, q3)`` (v = W in the frame after J1), and ``Rz(q1) v = p`` needs
+    ``n . (Rz(q1)^T p - v(c)) = 0`` with ``n`` the normal of L's columns: a trig
+    equation in q1 whose two roots are the two sides. It does not depend on where in the
+    pair c is, to first order (n is orthogonal to L), so the roots' error does not enter.
+    Each side's D is then the least-squares solution of ``L D = Rz(q1)^T p - v(c)``; the
+    arm polish finishes. ``p`` (M, 3), ``q`` (M, 4, 3), ``cand`` (M, 4); returns q,
+    changed only in the slots of pairs (two candidates closer than NEAR_DOUBLE in q3)
+    whose trig equation has real roots (the others keep their roots).
+    """
+    q = q.copy()
+    d3 = np.abs(wrap_angle(q[:, :, None, 2] - q[:, None, :, 2]))  # (M, 4, 4)
+    close = cand[:, :, None] & cand[:, None, :] & (d3 < NEAR_DOUBLE)
+    pairs = np.array(_PAIRINGS)  # (3, 4): slots (i, j) and (k, m) of each pairing
+    i, j, k, m = pairs.T
+    # The pairing with the most close pairs, then the tightest (3 pairings per row).
+    badness = 1e3 * (2 - close[:, i, j] - close[:, k, m]) + d3[:, i, j] + d3[:, k, m]
+    chosen = pairs[np.argmin(badness, axis=-1)]  # (M, 4)
+    for first, second in ((0, 1), (2, 3)):
+        a, b = chosen[:, first], chosen[:, second]
+        r = np.nonzero(close[np.arange(len(q)), a, b])[0]
+        if r.size:
+            a, b = a[r], b[r]
+            qa, qb, ok = _two_sides(model, p[r], q[r, a])
+            q[r[ok], a[ok]], q[r[ok], b[ok]] = qa[ok], qb[ok]
+    return q
+
+
+def _two_sides(model: ArmModel, p: np.ndarray, qc: np.ndarray):
+    """The two solutions near the pair point qc (M, 3) (``_axis_pairs``): ``(qa, qb, ok)``,
+    (M, 3) each and (M,): ok false where the trig equation in q1 has no real root."""
+    v, J = _forward_lean(model, np.zeros(len(qc)), qc[:, 1], qc[:, 2])  # q1 = 0: W is v
+    v = np.stack(v, -1)
+    L = np.array([[J[r][c] for c in (1, 2)] for r in range(3)]).transpose(2, 0, 1)  # (M, 3, 2)
+    n = np.cross(L[:, :, 0], L[:, :, 1])
+    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+    # n . Rz(q1)^T p = kc cos q1 + ks sin q1 + n_z p_z = n . v(c)
+    kc = n[:, 0] * p[:, 0] + n[:, 1] * p[:, 1]
+    ks = n[:, 0] * p[:, 1] - n[:, 1] * p[:, 0]
+    k0 = np.einsum("ni,ni->n", n, v) - n[:, 2] * p[:, 2]
+    # no real root (relative to the equation's own size, ~d): not two sides, keep the roots
+    q1, ok, _ = trig_roots(kc, ks, k0, kc * kc + ks * ks)
+    LtL = np.einsum("nki,nkj->nij", L, L)
+    sides = []
+    for side in range(2):
+        c, s = np.cos(q1[:, side]), np.sin(q1[:, side])
+        local = np.stack([c * p[:, 0] + s * p[:, 1], c * p[:, 1] - s * p[:, 0], p[:, 2]], -1)
+        D = np.linalg.solve(LtL, np.einsum("nki,nk->ni", L, local - v)[..., None])[..., 0]
+        sides.append(np.stack([q1[:, side], qc[:, 1] + D[:, 0], qc[:, 2] + D[:, 1]], -1))
+    return sides[0], sides[1], ok
 
 
 def _poly_coefficients(model: ArmModel, p: np.ndarray) -> np.ndarray:
