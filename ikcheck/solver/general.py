@@ -69,9 +69,9 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import IkcheckError
+from ..model.chain_program import ChainProgram, chain_program
 from ..model.angles import TWO_PI
 from ..model.kinematics import (
-    pose_error,
     rot_x,
     rot_z,
     trans,
@@ -136,6 +136,7 @@ class _Elimination:
     PW: np.ndarray  # (3, 14, 12): P, W3 and W45 in one map: equation e -> x3^k x4^i x5^j
     const: np.ndarray  # (3, 12): where Q's constant column goes (coefficient of 1 * 1 * 1)
     P27: np.ndarray  # (27, 14): P with (1, c3, s3) x m45 flattened, for the back substitution
+    nodes: np.ndarray  # (27, 4): ``_node_frames``, for ``_rhs_coefficients``
 
 
 @dataclass(frozen=True)
@@ -148,6 +149,7 @@ class GeneralModel:
     main: _Elimination
     retry: _Elimination  # other offsets (exact) or another perturbation
     scale: float  # m: a length of the arm's size (search bounds, tolerances)
+    program: ChainProgram  # the chain compiled (every frame): FK without BLAS
 
 
 # ---------------------------------------------------------------- chains
@@ -261,13 +263,19 @@ _NODE_BASIS = np.einsum("ka,kb->kab", _trig3(_NODE_TH[:, 0]), _trig3(_NODE_TH[:,
 _NODE_INV = np.linalg.inv(_NODE_BASIS)
 
 
-def _rhs_coefficients(dh: np.ndarray, H: np.ndarray) -> np.ndarray:
-    """``Q`` (N, 14, 9): ``rhs(th1, th2) = Q m12`` for the poses ``H`` (N, 4, 4)."""
+def _node_frames(dh: np.ndarray) -> np.ndarray:
+    """Rows 0-2 of ``A2^-1 A1^-1`` at the 9 interpolation nodes, stacked: (27, 4)."""
     A = _dh_links(dh[:2], _NODE_TH)  # (9, 2, 4, 4)
     Ainv = transform_inverse(A[:, 1]) @ transform_inverse(A[:, 0])  # (9, 4, 4)
-    G = np.einsum("kij,njl->nkil", Ainv[:, :3, :], H[:, :, 2:])  # (N, 9, 3, 2)
+    return np.ascontiguousarray(Ainv[:, :3, :].reshape(27, 4))
+
+
+def _rhs_coefficients(nodes: np.ndarray, H: np.ndarray) -> np.ndarray:
+    """``Q`` (N, 14, 9): ``rhs(th1, th2) = Q m12`` for the poses ``H`` (N, 4, 4);
+    ``nodes`` is ``_node_frames`` of the arm."""
+    G = (nodes @ H[:, :, 2:]).reshape(-1, 9, 3, 2)  # one small product per pose
     F = _fourteen(G[..., 0], G[..., 1])  # columns 3 and 4 of A2^-1 A1^-1 H
-    return np.einsum("nki,mk->nim", F, _NODE_INV)
+    return np.swapaxes(F, 1, 2) @ _NODE_INV.T
 
 
 def _half_angle(phi: float) -> np.ndarray:
@@ -299,7 +307,8 @@ def _elimination(B, L, reverse, offsets, rng=None) -> _Elimination:
     const = W3[0][:, None] * W45[0][None, :]
     P27 = P.transpose(0, 2, 1).reshape(27, 14)
     return _Elimination(
-        dh, B0, tool, P, W3, W45, offsets, reverse, _deflation(P, W3, W45), PW, const, P27
+        dh, B0, tool, P, W3, W45, offsets, reverse, _deflation(P, W3, W45), PW, const, P27,
+        _node_frames(dh),
     )
 
 
@@ -340,91 +349,112 @@ SPURIOUS_GAP = 1e-6
 # ---------------------------------------------------------------- the model
 
 
-def _chain_fk(B: np.ndarray, L: np.ndarray, q: np.ndarray):
-    """TCP poses (M, 4, 4), joint axes (M, 6, 3) and points on them (M, 6, 3) for ``q`` (M, 6).
+def _columns(T: np.ndarray) -> np.ndarray:
+    """The top 3 rows of poses ``T`` (M, 4, 4) as columns, coordinates, poses: (4, 3, M)."""
+    return np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0))
 
-    The frames are kept as their top 3 rows (M, 3, 4). Products are stacked (one
-    small product per row, never one large one across rows): a row's result then does
-    not depend on its batch.
+
+def _chain_frames(program: ChainProgram, q: np.ndarray) -> np.ndarray:
+    """Joint axes, points on them and the TCP frame at joint vectors ``q`` (M, 6).
+
+    Shape (16, 3, M), coordinates by rows, the joint vectors last: rows 0-5 the z axes
+    of joints 1-6, rows 6-11 their frames' origins, rows 12-15 the TCP frame's columns
+    (x, y, z axis, origin). ``program`` is the robot's compiled chain
+    (``model.chain_program``, every frame): element-wise operations, no BLAS, so the
+    same bits on every kernel, thread count and batch, and the TCP is ``fk``'s to the
+    bit (Newton then converges in the arithmetic that judges the solutions).
     """
-    n = q.shape[0]
-    F = np.empty((n, 6, 3, 4))  # frame of joint i before its turn
-    F[:, 0] = B[:3]
-    c, s = np.cos(q), np.sin(q)
-    J = np.empty((n, 3, 4))
-    for i in range(6):
-        M = F[:, i]
-        # M @ Rz(q_i): columns x and y turn
-        ci, si = c[:, i, None], s[:, i, None]
-        J[:, :, 0] = ci * M[:, :, 0] + si * M[:, :, 1]
-        J[:, :, 1] = ci * M[:, :, 1] - si * M[:, :, 0]
-        J[:, :, 2:] = M[:, :, 2:]
-        nxt = J @ L[i]
-        if i < 5:
-            F[:, i + 1] = nxt
-    T = np.zeros((n, 4, 4))
-    T[:, :3] = nxt
-    T[:, 3, 3] = 1.0
-    return T, F[:, :, :, 2], F[:, :, :, 3]
+    qt = np.ascontiguousarray(q.T)
+    entries = program.columns(np.cos(qt), np.sin(qt), qt)  # 7 frames x (R00 R01 R02 p0 R10 ...)
+    G = np.empty((16, 3, q.shape[0]))
+    for f in range(7):
+        for r in range(3):
+            if f < 6:
+                G[f, r] = entries[12 * f + 4 * r + 2]
+                G[6 + f, r] = entries[12 * f + 4 * r + 3]
+            else:
+                for k in range(4):
+                    G[12 + k, r] = entries[12 * f + 4 * r + k]
+    return G
 
 
-def _residual(T: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """(translation, rotation vector) taking ``F`` to ``T`` (both (M, 4, 4)): shape (M, 6)."""
-    dR = T[:, :3, :3] @ np.swapaxes(F[:, :3, :3], -1, -2)
-    w = 0.5 * np.stack(
-        [dR[:, 2, 1] - dR[:, 1, 2], dR[:, 0, 2] - dR[:, 2, 0], dR[:, 1, 0] - dR[:, 0, 1]], -1
-    )
-    cos = np.clip((np.trace(dR, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0)
-    sin = np.sqrt((w * w).sum(-1))
+def _residual(Tc: np.ndarray, Fc: np.ndarray):
+    """Residual from the frames ``Fc`` to the poses ``Tc``, both (4, 3, M) (``_columns``).
+
+    Returns ``(e (6, M): translation and rotation vector taking Fc to Tc, dt (M,): the
+    distance of the origins (m), dr (M,): the angle of R_T R_F^T (rad))``; ``dt``, ``dr``
+    are the pose error of the notes (``kinematics.pose_error``), element-wise.
+    """
+    # dR = R_T R_F^T: dR_ij = sum_k T_ik F_jk, k the column
+    dR = Tc[0, :, None] * Fc[0, None] + Tc[1, :, None] * Fc[1, None] + Tc[2, :, None] * Fc[2, None]
+    w = 0.5 * np.stack([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0], dR[1, 0] - dR[0, 1]])
+    cos = 0.5 * (dR[0, 0] + dR[1, 1] + dR[2, 2] - 1.0)
+    sin = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
     angle = np.arctan2(sin, cos)
+    dp = Tc[3] - Fc[3]
+    dt = np.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
     # w = sin(angle) axis; angle / sin -> 1 for small angles (near pi the direction is
     # rough, which only slows a far start; converging candidates are near 0)
     factor = np.where(sin > 1e-12, angle / np.maximum(sin, 1e-300), 1.0)
-    return np.concatenate([T[:, :3, 3] - F[:, :3, 3], w * factor[:, None]], -1)
+    return np.concatenate([dp, w * factor]), dt, angle
 
 
-def _polish(B, L, T, q, iterations):
-    """Damped Newton (Levenberg-Marquardt) on the full FK: ``q`` (M, 6) -> (M, 6), and
-    which rows converged (M,) bool.
+def _jacobian_t(G: np.ndarray) -> np.ndarray:
+    """``J^T`` (6, 6, M) from ``_chain_frames``' output: row i is (z_i x (p - o_i), z_i)."""
+    z = G[:6]  # (6, 3, M)
+    r = G[15] - G[6:12]
+    A = np.empty((6, 6, G.shape[-1]))
+    A[:, 0] = z[:, 1] * r[:, 2] - z[:, 2] * r[:, 1]
+    A[:, 1] = z[:, 2] * r[:, 0] - z[:, 0] * r[:, 2]
+    A[:, 2] = z[:, 0] * r[:, 1] - z[:, 1] * r[:, 0]
+    A[:, 3:] = z
+    return A
+
+
+def _pose_errors(program, T, q):
+    """(dt, dr), both (M,): the pose error of ``q`` (M, 6) at ``T`` (M, 4, 4)."""
+    return _residual(_columns(T), _chain_frames(program, q)[12:])[1:]
+
+
+def _polish(program, T, q, iterations):
+    """Damped Newton (Levenberg-Marquardt) on the full FK: ``q`` (M, 6) -> (M, 6), which
+    rows converged (M,) bool, and the pose error (dt, dr) (M,) each of the returned rows.
 
     ``T`` (M, 4, 4). The damping shrinks with the error: Newton steps near a solution
     (quadratic convergence), short damped ones far away; steps are capped at 0.5 rad.
     A row stops (converged) after a step of at most ``POLISHED`` rad on every joint
-    (see there), so most rows take 1-2 of the ``iterations``.
+    (see there), so most rows take 1-2 of the ``iterations``; the FK after a row's last
+    step gives its pose error.
     """
     q = np.array(q, dtype=float)
-    active = np.arange(q.shape[0])
-    for _ in range(iterations):
+    Tc = _columns(T)
+    n = q.shape[0]
+    dt, dr = np.empty(n), np.empty(n)
+    converged = np.zeros(n, bool)
+    active = np.arange(n)  # rows whose FK is evaluated in this round
+    for it in range(iterations + 1):
         if not active.size:
             break
-        F, z, o = _chain_fk(B, L, q[active])
-        e = _residual(T[active], F)
-        err = np.sqrt((e * e).sum(-1))
-        A = _jacobian_t(F, z, o)
-        JtJ = A @ np.swapaxes(A, -1, -2)
+        F = _chain_frames(program, q[active])
+        e, dt[active], dr[active] = _residual(Tc[..., active], F[12:])
+        moving = ~converged[active]
+        if it == iterations or not moving.any():
+            break
+        active, F, e = active[moving], F[..., moving], e[:, moving]
+        A = _jacobian_t(F)  # (6, 6, m)
+        JtJ = np.einsum("ikm,jkm->ijm", A, A)  # (6, 6, m): no BLAS, each sum in k order
+        err = np.sqrt((e * e).sum(0))
         lam = np.minimum(1e-1, err) ** 2 + 1e-15
-        JtJ[:, range(6), range(6)] += lam[:, None]
-        step = np.linalg.solve(JtJ, A @ e[..., None])[..., 0]
+        JtJ[range(6), range(6)] += lam
+        g = np.einsum("ikm,km->im", A, e)  # (6, m)
+        step = np.linalg.solve(JtJ.transpose(2, 0, 1), g.T[..., None])[..., 0]
         big = np.abs(step).max(-1, keepdims=True)
         q[active] += step * np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))
-        active = active[big[:, 0] > POLISHED]
-    converged = np.ones(q.shape[0], bool)
-    converged[active] = False
-    return q, converged
+        converged[active[big[:, 0] <= POLISHED]] = True
+    return q, converged, dt, dr
 
 
-def _jacobian_t(F: np.ndarray, z: np.ndarray, o: np.ndarray) -> np.ndarray:
-    """``J^T`` (M, 6, 6) from ``_chain_fk``'s output: row i is (z_i x (p - o_i), z_i)."""
-    r = F[:, None, :3, 3] - o
-    A = np.empty((len(F), 6, 6))
-    A[..., 0] = z[..., 1] * r[..., 2] - z[..., 2] * r[..., 1]
-    A[..., 1] = z[..., 2] * r[..., 0] - z[..., 0] * r[..., 2]
-    A[..., 2] = z[..., 0] * r[..., 1] - z[..., 1] * r[..., 0]
-    A[..., 3:] = z
-    return A
-
-
-def _settle(B, L, T, q):
+def _settle(program, T, q):
     """Gauss-Newton with J's pseudo-inverse for candidates ``q`` (M, 6) near a double
     root, ``T`` (M, 4, 4): returns (M, 6), each row's residual no larger than before.
 
@@ -439,15 +469,16 @@ def _settle(B, L, T, q):
     below ``POLISHED``.
     """
     q = np.array(q, dtype=float)
+    Tc = _columns(T)
     active = np.arange(q.shape[0])
-    F, z, o = _chain_fk(B, L, q)
-    e = _residual(T, F)
-    err = np.sqrt((e * e).sum(-1))
+    F = _chain_frames(program, q)
+    e = _residual(Tc, F[12:])[0]
+    err = np.sqrt((e * e).sum(0))
     for _ in range(SETTLE_ITERATIONS):
         if not active.size:
             break
-        J = np.swapaxes(_jacobian_t(F, z, o), -1, -2)
-        step = (np.linalg.pinv(J, rcond=SETTLE_RCOND) @ e[..., None])[..., 0]
+        J = _jacobian_t(F).transpose(2, 1, 0)  # (m, 6, 6)
+        step = (np.linalg.pinv(J, rcond=SETTLE_RCOND) @ e.T[..., None])[..., 0]
         big = np.abs(step).max(-1)
         step *= np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))[:, None]
         moved = np.zeros(active.size, bool)
@@ -456,23 +487,17 @@ def _settle(B, L, T, q):
             if not rest.size:
                 break
             trial = q[active[rest]] + step[rest]
-            Ft, zt, ot = _chain_fk(B, L, trial)
-            et = _residual(T[active[rest]], Ft)
-            errt = np.sqrt((et * et).sum(-1))
+            Ft = _chain_frames(program, trial)
+            et = _residual(Tc[..., active[rest]], Ft[12:])[0]
+            errt = np.sqrt((et * et).sum(0))
             down = errt < err[rest]
             take = rest[down]
             q[active[take]] = trial[down]
-            F[take], z[take], o[take], e[take], err[take] = (
-                Ft[down],
-                zt[down],
-                ot[down],
-                et[down],
-                errt[down],
-            )
+            F[..., take], e[:, take], err[take] = Ft[..., down], et[:, down], errt[down]
             moved[take] = True
             step[rest[~down]] *= 0.5
         keep = moved & (big > POLISHED)
-        active, F, z, o, e, err = (active[keep], F[keep], z[keep], o[keep], e[keep], err[keep])
+        active, F, e, err = active[keep], F[..., keep], e[:, keep], err[keep]
     return q
 
 
@@ -531,10 +556,11 @@ def general_model(robot) -> GeneralModel:
             f" (joint {which} is prismatic)"
         )
     scale = 1.0 + float(np.abs(L[:, :3, 3]).sum())
+    program = chain_program(robot, every_frame=True)
     quality, main = _best_direction(B, L, OFFSETS)
     if quality > PROBE_MIN:
         retry = _elimination(B, L, main.reverse, OFFSETS_RETRY)
-        return GeneralModel(B, L, True, main, retry, scale)
+        return GeneralModel(B, L, True, main, retry, scale, program)
     # Degenerate: eliminate on two slightly perturbed copies of the arm. Each isolated
     # solution of the arm is the limit of a real solution of the perturbed arm (implicit
     # function theorem), within ~PERTURBATION x its sensitivity: a Newton seed.
@@ -542,7 +568,7 @@ def general_model(robot) -> GeneralModel:
         _best_direction(B, L, offsets, np.random.default_rng(seed))[1]
         for seed, offsets in ((99, OFFSETS), (98, OFFSETS_RETRY))
     ]
-    return GeneralModel(B, L, False, pair[0], pair[1], scale)
+    return GeneralModel(B, L, False, pair[0], pair[1], scale, program)
 
 
 def _best_direction(B, L, offsets, rng=None) -> tuple[float, _Elimination]:
@@ -582,7 +608,7 @@ def _pencil(el: _Elimination, H: np.ndarray):
     (N, 14) Q's constant column.
     """
     N = H.shape[0]
-    Q = _rhs_coefficients(el.dh, H)  # (N, 14, 9)
+    Q = _rhs_coefficients(el.nodes, H)  # (N, 14, 9)
     # complete QR, not SVD (3.5x cheaper): the last 6 columns of U span the left null
     # space; R's Frobenius condition stands in for the singular value ratio
     U, R = np.linalg.qr(Q[:, :, 1:], mode="complete")  # U (N, 14, 14), R (N, 14, 8)
@@ -686,17 +712,19 @@ def _null_vectors(E: np.ndarray, n: np.ndarray, z: np.ndarray, flipped: np.ndarr
     ``flipped``. ``INVERSE_STEPS`` of inverse iteration at the root: cheaper than the
     companion's eigenvectors, and as accurate.
     """
-    w = np.stack([np.ones_like(z), z, z * z])  # (3, M): weights of E0, E1, E2
-    w[:, flipped] = w[::-1][:, flipped]  # reversed polynomial: E2 + E1 z + E0 z^2
-    En = E[:, n]  # (3, M, 6, 12)
-    top = w[0, :, None, None] * En[0] + w[1, :, None, None] * En[1] + w[2, :, None, None] * En[2]
-    Mz = np.zeros((len(z), 12, 12))
+    # the reversed polynomial (flipped) is E2 + E1 z + E0 z^2: Horner from the other end
+    hi = np.where(flipped, 0, 2)
+    top = E[hi, n] * z[:, None, None] + E[1, n]
+    top *= z[:, None, None]
+    top += E[2 - hi, n]
+    m = len(z)
+    Mz = np.zeros((m, 12, 12))
     Mz[:, :6] = top
     Mz[:, 6:, 3:] = top[..., :9]
     # a shift at rounding level keeps the solve regular (some M(z) are exactly singular
     # in floating point) without moving the null direction
-    Mz[:, range(12), range(12)] += 1e-13 * np.abs(top).max(axis=(1, 2))[:, None]
-    v = np.broadcast_to(_START_VECTOR, (len(z), 12))[..., None]
+    Mz.reshape(m, 144)[:, ::13] += 1e-13 * np.abs(top).max(axis=(1, 2))[:, None]
+    v = np.broadcast_to(_START_VECTOR, (m, 12))[..., None]
     for _ in range(INVERSE_STEPS):
         v = _solve_or_null(Mz, v)
         v = v / np.linalg.norm(v, axis=1, keepdims=True)
@@ -730,20 +758,20 @@ INVERSE_STEPS = 1
 _START_VECTOR = np.cos(np.arange(1, 13) * 1.7)
 
 
-def _eliminate(el: _Elimination, H: np.ndarray):
-    """Candidate chain joint vectors from the eigenvalues.
-
-    ``H`` (N, 4, 4). Returns ``(q (N, 24, 6), candidate (N, 24) bool, sure (N, 24)
-    bool: clearly real roots, suspect (N,) bool, close (N,) bool: two clearly real
-    roots closer than ROOT_GAP)``. A ``close`` row is suspect only if its roots do not
-    end as that many distinct solutions (``solve_general``).
+def _roots(el: _Elimination, H: np.ndarray):
+    """The roots in x3 of one block of poses ``H`` (N, 4, 4), and what the back
+    substitution needs: ``(psi3 (N, R): th3 - phi3 of every root, candidate (N, R)
+    bool, sure (N, R) bool: clearly real roots, suspect (N,) bool, close (N,) bool: two
+    clearly real roots closer than ROOT_GAP, v (M, 12): the null vectors of the M
+    candidates (``np.nonzero`` order), pinv (N, 4, 14): rows c2, s2, c1, s1 of the
+    pseudo-inverse of Q's 8 non-constant columns, Q0 (N, 14): Q's constant column, h0
+    (N, 3): H's first column)``.
     """
-    N = H.shape[0]
     C, E, rank_ratio, (U, Rinv, Q0) = _pencil(el, H)
     K, flipped, cond = _companion(C, el.deflate)
     finite = np.isfinite(K).all(axis=(1, 2))
     K[~finite] = 0.0
-    vals = np.linalg.eigvals(K)  # (N, R); eigenvectors below, for the candidates only
+    vals = np.linalg.eigvals(K)  # (N, R); null vectors for the candidates only
     R = vals.shape[1]  # 16 roots (deflated), or 24 with the spurious +-i
     mag = 1.0 + np.abs(vals)
     cand = np.abs(vals.imag) <= IMAG_TOL * mag
@@ -759,15 +787,37 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     close = (gaps < ROOT_GAP).any(-1)
     suspect = (rank_ratio < RANK_TOL) | (cond > COND_MAX) | ~finite
     suspect |= (sure & (vals.imag != 0)).any(-1)
-    # back substitution for the candidates only (flat: typically 4-8 of the 24)
+    # th1, th2 below: least squares of Q8 m12 = P(th3) m45 - q_const; only c2, s2, c1,
+    # s1 (m12 entries 0, 1, 2, 5) are needed: rows of the pseudo-inverse R^-1 U8^T
+    pinv = Rinv[:, [0, 1, 2, 5], :] @ np.swapaxes(U[:, :, :8], 1, 2)  # (N, 4, 14)
+    # null vectors for the candidates only (typically 4-8 of the 16), in the order of
+    # np.nonzero(cand); here, where the block's pencil is still in cache
     n, k = np.nonzero(cand)
-    v = _null_vectors(E, n, z[n, k], flipped[n]).reshape(-1, 4, 3)
+    v = _null_vectors(E, n, z[n, k], flipped[n])
+    return psi3, cand, sure, suspect, close, v, pinv, Q0, H[:, :3, 0]
+
+
+def _eliminate(el: _Elimination, H: np.ndarray):
+    """Candidate chain joint vectors from the eigenvalues.
+
+    ``H`` (N, 4, 4). Returns ``(q (N, R, 6), candidate (N, R) bool, sure (N, R)
+    bool: clearly real roots, suspect (N,) bool, close (N,) bool: two clearly real
+    roots closer than ROOT_GAP)``, R = 16 (24 without the deflation). A ``close`` row
+    is suspect only if its roots do not end as that many distinct solutions
+    (``solve_general``). The eigenproblems and null vectors are solved in blocks of
+    ``BLOCK`` poses (their stacks stay in cache), the rest of the back substitution for
+    all candidates at once (its many small operations cost per call, not per row).
+    """
+    N = H.shape[0]
+    parts = [_roots(el, H[lo : lo + BLOCK]) for lo in range(0, N, BLOCK)]
+    psi3, cand, sure, suspect, close, v, pinv, Q0, h0 = (np.concatenate(x) for x in zip(*parts))
+    R = cand.shape[1]
+    # back substitution for the candidates (flat, in the order of their null vectors)
+    n, k = np.nonzero(cand)
+    v = v.reshape(-1, 4, 3)
     psi4 = _ratio_angle(v[:, 1:, :], v[:, :3, :], (-2, -1))
     psi5 = _ratio_angle(v[:, :, 1:], v[:, :, :2], (-2, -1))
     q3, q4, q5 = psi3[n, k] + el.offsets[0], psi4 + el.offsets[1], psi5 + el.offsets[2]
-    # th1, th2: least squares of Q8 m12 = P(th3) m45 - q_const; only c2, s2, c1, s1
-    # (m12 entries 0, 1, 2, 5) are needed: rows of the pseudo-inverse R^-1 U8^T
-    pinv = Rinv[:, [0, 1, 2, 5], :] @ np.swapaxes(U[:, :, :8], 1, 2)  # (N, 4, 14)
     m45 = (_trig3(q4)[:, :, None] * _trig3(q5)[:, None, :]).reshape(-1, 9)
     # P(th3) m45 - q_const: the robot's P, and Q's constant column (m45[0] = t3[0] = 1)
     t3m45 = (_trig3(q3)[:, :, None] * m45[:, None, :]).reshape(-1, 27)
@@ -777,7 +827,7 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     q2 = np.arctan2(m12[:, 1], m12[:, 0])
     # Rz(th6) = (A1 ... A5)^-1 H: its first column is R5^T ... R1^T times H's, with
     # R_i^T = Rx(alpha_i)^T Rz(th_i)^T applied in turn
-    v0, v1, v2 = H[n, 0, 0], H[n, 1, 0], H[n, 2, 0]
+    v0, v1, v2 = h0[n, 0], h0[n, 1], h0[n, 2]
     for i, qi in enumerate((q1, q2, q3, q4, q5)):
         t = qi + el.dh[i, 0]
         c, s = np.cos(t), np.sin(t)
@@ -793,11 +843,11 @@ def _eliminate(el: _Elimination, H: np.ndarray):
 # ---------------------------------------------------------------- solve
 
 
-def _accepted(model: GeneralModel, T: np.ndarray, q: np.ndarray):
-    """Which of ``q`` (M, 6) reach ``T`` (M, 4, 4) within the acceptance tolerances,
-    which of those are still above rounding level (``SETTLED``), both (M,) bool, and
-    the error (M,): the larger of translation / arm size and rotation (rad)."""
-    dt, dr = pose_error(T, _chain_fk(model.B, model.L, q)[0])
+def _judged(model: GeneralModel, dt: np.ndarray, dr: np.ndarray):
+    """Which of the candidates with pose errors ``dt``, ``dr`` (M,) reach their pose within
+    the acceptance tolerances, which of those are still above rounding level
+    (``SETTLED``), both (M,) bool, and the error (M,): the larger of translation / arm
+    size and rotation (rad)."""
     ok = (dt <= ACCEPT_TRANSLATION) & (dr <= ACCEPT_ROTATION)
     err = np.maximum(dt / model.scale, dr)
     return ok, ok & (err > SETTLED), err
@@ -806,7 +856,7 @@ def _accepted(model: GeneralModel, T: np.ndarray, q: np.ndarray):
 def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray, iterations: int):
     """Polish the masked candidates of ``q`` (N, K, 6) towards ``T`` (N, 4, 4), in place.
 
-    Returns the error (N, K) of ``_accepted`` for the accepted candidates, inf for the
+    Returns the error (N, K) of ``_judged`` for the accepted candidates, inf for the
     others (``np.isfinite`` is the accepted mask). A candidate that reaches the pose but has not
     converged, or whose error is still above rounding level, is settled (``_settle``):
     near a double root (a fold) Newton converges linearly and its damped step stalls,
@@ -819,13 +869,13 @@ def _refine(model: GeneralModel, T: np.ndarray, q: np.ndarray, mask: np.ndarray,
     rows, cols = np.nonzero(mask)
     out = np.full(mask.shape, np.inf)
     if rows.size:
-        qq, converged = _polish(model.B, model.L, T[rows], q[rows, cols], iterations)
-        accepted, rough, err = _accepted(model, T[rows], qq)
+        qq, converged, dt, dr = _polish(model.program, T[rows], q[rows, cols], iterations)
+        accepted, rough, err = _judged(model, dt, dr)
         settle = np.flatnonzero(rough | (accepted & ~converged))
         if settle.size:  # a settled point that no longer passes keeps its place before
             Ts = T[rows[settle]]
-            settled = _settle(model.B, model.L, Ts, qq[settle])
-            better, _, err_settled = _accepted(model, Ts, settled)
+            settled = _settle(model.program, Ts, qq[settle])
+            better, _, err_settled = _judged(model, *_pose_errors(model.program, Ts, settled))
             qq[settle[better]] = settled[better]
             err[settle[better]] = err_settled[better]
         q[rows, cols] = qq
@@ -849,6 +899,8 @@ def _from_elimination(model: GeneralModel, el: _Elimination, T: np.ndarray):
     the candidates from clearly real roots); R = 16 (24 without the deflation).
     """
     Tc = transform_inverse(T) if el.reverse else T
+    # the polish of all candidates at once: its rounds cost ~90 µs each however few
+    # rows they have, and a few rows take all the rounds
     q, cand, sure, suspect, close = _eliminate(el, _chain_h(el, Tc))
     if el.reverse:  # chain joint k is robot joint 7 - k, turned the other way
         q = -q[..., ::-1]
@@ -895,13 +947,19 @@ def _merge(q: np.ndarray, err: np.ndarray):
     q = wrap_angle(np.take_along_axis(q, first[..., None], 1))
     ok = np.take_along_axis(ok, first, 1)
     N, K, _ = q.shape
-    far = np.zeros((N, K, K), bool)
-    for j in range(6):  # joint by joint: (N, K, K) memory, not (N, K, K, 6)
-        # both in (-pi, pi]: the difference modulo 2 pi is |d| or 2 pi - |d|
-        d = np.abs(q[:, :, None, j] - q[:, None, :, j])
-        far |= (d > DUPLICATE_TOL) & (d < TWO_PI - DUPLICATE_TOL)
-    same = ~far & ok[:, :, None] & ok[:, None, :]
-    earlier = np.tril(same, -1).any(-1)  # (n, j): some accepted i < j equals j
+    # pairs (a, b), b < a, both accepted and equal on q1, then on the other joints in
+    # turn (few pairs are left after q1); both in (-pi, pi]: the difference modulo
+    # 2 pi is |d| or 2 pi - |d|
+    d = np.abs(q[:, :, None, 0] - q[:, None, :, 0])
+    same = ~((d > DUPLICATE_TOL) & (d < TWO_PI - DUPLICATE_TOL))
+    same &= ok[:, :, None] & ok[:, None, :] & np.tri(K, K, -1, bool)
+    n, a, b = np.nonzero(same)
+    for j in range(1, 6):
+        d = np.abs(q[n, a, j] - q[n, b, j])
+        equal = ~((d > DUPLICATE_TOL) & (d < TWO_PI - DUPLICATE_TOL))
+        n, a, b = n[equal], a[equal], b[equal]
+    earlier = np.zeros((N, K), bool)  # (n, a): some accepted b < a equals a
+    earlier[n, a] = True
     keep = ok & ~earlier
     key = np.where(keep, q[..., 0], np.inf)
     order = np.argsort(key, axis=1, kind="stable")[:, :SLOTS]
@@ -959,17 +1017,20 @@ def solve_general(robot, T) -> tuple[np.ndarray, np.ndarray]:
     T = np.asarray(T, dtype=float)
     if T.ndim != 3 or T.shape[1:] != (4, 4):
         raise IkcheckError(f"poses must have shape (N, 4, 4), got {T.shape}")
-    if T.shape[0] <= BLOCK:
+    if T.shape[0] <= CHUNK:
         return _solve_block(model, T)
-    # every step is row by row, so blocks give the same answers; blocks keep the
-    # (N, 24, 24) and (M, 12, 12) temporaries in cache (10,000 poses at once ran at
-    # 1.7x the per-pose time of 1,000)
-    parts = [_solve_block(model, T[lo : lo + BLOCK]) for lo in range(0, T.shape[0], BLOCK)]
+    # every step is row by row, so chunks give the same answers; chunks bound the
+    # memory of the polish (~16 candidates' frames per pose)
+    parts = [_solve_block(model, T[lo : lo + CHUNK]) for lo in range(0, T.shape[0], CHUNK)]
     return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
 
 
-#: Poses solved together (memory locality only: results do not depend on it).
+#: Poses whose eigenproblems are solved together (memory locality only: results do not
+#: depend on it; 10,000 poses at once ran at 1.7x the per-pose time of 1,000).
 BLOCK = 128
+#: Poses whose candidates are polished and merged together (each round of the polish
+#: has a fixed cost; the results do not depend on it).
+CHUNK = 2048
 
 
 def _solve_block(model: GeneralModel, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
