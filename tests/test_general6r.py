@@ -343,3 +343,31 @@ def test_fk_products_same_bits_on_every_blas_kernel():
         assert done.returncode == 0, done.stderr[-2000:]
         digests[kernel] = done.stdout.strip()
     assert len(set(digests.values())) == 1, digests
+
+
+def test_singular_newton_matrix_is_not_a_crash():
+    """A many-start row converging to a singular solution: J^T J + 1e-15 I rounds to an
+    exactly singular matrix (its LU meets a zero pivot). On main this pose of a random
+    arm (``benchmarks/general6r_completeness.random_arm(1)``, found in 40,000 random
+    poses) raised LinAlgError out of solve_general; now that row takes the
+    least-squares step and every other row the same LU solve as before."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from general6r_completeness import random_arm
+
+    robot = random_arm(1)
+    q0 = np.array([1.18833180004094, -1.989715163279901, -0.2943940942794412,
+                   -1.2266115122869985, -2.3800344005950675, 1.4653182382145538])
+    T = fk(robot, q0[None])
+    q, valid = solve_general(robot, T)
+    _check_solutions(robot, T, q, valid)
+    assert valid.any()
+    # the stack solve itself: a singular matrix among regular ones
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(5, 6, 6))
+    A = A @ np.swapaxes(A, 1, 2) + np.eye(6)
+    A[2] = np.ones((6, 6))  # rank 1: LU meets an exact zero pivot
+    b = rng.normal(size=(5, 6, 1))
+    x = general._solve_rows(A, b, general._least_squares)
+    regular = [0, 1, 3, 4]
+    np.testing.assert_array_equal(x[regular], np.linalg.solve(A[regular], b[regular]))
+    np.testing.assert_allclose(x[2], np.linalg.pinv(A[2]) @ b[2], rtol=1e-12, atol=1e-15)

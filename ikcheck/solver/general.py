@@ -447,7 +447,10 @@ def _polish(program, T, q, iterations):
         lam = np.minimum(1e-1, err) ** 2 + 1e-15
         JtJ[range(6), range(6)] += lam
         g = np.einsum("ikm,km->im", A, e)  # (6, m)
-        step = np.linalg.solve(JtJ.transpose(2, 0, 1), g.T[..., None])[..., 0]
+        # at a singular solution with the error at rounding level the damping (1e-15)
+        # is lost in J^T J's diagonal and LU can meet an exact zero pivot: that row
+        # takes the least-squares step (np.linalg.solve would fail the whole stack)
+        step = _solve_rows(JtJ.transpose(2, 0, 1), g.T[..., None], _least_squares)[..., 0]
         big = np.abs(step).max(-1, keepdims=True)
         q[active] += step * np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))
         converged[active[big[:, 0] <= POLISHED]] = True
@@ -731,22 +734,33 @@ def _null_vectors(E: np.ndarray, n: np.ndarray, z: np.ndarray, flipped: np.ndarr
     return v[..., 0]
 
 
-def _solve_or_null(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``A^-1 b`` for (M, k, k) and (M, k, 1); an exactly singular ``A`` gives its null vector.
+def _solve_rows(A: np.ndarray, b: np.ndarray, alone) -> np.ndarray:
+    """``A^-1 b`` for (M, k, k) and (M, k, 1); an exactly singular ``A`` gets ``alone(A, b)``
+    (both of shape (1, ...)) instead.
 
     ``np.linalg.solve`` refuses the whole stack when one matrix is singular: the stack
-    is halved until the singular matrices are alone (their SVD null vector is the
-    limit of ``A^-1 b`` up to scale), so every other row gets the same LU solve as in
-    any batch (a row's result does not depend on its batch) and the cost stays ~2x one
-    solve per singular row, not an SVD of the whole stack.
+    is halved until the singular matrices are alone, so every other row gets the same
+    LU solve as in any batch (a row's result does not depend on its batch) and the cost
+    stays ~2x one solve per singular row, not a factorization of the whole stack.
     """
     try:
         return np.linalg.solve(A, b)
     except np.linalg.LinAlgError:
         if A.shape[0] == 1:
-            return np.linalg.svd(A)[2][:, -1, :, None]
+            return alone(A, b)
         h = A.shape[0] // 2
-        return np.concatenate([_solve_or_null(A[:h], b[:h]), _solve_or_null(A[h:], b[h:])])
+        return np.concatenate([_solve_rows(A[:h], b[:h], alone), _solve_rows(A[h:], b[h:], alone)])
+
+
+def _solve_or_null(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``_solve_rows`` where a singular ``A`` gives its SVD null vector (the limit of
+    ``A^-1 b`` up to scale)."""
+    return _solve_rows(A, b, lambda A, b: np.linalg.svd(A)[2][:, -1, :, None])
+
+
+def _least_squares(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The minimum-norm least-squares solution ``pinv(A) b``, (M, k, k) and (M, k, 1)."""
+    return np.linalg.pinv(A) @ b
 
 
 #: Inverse-iteration solves per null vector: at a root known to rounding, one solve
