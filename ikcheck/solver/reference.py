@@ -392,18 +392,17 @@ def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarr
     arm = _concat_arms(
         [solve_arm(model.arm, p[s : s + GENERAL_CHUNK]) for s in range(0, len(p), GENERAL_CHUNK)]
     )
+    # The arm solutions that exist first (stable): the poses kept below then have their
+    # valid slots first (each existing arm solution gives two valid slots there), so the
+    # slot order is _compact's of the general path's, at the cost of (N, 4, 3) moves.
+    moved = _valid_first(arm.ok, {"q": arm.q, "ok": arm.ok})
+    arm.q, arm.ok = moved["q"], moved["ok"]
     res = solve_quartic_finish(qfm, T, p, arm)
     valid = res["ok"] & (res["t_err"] <= ACCEPT_TRANSLATION) & (res["r_err"] <= ACCEPT_ROTATION)
     reachable = valid.any(-1)
-    res["sin_t"] = np.repeat(res["sin_t"], 2, axis=1)
-    fallback = quartic_fallback(robot, model, arm, res, res["sin_t"], valid)
-    # valid slots first here, on the numbers (cheaper than on the names in _compact)
-    res["valid"] = valid
-    res = _valid_first(
-        valid, {k: res[k] for k in ("q", "t_err", "r_err", "code", "within", "valid", "sin_t")}
-    )
-    q, t_err, r_err, code, sin_t = res["q"], res["t_err"], res["r_err"], res["code"], res["sin_t"]
-    valid = res["valid"]
+    sin_t = res["sin_t"] = np.repeat(res["sin_t"], 2, axis=1)
+    fallback = quartic_fallback(robot, model, arm, res, sin_t, valid)
+    q, t_err, r_err, code = res["q"], res["t_err"], res["r_err"], res["code"]
     config = CONFIG_NAMES[code]
     repeat = np.nonzero(_names_repeat(code, valid) & ~fallback)[0]
     if repeat.size:  # distinct solutions with one name: #2, #3 (the general path's rule)
@@ -471,18 +470,16 @@ def quartic_fallback(robot, model: _Model, arm, res: dict, sin_t, valid) -> np.n
 def _near_duplicates(q: np.ndarray, valid: np.ndarray, revolute: np.ndarray) -> np.ndarray:
     """(R,) rows of ``q`` (R, K, n) with two valid slots within twice DUPLICATE_TOL (the
     general path's ``_dedupe`` would merge them, or decide by rounding). Prefiltered on
-    joint 5, as ``_dedupe``."""
-    near = np.zeros(len(q), bool)
-    q5 = q[:, :, 4]
-    for j in range(1, q.shape[1]):  # the pairs of slots, not a loop over poses
-        for i in range(j):
-            close5 = np.abs(wrap_angle(q5[:, i] - q5[:, j])) <= 2 * DUPLICATE_TOL
-            rows = np.nonzero(valid[:, i] & valid[:, j] & close5)[0]
-            if rows.size:
-                d = q[rows, i] - q[rows, j]
-                d = np.where(revolute, wrap_angle(d), d)
-                near[rows] |= (np.abs(d) <= 2 * DUPLICATE_TOL).all(-1)
-    return near
+    joint 5 and all pairs of slots at once, as ``_dedupe``."""
+    i, j = _slot_pairs(q.shape[1])
+    near = valid[:, i] & valid[:, j]
+    near &= np.abs(wrap_angle(q[:, i, 4] - q[:, j, 4])) <= 2 * DUPLICATE_TOL
+    rows, pairs = np.nonzero(near)
+    d = q[rows, i[pairs]] - q[rows, j[pairs]]
+    d = np.where(revolute, wrap_angle(d), d)
+    out = np.zeros(len(q), bool)
+    out[rows[(np.abs(d) <= 2 * DUPLICATE_TOL).all(-1)]] = True
+    return out
 
 
 def _concat_arms(parts: list) -> ArmSolutions:
