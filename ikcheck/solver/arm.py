@@ -630,7 +630,7 @@ def _two_sides(model: ArmModel, p: np.ndarray, qc: np.ndarray):
     for side in range(2):
         c, s = np.cos(q1[:, side]), np.sin(q1[:, side])
         local = np.stack([c * p[:, 0] + s * p[:, 1], c * p[:, 1] - s * p[:, 0], p[:, 2]], -1)
-        D = np.linalg.solve(LtL, np.einsum("nki,nk->ni", L, local - v)[..., None])[..., 0]
+        D = solve(LtL, np.einsum("nki,nk->ni", L, local - v))  # fixed order, no LAPACK
         sides.append(np.stack([q1[:, side], qc[:, 1] + D[:, 0], qc[:, 2] + D[:, 1]], -1))
     return sides[0], sides[1], ok
 
