@@ -90,8 +90,14 @@ def test_the_derived_puma_table_is_the_bundled_one():
         assert np.allclose(j.limits, k.limits, atol=TOL)
 
 
+#: Per-call limit (s) of these verdict comparisons: a peer target builds its model on its
+#: first call (0.4 s CPU for py-opw-kinematics), which at load 14 outlasted the default 2 s
+#: and made one verdict a timeout. What is compared here is the robot, not the speed.
+CALL_TIMEOUT = 30.0
+
+
 def _verify(robot, target: str, samples: int = 3) -> dict:
-    return ikcheck.verify(robot, target, samples=samples, seed=0)
+    return ikcheck.verify(robot, target, samples=samples, seed=0, timeout=CALL_TIMEOUT)
 
 
 def test_verify_of_the_puma_sample_on_the_urdf_matches_the_bundled_robot():

@@ -55,7 +55,9 @@ def run(robot, target: str, **options) -> dict:
     """verify with SAMPLES per quadrant; ``target`` is ``FILE:FUNC`` under tests/audit_targets."""
     robot = robot if not isinstance(robot, str | Path) else load_robot(robot)
     spec = target if "/" in target else str(AUDIT / target)
-    return ikcheck.verify(robot, spec, samples=SAMPLES, timeout=10.0, **options)
+    # 30 s a call: a peer target builds its model on its first call (0.4 s CPU for
+    # py-opw-kinematics), which a loaded machine stretches many times; no target here hangs.
+    return ikcheck.verify(robot, spec, samples=SAMPLES, timeout=30.0, **options)
 
 
 def counters(report: dict) -> dict:
