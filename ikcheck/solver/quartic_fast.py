@@ -36,6 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.products import dot, norm
 from .fast import (
     CHUNK,
     SlotBuffers,
@@ -100,7 +101,7 @@ def quartic_fast_model(robot, ref_model) -> QuarticFastModel | None:
     names = ref_model.names
     d2 = L[0][:3, 2]
     ea = np.array([0.0, 0.0, 1.0]) - d2[2] * d2  # e3 projected on the plane normal to d2
-    ea_len = float(np.linalg.norm(ea))  # > 0: axes 1 and 2 are not parallel (case general)
+    ea_len = float(norm(ea))  # > 0: axes 1 and 2 are not parallel (case general)
     ea = ea / ea_len
     eb = np.cross(d2, ea)
     S1, E2 = names["S1"], names["E2"]
@@ -119,10 +120,10 @@ def quartic_fast_model(robot, ref_model) -> QuarticFastModel | None:
         nsh=names["n"],
         ea=ea,
         eb=eb,
-        sa=float(S1 @ ea),
-        sb=float(S1 @ eb),
-        elbow_a=along(L[0], E2, ea, S1 @ ea),
-        elbow_b=along(L[0], E2, eb, S1 @ eb),
+        sa=float(dot(S1, ea)),
+        sb=float(dot(S1, eb)),
+        elbow_a=along(L[0], E2, ea, dot(S1, ea)),
+        elbow_b=along(L[0], E2, eb, dot(S1, eb)),
         up=names["up"] * ea_len,
         front_tie=FRONT_TIE * arm.scale,
         elbow_tie=ELBOW_TIE_FACTOR * 1e-9 * max(1.0, float(np.abs(L[:3, :3, 3]).max())),
