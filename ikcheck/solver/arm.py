@@ -560,16 +560,43 @@ def _solve_general(model: ArmModel, p: np.ndarray):
 
 def _q21_from_q3(model: ArmModel, p: np.ndarray, q3: np.ndarray) -> np.ndarray:
     """(q1, q2, q3) (N, 4, 3) for roots q3 (N, 4): q2 from the 2x2 system of E1, E2, q1
-    by atan2."""
-    # q2 from the 2x2 system [[A1, B1], [A2, B2]] (c2, s2) = (C1, C2)
-    (A1, B1, C1), (A2, B2, C2), u = _pieper_terms(model, p[:, None, :], q3)
+    by atan2.
+
+    Element-wise on (N, 4) arrays: the operations of ``_pieper_terms`` and ``_v`` on the
+    stacked (N, 4, 3) vectors, in their order, so the same bits without the stacks.
+    Their 3-term sums are spelt out: ``einsum``'s of ``|p|^2`` and ``|u|^2`` as
+    ``(x0 x0 + x2 x2) + x1 x1`` (its two-lane order, checked bit for bit), ``vecmat``'s
+    as ``((0 + x0 m0) + x1 m1) + x2 m2``.
+    """
+    U0, U1, U2 = model.U
+    R1, t1 = model.R1, model.t1
+    a = matvec(R1.T, t1)
+    r = R1[2, :]
+    if model.prismatic3:  # u = U0 + q3 U1 (``ArmModel.u``)
+        ux, uy, uz = (U0[k] + q3 * U1[k] for k in range(3))
+    else:
+        c3, s3 = np.cos(q3), np.sin(q3)
+        ux, uy, uz = ((U0[k] + c3 * U1[k]) + s3 * U2[k] for k in range(3))
+    px, py, pz = (p[:, k, None] for k in range(3))
+    pp = (px * px + pz * pz) + py * py
+    uu = (ux * ux + uz * uz) + uy * uy
+    # E1: A1 c2 + B1 s2 = C1, E2: A2 c2 + B2 s2 = C2 (``_pieper_terms``)
+    A1 = 2 * (a[0] * ux + a[1] * uy)
+    B1 = 2 * (a[1] * ux - a[0] * uy)
+    C1 = pp - uu - dot(t1, t1) - 2 * a[2] * uz
+    A2 = r[0] * ux + r[1] * uy
+    B2 = r[1] * ux - r[0] * uy
+    C2 = pz - t1[2] - r[2] * uz
     det = A1 * B2 - A2 * B1
     c2 = C1 * B2 - C2 * B1
     s2 = A1 * C2 - A2 * C1
     sgn = np.where(det < 0, -1.0, 1.0)
     q2 = np.arctan2(sgn * s2, sgn * c2)
-    v = _v(model, q2, q3)
-    q1 = _q1_from(v, p[:, None, :])
+    # v = R1 Rz(q2) u + t1 (``_v``), only its x and y: q1 = atan2 of cross and dot with p
+    c, s = np.cos(q2), np.sin(q2)
+    ru = (c * ux - s * uy, s * ux + c * uy, uz)
+    vx, vy = (((ru[0] * R1[i, 0] + 0.0) + ru[1] * R1[i, 1]) + ru[2] * R1[i, 2] + t1[i] for i in range(2))
+    q1 = np.arctan2(vx * py - vy * px, vx * px + vy * py)
     return np.stack([q1, q2, q3], -1)
 
 
@@ -921,7 +948,14 @@ def _forward_lean(model: ArmModel, q1, q2, q3):
     ``(W, J)`` with W a list of 3 arrays (frame B, axis-1 shift) and ``J[i][j]`` = d W_i /
     d q_j: the quantities of ``arm_forward`` and ``_polish``'s cross products, computed in
     the frame after J1 on 1-D arrays (no stacks of 3x3 products), then turned by Rz(q1)."""
-    R1, t1, R2, t2, w = model.R1, model.t1, model.R2, model.t2, model.w
+    W, parts = _wrist_lean(model, q1, q2, q3)
+    return W, _jacobian_lean(model, W, *parts)
+
+
+def _wrist_lean(model: ArmModel, q1, q2, q3):
+    """W of ``_forward_lean`` alone: ``(W, parts)``, parts = ``(c1, s1, c2, s2, v)`` the
+    values ``_jacobian_lean`` takes besides W (v = W in the frame after J1)."""
+    R2, t2, w = model.R2, model.t2, model.w
     if model.prismatic3:
         wl = [w[0], w[1], w[2] + q3]
     else:
@@ -929,27 +963,41 @@ def _forward_lean(model: ArmModel, q1, q2, q3):
         wl = [c3 * w[0] - s3 * w[1], s3 * w[0] + c3 * w[1], w[2]]
     u = [R2[i, 0] * wl[0] + R2[i, 1] * wl[1] + R2[i, 2] * wl[2] + t2[i] for i in range(3)]
     c2, s2 = np.cos(q2), np.sin(q2)
+    v = _r1_rz2(model.R1, c2, s2, u, model.t1)  # W in the frame after J1
+    c1, s1 = np.cos(q1), np.sin(q1)
+    W = [c1 * v[0] - s1 * v[1], s1 * v[0] + c1 * v[1], v[2]]
+    return W, (c1, s1, c2, s2, v)
 
-    def r1_rz2(x, shift):  # R1 Rz(q2) x + shift
-        y = [c2 * x[0] - s2 * x[1], s2 * x[0] + c2 * x[1], x[2]]
-        return [R1[i, 0] * y[0] + R1[i, 1] * y[1] + R1[i, 2] * y[2] + shift[i] for i in range(3)]
 
-    v = r1_rz2(u, t1)  # W in the frame after J1
-    z3 = r1_rz2(R2[:, 2], (0.0, 0.0, 0.0))
+def _r1_rz2(R1, c2, s2, x, shift):
+    """``R1 Rz(q2) x + shift`` entry by entry (x, shift: 3 arrays or numbers)."""
+    y = [c2 * x[0] - s2 * x[1], s2 * x[0] + c2 * x[1], x[2]]
+    return [R1[i, 0] * y[0] + R1[i, 1] * y[1] + R1[i, 2] * y[2] + shift[i] for i in range(3)]
+
+
+def _jacobian_lean(model: ArmModel, W, c1, s1, c2, s2, v):
+    """The arm Jacobian ``J[i][j]`` of ``_forward_lean`` from ``_wrist_lean``'s values."""
+    R1, t1, R2, t2 = model.R1, model.t1, model.R2, model.t2
+    z3 = _r1_rz2(R1, c2, s2, R2[:, 2], (0.0, 0.0, 0.0))
     col2 = _cross(R1[:, 2], [v[i] - t1[i] for i in range(3)])  # axis 2 through t1
     if model.prismatic3:
         col3 = z3
     else:
-        o3 = r1_rz2(t2, t1)
+        o3 = _r1_rz2(R1, c2, s2, t2, t1)
         col3 = _cross(z3, [v[i] - o3[i] for i in range(3)])
-    c1, s1 = np.cos(q1), np.sin(q1)
-    W = [c1 * v[0] - s1 * v[1], s1 * v[0] + c1 * v[1], v[2]]
     cols = [
         [-W[1], W[0], 0.0],  # e3 x W
         [c1 * col2[0] - s1 * col2[1], s1 * col2[0] + c1 * col2[1], col2[2]],
         [c1 * col3[0] - s1 * col3[1], s1 * col3[0] + c1 * col3[1], col3[2]],
     ]
-    return W, [[cols[j][i] for j in range(3)] for i in range(3)]
+    return [[cols[j][i] for j in range(3)] for i in range(3)]
+
+
+def _take(values, rows):
+    """``values`` (a nested list or tuple of arrays and numbers) at ``rows``, numbers kept."""
+    if isinstance(values, (list, tuple)):
+        return type(values)(_take(x, rows) for x in values)
+    return values[rows] if np.ndim(values) else values
 
 
 def _cross(a, b):
@@ -997,18 +1045,32 @@ def _polish_lean(
         return q, residual
     qs = [q[idx][:, j] for j in range(3)]
     target = p[idx[0]].T
-    W, J = _forward_lean(model, *qs)
+    W, parts = _wrist_lean(model, *qs)
+    at = np.arange(idx[0].size)  # the roots that ``parts`` are of
     for k in range(POLISH_ITERATIONS):
         d = [target[i] - W[i] for i in range(3)]
         dist = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
         # Every root takes the first step: from the closed form's few ulps it lands on
         # the rounding of W itself (cheap here, unlike a stacked forward).
-        act = dist > (0.0 if k == 0 else POLISH_DONE * model.scale)
-        if not act.any():
+        act = np.nonzero(dist > (0.0 if k == 0 else POLISH_DONE * model.scale))[0]
+        if act.size == 0:
             break
-        step = _solve3(J, d)
-        qs = [np.where(act, qs[j] + step[j], qs[j]) for j in range(3)]
-        W, J = _forward_lean(model, *qs)
+        # Only the roots still active are stepped and evaluated again (a subset of the
+        # last step's: a root that stopped keeps its W), with the Jacobian only when a
+        # step follows: the same arithmetic for each root as stepping them all.
+        if act.size == len(dist):  # all of them (the first step, as a rule)
+            step = _solve3(_jacobian_lean(model, W, *parts), d)
+            qs = [qs[j] + step[j] for j in range(3)]
+            W, parts = _wrist_lean(model, *qs)
+        else:
+            pa = parts if act.size == at.size else _take(parts, np.searchsorted(at, act))
+            step = _solve3(_jacobian_lean(model, _take(W, act), *pa), _take(d, act))
+            for j in range(3):
+                qs[j][act] = qs[j][act] + step[j]
+            Wn, parts = _wrist_lean(model, *_take(qs, act))
+            for i in range(3):
+                W[i][act] = Wn[i]
+        at = act
     d = [target[i] - W[i] for i in range(3)]
     residual[idx] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     q[idx] = np.stack(qs, -1)

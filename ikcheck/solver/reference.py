@@ -89,7 +89,7 @@ shoulder x two elbow), the later one gets a suffix ``#2``, ``#3``...
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -108,7 +108,7 @@ from ..model.kinematics import (
 from ..model.products import dot, matmul, matmuls, matvec, norm, vecmat
 from ..tolerances import DUPLICATE_TOL, POSE_ORTHONORMAL_TOL, SINGULAR_FAMILY_TOL
 from .arm import ArmModel, ArmSolutions, arm_model, foot_on_z, rows_times, solve_arm
-from .fast import FastModel, fast_model, solve_fast
+from .fast import CHUNK, FastModel, fast_model, solve_fast
 from .fk_check import fk_errors
 from .geometry import IkClass, robot_geometry, spherical_wrist
 from .limits import (
@@ -322,14 +322,18 @@ def _chunked(solver, T: np.ndarray) -> Solutions:
     )
 
 
-def _solve_general(robot, model: _Model, T: np.ndarray) -> Solutions:
-    """The general path (any supported geometry): 8 slots per pose, not compacted."""
+def _solve_general(
+    robot, model: _Model, T: np.ndarray, arm: ArmSolutions | None = None
+) -> Solutions:
+    """The general path (any supported geometry): 8 slots per pose, not compacted.
+    ``arm``: the poses' ``solve_arm`` when already at hand (it depends on each pose alone)."""
     N = T.shape[0]
     _, _, prismatic = robot.chain
     n = robot.n
     R_T = T[:, :3, :3]
     p = _wrist_centre(robot, model, T)
-    arm = solve_arm(model.arm, p)
+    if arm is None:
+        arm = solve_arm(model.arm, p)
     q123 = np.nan_to_num(arm.q)  # (N, 4, 3)
     q, okw, sin_t = _arm_and_wrist(robot, model, R_T, q123)  # (N, 4, 2, n)
     shoulder = np.nonzero(arm.axis1_distance <= SHOULDER_FAMILY_TOL * model.arm.scale)[0]
@@ -391,9 +395,9 @@ def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarr
     """The quartic path (``quartic_fast``) for the poses it covers, the general path for
     the rest (``quartic_fallback``)."""
     p = _wrist_centre(robot, model, T)
-    arm = _concat_arms(
-        [solve_arm(model.arm, p[s : s + GENERAL_CHUNK]) for s in range(0, len(p), GENERAL_CHUNK)]
-    )
+    # Chunks of CHUNK poses (the arm's temporaries are (n, 4): they stay in cache).
+    arm = _concat_arms([solve_arm(model.arm, p[s : s + CHUNK]) for s in range(0, len(p), CHUNK)])
+    given = replace(arm)  # as solve_arm gave it, for the poses handed on
     # The arm solutions that exist first (stable): the poses kept below then have their
     # valid slots first (each existing arm solution gives two valid slots there), so the
     # slot order is _compact's of the general path's, at the cost of (N, 4, 3) moves.
@@ -425,8 +429,15 @@ def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarr
         r_err,
         flags,
         fallback,
-        lambda rows: _solve_general_chunked(robot, model, rows),
+        lambda rows: _chunked(
+            lambda r: _solve_general(robot, model, T[r], _arm_rows(given, r)), rows
+        ),
     )
+
+
+def _arm_rows(arm: ArmSolutions, rows) -> ArmSolutions:
+    """The poses ``rows`` (indices) of ``arm``, a new ``ArmSolutions``."""
+    return ArmSolutions(**{k: getattr(arm, k)[rows] for k in ArmSolutions.__dataclass_fields__})
 
 
 #: The quartic path's fallback guards (``quartic_fast`` module docstring): an FK error
@@ -528,14 +539,15 @@ def _solve_parallel_fast_path(robot, geo, pfm: ParallelFastModel, T: np.ndarray)
         r_err,
         flags,
         fallback,
-        lambda rows: _chunked(lambda r: _solve_parallel(robot, geo, r), rows),
+        lambda rows: _chunked(lambda r: _solve_parallel(robot, geo, r), T[rows]),
     )
 
 
 def _fast_solutions(T, q, valid, within, config, t_err, r_err, flags, fallback, slow):
-    """A fast path's ``Solutions``, the poses ``fallback`` (N,) bool replaced by ``slow(T
-    rows)``'s. q (N, K, n), valid/within/t_err/r_err (N, K), config (N, K) names, flags
-    the (wrist, shoulder, boundary) (N,) bool; empty slots set to NaN / "" in place."""
+    """A fast path's ``Solutions``, the poses ``fallback`` (N,) bool replaced by
+    ``slow(rows)``'s (rows: their indices). q (N, K, n), valid/within/t_err/r_err (N, K),
+    config (N, K) names, flags the (wrist, shoulder, boundary) (N,) bool; empty slots set
+    to NaN / "" in place."""
     empty = ~valid
     if empty.any():  # in place: most batches have no empty slot
         q[empty] = np.nan
@@ -559,7 +571,7 @@ def _fast_solutions(T, q, valid, within, config, t_err, r_err, flags, fallback, 
     )
     if fallback.any():
         rows = np.nonzero(fallback)[0]
-        sub = slow(T[rows])
+        sub = slow(rows)
         for name in sol.__dataclass_fields__.keys() - {"method"}:
             getattr(sol, name)[rows] = getattr(sub, name)
     return sol
@@ -781,7 +793,7 @@ def _solve_fast_path(robot, model: _Model, fast: FastModel, T: np.ndarray) -> So
         r_err,
         flags,
         fallback,
-        lambda rows: _solve_general(robot, model, rows),
+        lambda rows: _solve_general(robot, model, T[rows]),
     )
 
 
