@@ -197,7 +197,7 @@ def test_trig_roots_at_pi_and_at_the_sample_angles():
     x = np.array(rows)
     coef = _trig_from_roots(x)
     q3, cand, near_double = arm._trig_roots4(coef)
-    q3 = arm._newton_trig(coef, q3)
+    q3, _, _ = arm._newton_trig(coef, q3)
     for i in range(len(x)):
         for root in x[i]:
             d = np.abs(wrap(q3[i] - root))
@@ -219,7 +219,7 @@ def test_closed_form_and_eigenvalues_list_the_same_roots(robot):
     rng = np.random.default_rng(5)
     p = _wrist_points(robot, 20000)
     p[10000:] *= rng.uniform(0.5, 1.5, (10000, 1))  # some out of reach, some closer in
-    q, cand, _, _ = arm._solve_general(m, p)
+    q, cand, _, _, _ = arm._solve_general(m, p)
     q3_eig, cand_eig = arm._eig_roots(m, p)
     assert (cand.sum(1) == cand_eig.sum(1)).all()
     d = np.abs(wrap(q[:, :, 2][:, :, None] - q3_eig[:, None, :]))

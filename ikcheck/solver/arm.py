@@ -340,9 +340,9 @@ def solve_arm(model: ArmModel, p: np.ndarray) -> ArmSolutions:
     axis1 = np.hypot(p[:, 0], p[:, 1])
     ph = p - np.array([0.0, 0.0, model.h])
     if model.case == "general":
-        q, ok, boundary, near = _solve_general(model, ph)
+        q, ok, boundary, near, trig = _solve_general(model, ph)
         q = np.where(ok[..., None], q, np.nan)
-        q, residual = _polish_general(model, ph, q, ok, near)
+        q, residual = _polish_general(model, ph, q, ok, near, trig)
     else:
         solver = {
             "q1-first": _solve_q1_first,
@@ -533,9 +533,11 @@ def _pieper_f(model: ArmModel, p: np.ndarray, q3: np.ndarray) -> np.ndarray:
 
 def _solve_general(model: ArmModel, p: np.ndarray):
     """The general case (module docstring) for points p (N, 3): ``(q (N, 4, 3), candidate
-    (N, 4), boundary (N,) all false, near_double (N,))``. q3 from the closed-form roots, or
-    for the poses near a double root from the companion-matrix eigenvalues (``NEAR_DOUBLE``);
-    q2 from the 2x2 system, q1 by atan2."""
+    (N, 4), boundary (N,) all false, near_double (N,), trig)``. q3 from the closed-form
+    roots, or for the poses near a double root from the companion-matrix eigenvalues
+    (``NEAR_DOUBLE``); q2 from the 2x2 system, q1 by atan2. ``trig``: ``(cos q2, sin q2,
+    cos q3, sin q3)`` (N, 4) each (q3's None for a sliding joint 3), right for the poses
+    not near a double root (the others' q may change after them: ``_axis_pairs``)."""
     N = p.shape[0]
     if model.prismatic3:
         coef = _poly_coefficients(model, p)
@@ -543,24 +545,27 @@ def _solve_general(model: ArmModel, p: np.ndarray):
         cand = np.abs(im) < CIRCLE_TOL * (1 + np.abs(re))
         hard = _near_double(re / model.scale, re, im, None, residual)
         q3 = _newton_f(model, p, re)
+        trig3 = None
     else:
-        trig = _trig_coefficients(model, p)
-        q3, cand, hard = _trig_roots4(trig)
-        q3 = _newton_trig(trig, q3)
+        coef = _trig_coefficients(model, p)
+        q3, cand, hard = _trig_roots4(coef)
+        q3, *trig3 = _newton_trig(coef, q3)
     rows = np.nonzero(hard)[0]
     if rows.size:  # near a double root: the eigenvalues decide (NEAR_DOUBLE)
         q3[rows], cand[rows] = _eig_roots(model, p[rows])
-    q = _q21_from_q3(model, p, q3)
+    q, trig = _q21_from_q3(model, p, q3, trig3, hard if rows.size else None)
     axis = np.hypot(p[:, 0], p[:, 1])
     rows = np.nonzero(hard & (axis > ON_AXIS * model.scale) & (axis < AXIS_PAIR * model.scale))[0]
     if rows.size:  # W next to axis 1: each member of a close pair on its own side
         q[rows] = _axis_pairs(model, p[rows], q[rows], cand[rows])
-    return q, cand, np.zeros(N, bool), hard
+    return q, cand, np.zeros(N, bool), hard, trig
 
 
-def _q21_from_q3(model: ArmModel, p: np.ndarray, q3: np.ndarray) -> np.ndarray:
+def _q21_from_q3(model: ArmModel, p: np.ndarray, q3: np.ndarray, trig3=None, stale=None):
     """(q1, q2, q3) (N, 4, 3) for roots q3 (N, 4): q2 from the 2x2 system of E1, E2, q1
-    by atan2.
+    by atan2; and ``(cos q2, sin q2, cos q3, sin q3)`` (q3's None for a sliding joint 3).
+    ``trig3``: ``(cos q3, sin q3)`` when at hand (``_newton_trig``'s), right but for the
+    poses ``stale`` (N,) (bool, or None: all right).
 
     Element-wise on (N, 4) arrays: the operations of ``_pieper_terms`` and ``_v`` on the
     stacked (N, 4, 3) vectors, in their order, so the same bits without the stacks.
@@ -574,8 +579,14 @@ def _q21_from_q3(model: ArmModel, p: np.ndarray, q3: np.ndarray) -> np.ndarray:
     r = R1[2, :]
     if model.prismatic3:  # u = U0 + q3 U1 (``ArmModel.u``)
         ux, uy, uz = (U0[k] + q3 * U1[k] for k in range(3))
+        c3 = s3 = None
     else:
-        c3, s3 = np.cos(q3), np.sin(q3)
+        if trig3 is None:
+            c3, s3 = np.cos(q3), np.sin(q3)
+        else:
+            c3, s3 = trig3
+            if stale is not None:
+                c3[stale], s3[stale] = np.cos(q3[stale]), np.sin(q3[stale])
         ux, uy, uz = ((U0[k] + c3 * U1[k]) + s3 * U2[k] for k in range(3))
     px, py, pz = (p[:, k, None] for k in range(3))
     pp = (px * px + pz * pz) + py * py
@@ -597,7 +608,7 @@ def _q21_from_q3(model: ArmModel, p: np.ndarray, q3: np.ndarray) -> np.ndarray:
     ru = (c * ux - s * uy, s * ux + c * uy, uz)
     vx, vy = (((ru[0] * R1[i, 0] + 0.0) + ru[1] * R1[i, 1]) + ru[2] * R1[i, 2] + t1[i] for i in range(2))
     q1 = np.arctan2(vx * py - vy * px, vx * px + vy * py)
-    return np.stack([q1, q2, q3], -1)
+    return np.stack([q1, q2, q3], -1), (c, s, c3, s3)
 
 
 #: The three ways of splitting 4 root slots into 2 pairs.
@@ -829,24 +840,25 @@ def _newton_trig(coef: tuple, q3: np.ndarray) -> np.ndarray:
     """Two Newton steps on the trigonometric quartic ``coef`` for roots q3 (N, 4), each
     clipped to 0.1 rad and kept only where it does not increase |f|: at a double root
     (workspace boundary, shoulder singularity) both f and f' are rounding noise there,
-    and their ratio is no step."""
+    and their ratio is no step. Returns q3 and its cos and sin (computed on the way)."""
     A0, A1, B1, A2, B2 = (x[:, None] for x in coef)
 
     def f_and_df(q):
         c, s = np.cos(q), np.sin(q)
         c2, s2 = c * c - s * s, 2 * c * s
         f = A0 + A1 * c + B1 * s + A2 * c2 + B2 * s2
-        return f, B1 * c - A1 * s + 2 * (B2 * c2 - A2 * s2)
+        return f, B1 * c - A1 * s + 2 * (B2 * c2 - A2 * s2), c, s
 
-    f, df = f_and_df(q3)
+    f, df, c, s = f_and_df(q3)
     for _ in range(2):
         dq = np.divide(f, df, out=np.zeros_like(f), where=np.abs(df) > 0)
         q_new = q3 - np.clip(dq, -0.1, 0.1)
-        f_new, df_new = f_and_df(q_new)
+        f_new, df_new, c_new, s_new = f_and_df(q_new)
         better = np.abs(f_new) <= np.abs(f)
         q3 = np.where(better, q_new, q3)
         f, df = np.where(better, f_new, f), np.where(better, df_new, df)
-    return q3
+        c, s = np.where(better, c_new, c), np.where(better, s_new, s)
+    return q3, c, s
 
 
 def rows_times(X: np.ndarray, C: np.ndarray) -> np.ndarray:
@@ -952,17 +964,21 @@ def _forward_lean(model: ArmModel, q1, q2, q3):
     return W, _jacobian_lean(model, W, *parts)
 
 
-def _wrist_lean(model: ArmModel, q1, q2, q3):
+def _wrist_lean(model: ArmModel, q1, q2, q3, trig=None):
     """W of ``_forward_lean`` alone: ``(W, parts)``, parts = ``(c1, s1, c2, s2, v)`` the
-    values ``_jacobian_lean`` takes besides W (v = W in the frame after J1)."""
+    values ``_jacobian_lean`` takes besides W (v = W in the frame after J1). ``trig``:
+    ``(cos q2, sin q2, cos q3, sin q3)`` when at hand (q3's None for a slide)."""
     R2, t2, w = model.R2, model.t2, model.w
+    if trig is None:
+        c2, s2 = np.cos(q2), np.sin(q2)
+        c3, s3 = (None, None) if model.prismatic3 else (np.cos(q3), np.sin(q3))
+    else:
+        c2, s2, c3, s3 = trig
     if model.prismatic3:
         wl = [w[0], w[1], w[2] + q3]
     else:
-        c3, s3 = np.cos(q3), np.sin(q3)
         wl = [c3 * w[0] - s3 * w[1], s3 * w[0] + c3 * w[1], w[2]]
     u = [R2[i, 0] * wl[0] + R2[i, 1] * wl[1] + R2[i, 2] * wl[2] + t2[i] for i in range(3)]
-    c2, s2 = np.cos(q2), np.sin(q2)
     v = _r1_rz2(model.R1, c2, s2, u, model.t1)  # W in the frame after J1
     c1, s1 = np.cos(q1), np.sin(q1)
     W = [c1 * v[0] - s1 * v[1], s1 * v[0] + c1 * v[1], v[2]]
@@ -1020,11 +1036,12 @@ def _solve3(J, r):
     return [(C[0][j] * r[0] + C[1][j] * r[1] + C[2][j] * r[2]) * inv for j in range(3)]
 
 
-def _polish_general(model: ArmModel, p, q, ok, near):
+def _polish_general(model: ArmModel, p, q, ok, near, trig):
     """``_polish`` for the general case: the poses ``near`` (N,) a double root (their roots
     from the eigenvalues, ``NEAR_DOUBLE``) with ``arm_forward``, the others with
-    ``_polish_lean``. Returns the polished q and |W(q) - p| (N, 4)."""
-    q, residual = _polish_lean(model, p, q, ok & ~near[:, None])
+    ``_polish_lean`` (``trig``: ``_solve_general``'s). Returns the polished q and
+    |W(q) - p| (N, 4)."""
+    q, residual = _polish_lean(model, p, q, ok & ~near[:, None], trig)
     rows = np.nonzero(near)[0]
     if rows.size:
         q[rows], residual[rows] = _polish(model, p[rows], q[rows], ok[rows])
@@ -1032,12 +1049,13 @@ def _polish_general(model: ArmModel, p, q, ok, near):
 
 
 def _polish_lean(
-    model: ArmModel, p: np.ndarray, q: np.ndarray, ok: np.ndarray
+    model: ArmModel, p: np.ndarray, q: np.ndarray, ok: np.ndarray, trig=None
 ) -> tuple[np.ndarray, np.ndarray]:
     """``_polish`` for arms whose roots are well separated (a regular arm Jacobian: the
     general case away from double roots), element-wise: Newton steps ``J^-1 (p - W)`` on
-    the roots not yet at full precision. Returns the polished q and |W(q) - p| (N, 4),
-    inf where not ok."""
+    the roots not yet at full precision. ``trig``: cos and sin of q2 and q3 (N, 4) when at
+    hand (``_solve_general``'s; q3's None for a slide). Returns the polished q and
+    |W(q) - p| (N, 4), inf where not ok."""
     q = q.copy()
     residual = np.full(ok.shape, np.inf)
     idx = np.nonzero(ok)
@@ -1045,7 +1063,7 @@ def _polish_lean(
         return q, residual
     qs = [q[idx][:, j] for j in range(3)]
     target = p[idx[0]].T
-    W, parts = _wrist_lean(model, *qs)
+    W, parts = _wrist_lean(model, *qs, trig=None if trig is None else _take(trig, idx))
     at = np.arange(idx[0].size)  # the roots that ``parts`` are of
     for k in range(POLISH_ITERATIONS):
         d = [target[i] - W[i] for i in range(3)]
