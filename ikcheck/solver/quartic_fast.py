@@ -57,6 +57,9 @@ from .fast import (
 
 __all__ = ["QuarticFastModel", "quartic_fast_model", "solve_quartic_finish"]
 
+#: Poses per chunk of the finishing: its arrays hold the 4 arm solutions of each pose,
+#: so a quarter of ``fast.CHUNK`` gives them the length (and cache footprint) of fast's.
+FINISH_CHUNK = CHUNK // 4
 #: |(W - O1) . n| below this (relative to the arm size) is a front/back tie: the two
 #: evaluations of the name may round to different sides (they differ by ~1e-16).
 FRONT_TIE = 1e-12
@@ -139,9 +142,9 @@ def solve_quartic_finish(fm: QuarticFastModel, T: np.ndarray, p: np.ndarray, arm
     N = T.shape[0]
     out = slot_outputs(N, sin_t=((4,), float), tie=((), bool))
     q_arm = np.nan_to_num(arm.q)
-    bufs = SlotBuffers(min(N, CHUNK), out)  # one set for all chunks: allocated once
-    for start in range(0, N, CHUNK):  # chunks of poses for the cache, not a loop over poses
-        rows = slice(start, start + CHUNK)
+    bufs = SlotBuffers(min(N, FINISH_CHUNK), out)  # one set for all chunks: allocated once
+    for start in range(0, N, FINISH_CHUNK):  # chunks for the cache, not a loop over poses
+        rows = slice(start, start + FINISH_CHUNK)
         Tc = np.ascontiguousarray(T[rows, :3, :3].transpose(1, 2, 0))  # (3, 3, n)
         part = bufs.first(Tc.shape[-1])
         formulas(
@@ -156,48 +159,67 @@ def solve_quartic_finish(fm: QuarticFastModel, T: np.ndarray, p: np.ndarray, arm
     return out
 
 
+class _ArmMajor:
+    """``out`` for ``fast.wrist_slots`` run on the 4 arm solutions at once: its values are
+    arrays of 4 n, arm solution by arm solution, and its slots 0 and 1 (``a`` = 0) stand
+    for the slots ``2 a + k`` of every arm solution a (k = 0, 1)."""
+
+    def __init__(self, out, n: int):
+        self.out, self.n = out, n
+
+    def __setitem__(self, key, value) -> None:
+        name, slot, *rest = key
+        buf = self.out.bufs[name]
+        value = np.reshape(value, (4, self.n)) if np.ndim(value) else value
+        if name == "sin_t":  # per arm solution, not per slot
+            buf[...] = value
+        else:
+            buf[(slice(slot, None, 2), *rest)] = value
+
+
 def formulas(fm: QuarticFastModel, out, R, p, q_arm, ok_arm) -> None:
     """The finishing of one chunk: ``R`` the pose rotations as rows of 1-D arrays, ``p``
     the wrist centres (3 arrays), ``q_arm`` (4, 3, n) the arm solutions, ``ok_arm`` (4, n);
     results put into ``out`` (``fast.SlotBuffers``) as in ``solve_quartic_finish``.
-    Element-wise only."""
-    N0 = n0_columns(fm, R)
+    Element-wise only, on the 4 arm solutions at once (arrays of 4 n: a quarter of the
+    numpy calls, the same operations on each value)."""
+    n = ok_arm.shape[-1]
+    N0 = [[np.tile(x, 4) for x in col] for col in n0_columns(fm, R)]
+    p = [np.tile(x, 4) for x in p]
     t1 = fm.t1
-    tie = False
-    for a in range(4):
-        q1, q2, q3 = q_arm[a]
-        ok_a = ok_arm[a]
-        c1, s1 = np.cos(q1), np.sin(q1)
-        c2, s2 = np.cos(q2), np.sin(q2)
-        c3, s3 = np.cos(q3), np.sin(q3)
-        inside = True
-        reps = []
-        for j, val in enumerate((q1, q2, q3)):
-            val, inside = _limit(fm, j, val, inside)
-            reps.append(val)
-        lpt = _rzt(c1, s1, p)  # Rz(q1)^T p: W in the frame after J1
-        # Shoulder: (W - O1) . n, n in the frame after J1.
-        fdot = lpt[0] * fm.nsh[0] + lpt[1] * fm.nsh[1] + lpt[2] * fm.nsh[2]
-        front = fdot >= 0
-        # Wrist centre error in the frame after J1: R1 Rz(q2) u(q3) + t1 - Rz(q1)^T p.
-        U0, U1, U2 = fm.U0, fm.U1, fm.U2
-        u = [U0[k] + c3 * U1[k] + s3 * U2[k] for k in range(3)]
-        ru = _cmul(fm.R1, _rz(c2, s2, u))
-        dW = [ru[k] + t1[k] - lpt[k] for k in range(3)]
-        dW_norm = np.sqrt(dW[0] * dW[0] + dW[1] * dW[1] + dW[2] * dW[2])
-        dW = _rz(c1, s1, dW)  # in frame B
-        # Elbow: E vs the line S-W in the plane normal to axis 2 (components along ea, eb).
-        ea, eb = fm.ea, fm.eb
-        wa = lpt[0] * ea[0] + lpt[1] * ea[1] + lpt[2] * ea[2] - fm.sa
-        wb = lpt[0] * eb[0] + lpt[1] * eb[1] + lpt[2] * eb[2] - fm.sb
-        xa = fm.elbow_a[0] + fm.elbow_a[1] * c2 + fm.elbow_a[2] * s2
-        xb = fm.elbow_b[0] + fm.elbow_b[1] * c2 + fm.elbow_b[2] * s2
-        wn2 = wa * wa + wb * wb
-        h = fm.up * wb * (xa * wb - wa * xb) / np.where(wn2 > 0, wn2, 1.0)
-        down = ~(h > 0)
-        tie = tie | (ok_a & ((np.abs(h) <= fm.elbow_tie) | (np.abs(fdot) <= fm.front_tie)))
-        # M = rot(L3)^T Rz(q3)^T rot(L2)^T Rz(q2)^T R1^T Rz(q1)^T N0 (eq. (34)).
-        Mq1 = _cmul_cols(fm.R1t, [_rzt(c1, s1, col) for col in N0])
-        M = wrist_target(fm, Mq1, c2, s2, c3, s3)
-        wrist_slots(fm, out, a, M, N0, dW, dW_norm, reps, inside, ok_a, front, down)
-    out["tie"] = tie
+    q1, q2, q3 = (q_arm[:, j].reshape(-1) for j in range(3))
+    ok_a = ok_arm.reshape(-1)
+    c1, s1 = np.cos(q1), np.sin(q1)
+    c2, s2 = np.cos(q2), np.sin(q2)
+    c3, s3 = np.cos(q3), np.sin(q3)
+    inside = True
+    reps = []
+    for j, val in enumerate((q1, q2, q3)):
+        val, inside = _limit(fm, j, val, inside)
+        reps.append(val)
+    lpt = _rzt(c1, s1, p)  # Rz(q1)^T p: W in the frame after J1
+    # Shoulder: (W - O1) . n, n in the frame after J1.
+    fdot = lpt[0] * fm.nsh[0] + lpt[1] * fm.nsh[1] + lpt[2] * fm.nsh[2]
+    front = fdot >= 0
+    # Wrist centre error in the frame after J1: R1 Rz(q2) u(q3) + t1 - Rz(q1)^T p.
+    U0, U1, U2 = fm.U0, fm.U1, fm.U2
+    u = [U0[k] + c3 * U1[k] + s3 * U2[k] for k in range(3)]
+    ru = _cmul(fm.R1, _rz(c2, s2, u))
+    dW = [ru[k] + t1[k] - lpt[k] for k in range(3)]
+    dW_norm = np.sqrt(dW[0] * dW[0] + dW[1] * dW[1] + dW[2] * dW[2])
+    dW = _rz(c1, s1, dW)  # in frame B
+    # Elbow: E vs the line S-W in the plane normal to axis 2 (components along ea, eb).
+    ea, eb = fm.ea, fm.eb
+    wa = lpt[0] * ea[0] + lpt[1] * ea[1] + lpt[2] * ea[2] - fm.sa
+    wb = lpt[0] * eb[0] + lpt[1] * eb[1] + lpt[2] * eb[2] - fm.sb
+    xa = fm.elbow_a[0] + fm.elbow_a[1] * c2 + fm.elbow_a[2] * s2
+    xb = fm.elbow_b[0] + fm.elbow_b[1] * c2 + fm.elbow_b[2] * s2
+    wn2 = wa * wa + wb * wb
+    h = fm.up * wb * (xa * wb - wa * xb) / np.where(wn2 > 0, wn2, 1.0)
+    down = ~(h > 0)
+    tie = ok_a & ((np.abs(h) <= fm.elbow_tie) | (np.abs(fdot) <= fm.front_tie))
+    # M = rot(L3)^T Rz(q3)^T rot(L2)^T Rz(q2)^T R1^T Rz(q1)^T N0 (eq. (34)).
+    Mq1 = _cmul_cols(fm.R1t, [_rzt(c1, s1, col) for col in N0])
+    M = wrist_target(fm, Mq1, c2, s2, c3, s3)
+    wrist_slots(fm, _ArmMajor(out, n), 0, M, N0, dW, dW_norm, reps, inside, ok_a, front, down)
+    out["tie"] = tie.reshape(4, n).any(0)
