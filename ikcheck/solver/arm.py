@@ -191,13 +191,16 @@ class ArmSolutions:
     ``ARM_ACCEPT``, ``boundary`` (N,) a double root was merged, ``axis1_distance``
     (N,) distance of W from axis 1 (m), ``near_double`` (N,) the general case's poses
     near a double root (``NEAR_DOUBLE``: their roots are the eigenvalues'), all false
-    in the other cases."""
+    in the other cases. ``trig`` (N, 4, 3, 2): cos and sin of ``nan_to_num(q)``, for
+    the general case with a revolute joint 3 (most of them come from the polish's last
+    evaluation, free), else None."""
 
     q: np.ndarray
     ok: np.ndarray
     boundary: np.ndarray
     axis1_distance: np.ndarray
     near_double: np.ndarray
+    trig: np.ndarray | None = None
 
 
 def _unsupported(kinds: str) -> IkcheckError:
@@ -339,10 +342,11 @@ def solve_arm(model: ArmModel, p: np.ndarray) -> ArmSolutions:
     p = np.asarray(p, float)
     axis1 = np.hypot(p[:, 0], p[:, 1])
     ph = p - np.array([0.0, 0.0, model.h])
+    final = None
     if model.case == "general":
         q, ok, boundary, near, trig = _solve_general(model, ph)
         q = np.where(ok[..., None], q, np.nan)
-        q, residual = _polish_general(model, ph, q, ok, near, trig)
+        q, residual, final = _polish_general(model, ph, q, ok, near, trig)
     else:
         solver = {
             "q1-first": _solve_q1_first,
@@ -354,6 +358,7 @@ def solve_arm(model: ArmModel, p: np.ndarray) -> ArmSolutions:
         q, residual = _polish(model, ph, q, ok)
         near = np.zeros(len(p), bool)
     ok = ok & (residual <= ARM_ACCEPT)
+    polished = q.copy() if final is not None else None
     if not model.prismatic3:
         q[..., 2] = wrap_angle(q[..., 2])
     q[..., :2] = wrap_angle(q[..., :2])
@@ -363,7 +368,22 @@ def solve_arm(model: ArmModel, p: np.ndarray) -> ArmSolutions:
         boundary=boundary,
         axis1_distance=axis1,
         near_double=near,
+        trig=None if final is None else _final_trig(q, polished, *final),
     )
+
+
+def _final_trig(q, polished, trig, lean):
+    """``ArmSolutions.trig`` from the lean polish's last cos and sin ``trig`` (N, 4, 3, 2),
+    right at the slots ``lean`` (N, 4) for the values ``polished`` (N, 4, 3): the others,
+    and the values the wrap to (-pi, pi] changed, are evaluated here (``q`` the final
+    values, NaN read as 0 as the finishing reads them)."""
+    # by the bits: the wrap turns -0.0 into +0.0, whose sine is another
+    stale = ~lean[..., None] | (q.view(np.int64) != polished.view(np.int64)) | np.isnan(q)
+    at = np.nonzero(stale)
+    x = np.nan_to_num(q[at])
+    trig[at + (0,)] = np.cos(x)
+    trig[at + (1,)] = np.sin(x)
+    return trig
 
 
 def _q1_from(v: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -965,9 +985,10 @@ def _forward_lean(model: ArmModel, q1, q2, q3):
 
 
 def _wrist_lean(model: ArmModel, q1, q2, q3, trig=None):
-    """W of ``_forward_lean`` alone: ``(W, parts)``, parts = ``(c1, s1, c2, s2, v)`` the
-    values ``_jacobian_lean`` takes besides W (v = W in the frame after J1). ``trig``:
-    ``(cos q2, sin q2, cos q3, sin q3)`` when at hand (q3's None for a slide)."""
+    """W of ``_forward_lean`` alone: ``(W, parts)``, parts = ``(c1, s1, c2, s2, c3, s3,
+    v)`` the values ``_jacobian_lean`` takes besides W (cos and sin of the joints, c3 and
+    s3 None for a slide; v = W in the frame after J1). ``trig``: ``(cos q2, sin q2,
+    cos q3, sin q3)`` when at hand."""
     R2, t2, w = model.R2, model.t2, model.w
     if trig is None:
         c2, s2 = np.cos(q2), np.sin(q2)
@@ -982,7 +1003,7 @@ def _wrist_lean(model: ArmModel, q1, q2, q3, trig=None):
     v = _r1_rz2(model.R1, c2, s2, u, model.t1)  # W in the frame after J1
     c1, s1 = np.cos(q1), np.sin(q1)
     W = [c1 * v[0] - s1 * v[1], s1 * v[0] + c1 * v[1], v[2]]
-    return W, (c1, s1, c2, s2, v)
+    return W, (c1, s1, c2, s2, c3, s3, v)
 
 
 def _r1_rz2(R1, c2, s2, x, shift):
@@ -991,8 +1012,9 @@ def _r1_rz2(R1, c2, s2, x, shift):
     return [R1[i, 0] * y[0] + R1[i, 1] * y[1] + R1[i, 2] * y[2] + shift[i] for i in range(3)]
 
 
-def _jacobian_lean(model: ArmModel, W, c1, s1, c2, s2, v):
-    """The arm Jacobian ``J[i][j]`` of ``_forward_lean`` from ``_wrist_lean``'s values."""
+def _jacobian_lean(model: ArmModel, W, c1, s1, c2, s2, c3, s3, v):
+    """The arm Jacobian ``J[i][j]`` of ``_forward_lean`` from ``_wrist_lean``'s values
+    (c3, s3 not needed: they are in v)."""
     R1, t1, R2, t2 = model.R1, model.t1, model.R2, model.t2
     z3 = _r1_rz2(R1, c2, s2, R2[:, 2], (0.0, 0.0, 0.0))
     col2 = _cross(R1[:, 2], [v[i] - t1[i] for i in range(3)])  # axis 2 through t1
@@ -1039,13 +1061,15 @@ def _solve3(J, r):
 def _polish_general(model: ArmModel, p, q, ok, near, trig):
     """``_polish`` for the general case: the poses ``near`` (N,) a double root (their roots
     from the eigenvalues, ``NEAR_DOUBLE``) with ``arm_forward``, the others with
-    ``_polish_lean`` (``trig``: ``_solve_general``'s). Returns the polished q and
-    |W(q) - p| (N, 4)."""
-    q, residual = _polish_lean(model, p, q, ok & ~near[:, None], trig)
+    ``_polish_lean`` (``trig``: ``_solve_general``'s). Returns the polished q, |W(q) - p|
+    (N, 4) and ``(final, lean)``: ``_polish_lean``'s cos and sin and the slots they are
+    right at (None for a slide)."""
+    lean = ok & ~near[:, None]
+    q, residual, final = _polish_lean(model, p, q, lean, trig)
     rows = np.nonzero(near)[0]
     if rows.size:
         q[rows], residual[rows] = _polish(model, p[rows], q[rows], ok[rows])
-    return q, residual
+    return q, residual, None if final is None else (final, lean)
 
 
 def _polish_lean(
@@ -1054,17 +1078,20 @@ def _polish_lean(
     """``_polish`` for arms whose roots are well separated (a regular arm Jacobian: the
     general case away from double roots), element-wise: Newton steps ``J^-1 (p - W)`` on
     the roots not yet at full precision. ``trig``: cos and sin of q2 and q3 (N, 4) when at
-    hand (``_solve_general``'s; q3's None for a slide). Returns the polished q and
-    |W(q) - p| (N, 4), inf where not ok."""
+    hand (``_solve_general``'s; q3's None for a slide). Returns the polished q,
+    |W(q) - p| (N, 4) (inf where not ok) and the cos and sin of the polished q1, q2, q3
+    (N, 4, 3, 2), right where ok (None for a slide)."""
     q = q.copy()
     residual = np.full(ok.shape, np.inf)
+    final = None if model.prismatic3 else np.zeros((*ok.shape, 3, 2))
     idx = np.nonzero(ok)
     if idx[0].size == 0:
-        return q, residual
-    qs = [q[idx][:, j] for j in range(3)]
+        return q, residual, final
+    qs = list(q[idx].T.copy())  # q1, q2, q3 of the roots (contiguous)
     target = p[idx[0]].T
     W, parts = _wrist_lean(model, *qs, trig=None if trig is None else _take(trig, idx))
     at = np.arange(idx[0].size)  # the roots that ``parts`` are of
+    trig_now = list(parts[:6])  # cos and sin of qs, for every root
     for k in range(POLISH_ITERATIONS):
         d = [target[i] - W[i] for i in range(3)]
         dist = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
@@ -1080,6 +1107,7 @@ def _polish_lean(
             step = _solve3(_jacobian_lean(model, W, *parts), d)
             qs = [qs[j] + step[j] for j in range(3)]
             W, parts = _wrist_lean(model, *qs)
+            trig_now = list(parts[:6])
         else:
             pa = parts if act.size == at.size else _take(parts, np.searchsorted(at, act))
             step = _solve3(_jacobian_lean(model, _take(W, act), *pa), _take(d, act))
@@ -1088,11 +1116,15 @@ def _polish_lean(
             Wn, parts = _wrist_lean(model, *_take(qs, act))
             for i in range(3):
                 W[i][act] = Wn[i]
+            for i in range(6 if final is not None else 4):
+                trig_now[i][act] = parts[i]
         at = act
     d = [target[i] - W[i] for i in range(3)]
     residual[idx] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     q[idx] = np.stack(qs, -1)
-    return q, residual
+    if final is not None:
+        final[idx] = np.stack(trig_now, -1).reshape(-1, 3, 2)
+    return q, residual, final
 
 
 def _lstsq3(J: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -4,8 +4,9 @@ Applies to spherical-wrist arms whose q1..q3 come from Pieper's quartic (``arm``
 case ``general``, a revolute joint 3: skew or non-orthogonal axes 1-3, e.g.
 ``general6r``) with an orthogonal wrist (beta4 = beta5 = 90 deg). The arm solutions
 are ``arm.solve_arm``'s, bit for bit; what follows them is evaluated like the q1-first
-fast path (``fast``), on 1-D arrays over a chunk of poses, from the (cos, sin) of
-q1, q2, q3 (one ``cos``/``sin`` each):
+fast path (``fast``), on 1-D arrays over a chunk of poses (the 4 arm solutions of each
+pose at once), from the (cos, sin) of q1, q2, q3 (``ArmSolutions.trig``: most come from
+the arm polish's last evaluation):
 
 * the wrist target M (eq. (34)), the wrist q4..q6 in closed form and the
   reassociated FK check, by ``fast.wrist_slots`` (the TCP error from the arm's
@@ -154,6 +155,7 @@ def solve_quartic_finish(fm: QuarticFastModel, T: np.ndarray, p: np.ndarray, arm
             list(np.ascontiguousarray(p[rows].T)),
             np.ascontiguousarray(q_arm[rows].transpose(1, 2, 0)),  # (4 slots, 3 joints, n)
             np.ascontiguousarray(arm.ok[rows].T),
+            np.ascontiguousarray(arm.trig[rows].transpose(1, 2, 3, 0)),  # (4, 3, 2, n)
         )
         part.copy_to(out, rows)
     return out
@@ -177,10 +179,11 @@ class _ArmMajor:
             buf[(slice(slot, None, 2), *rest)] = value
 
 
-def formulas(fm: QuarticFastModel, out, R, p, q_arm, ok_arm) -> None:
+def formulas(fm: QuarticFastModel, out, R, p, q_arm, ok_arm, trig) -> None:
     """The finishing of one chunk: ``R`` the pose rotations as rows of 1-D arrays, ``p``
-    the wrist centres (3 arrays), ``q_arm`` (4, 3, n) the arm solutions, ``ok_arm`` (4, n);
-    results put into ``out`` (``fast.SlotBuffers``) as in ``solve_quartic_finish``.
+    the wrist centres (3 arrays), ``q_arm`` (4, 3, n) the arm solutions, ``ok_arm`` (4, n),
+    ``trig`` (4, 3, 2, n) their cos and sin (``ArmSolutions.trig``); results put into
+    ``out`` (``fast.SlotBuffers``) as in ``solve_quartic_finish``.
     Element-wise only, on the 4 arm solutions at once (arrays of 4 n: a quarter of the
     numpy calls, the same operations on each value)."""
     n = ok_arm.shape[-1]
@@ -189,9 +192,7 @@ def formulas(fm: QuarticFastModel, out, R, p, q_arm, ok_arm) -> None:
     t1 = fm.t1
     q1, q2, q3 = (q_arm[:, j].reshape(-1) for j in range(3))
     ok_a = ok_arm.reshape(-1)
-    c1, s1 = np.cos(q1), np.sin(q1)
-    c2, s2 = np.cos(q2), np.sin(q2)
-    c3, s3 = np.cos(q3), np.sin(q3)
+    c1, s1, c2, s2, c3, s3 = (trig[:, j, k].reshape(-1) for j in range(3) for k in range(2))
     inside = True
     reps = []
     for j, val in enumerate((q1, q2, q3)):

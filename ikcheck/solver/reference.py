@@ -397,12 +397,13 @@ def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarr
     p = _wrist_centre(robot, model, T)
     # Chunks of CHUNK poses (the arm's temporaries are (n, 4): they stay in cache).
     arm = _concat_arms([solve_arm(model.arm, p[s : s + CHUNK]) for s in range(0, len(p), CHUNK)])
-    given = replace(arm)  # as solve_arm gave it, for the poses handed on
+    # as solve_arm gave it, for the poses handed on (_valid_first moves slots in place)
+    given = replace(arm, q=arm.q.copy(), ok=arm.ok.copy(), trig=None)
     # The arm solutions that exist first (stable): the poses kept below then have their
     # valid slots first (each existing arm solution gives two valid slots there), so the
     # slot order is _compact's of the general path's, at the cost of (N, 4, 3) moves.
-    moved = _valid_first(arm.ok, {"q": arm.q, "ok": arm.ok})
-    arm.q, arm.ok = moved["q"], moved["ok"]
+    moved = _valid_first(arm.ok, {"q": arm.q, "ok": arm.ok, "trig": arm.trig})
+    arm.q, arm.ok, arm.trig = moved["q"], moved["ok"], moved["trig"]
     res = solve_quartic_finish(qfm, T, p, arm)
     valid = res["ok"] & (res["t_err"] <= ACCEPT_TRANSLATION) & (res["r_err"] <= ACCEPT_ROTATION)
     reachable = valid.any(-1)
@@ -437,7 +438,13 @@ def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarr
 
 def _arm_rows(arm: ArmSolutions, rows) -> ArmSolutions:
     """The poses ``rows`` (indices) of ``arm``, a new ``ArmSolutions``."""
-    return ArmSolutions(**{k: getattr(arm, k)[rows] for k in ArmSolutions.__dataclass_fields__})
+    return ArmSolutions(
+        **{k: _rows(getattr(arm, k), rows) for k in ArmSolutions.__dataclass_fields__}
+    )
+
+
+def _rows(a, rows):
+    return None if a is None else a[rows]
 
 
 #: The quartic path's fallback guards (``quartic_fast`` module docstring): an FK error
@@ -499,10 +506,11 @@ def _concat_arms(parts: list) -> ArmSolutions:
     """One ``ArmSolutions`` of chunks' (concatenated along the poses)."""
     if len(parts) == 1:
         return parts[0]
+    fields = ArmSolutions.__dataclass_fields__
     return ArmSolutions(
         **{
-            k: np.concatenate([getattr(a, k) for a in parts])
-            for k in ArmSolutions.__dataclass_fields__
+            k: None if getattr(parts[0], k) is None else np.concatenate([getattr(a, k) for a in parts])
+            for k in fields
         }
     )
 
