@@ -62,6 +62,31 @@ def _run(args: list[str], kernel: str, threads: str) -> str:
     return done.stdout
 
 
+_PROJECTED = """
+import hashlib
+import numpy as np, ikcheck
+from ikcheck.model.kinematics import fk
+from ikcheck.model.poses import poses_from_file, poses_to_yaml
+robot = ikcheck.load_robot("puma560")
+rng = np.random.default_rng(0)
+T = fk(robot, rng.uniform(-3, 3, (600, 6)))
+T[:, :3, :3] += rng.uniform(-3e-7, 3e-7, (600, 3, 3))  # accepted, and projected
+open("{path}", "w").write(poses_to_yaml(robot, T))
+digest = hashlib.sha256(poses_from_file(robot, "{path}").tobytes())
+sol = ikcheck.solve(robot, T)  # the API projects the same poses itself
+digest.update(np.nan_to_num(sol.q).tobytes())
+print(digest.hexdigest())
+"""
+
+
+def test_projected_user_poses_are_the_same_bits_on_every_blas_kernel(tmp_path):
+    # A user's nearly orthonormal matrix is replaced by the nearest rotation; an SVD there
+    # gave three different hashes for these poses under the five configurations.
+    script = _PROJECTED.format(path=tmp_path / "poses.yaml")
+    outs = {c: _run([sys.executable, "-c", script], *c) for c in CONFIGS}
+    assert len(set(outs.values())) == 1, outs
+
+
 def test_solver_and_pose_error_bits_are_the_same_on_every_blas_kernel():
     outs = {c: _run([sys.executable, "-c", _DIGEST], *c) for c in CONFIGS}
     assert len(set(outs.values())) == 1, outs

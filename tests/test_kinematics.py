@@ -22,6 +22,7 @@ from ikcheck.model.kinematics import (
     matrix_to_axis_angle,
     matrix_to_quat,
     matrix_to_rpy,
+    nearest_rotation,
     pose_error,
     quat_to_matrix,
     rotation_angle,
@@ -437,3 +438,30 @@ def test_fk_bits_are_the_same_on_every_blas_kernel_and_thread_count():
             assert done.returncode == 0, done.stderr[-2000:]
             digests[kernel, threads] = done.stdout.strip()
     assert len(set(digests.values())) == 1, digests
+
+
+def _perturbed_rotations(n: int, amplitude: float, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(rotations, the same plus uniform noise of ``amplitude`` in every entry), (n, 3, 3)."""
+    rng = np.random.default_rng(seed)
+    R = quat_to_matrix(rng.normal(size=(n, 4)))
+    return R, R + rng.uniform(-amplitude, amplitude, R.shape)
+
+
+@pytest.mark.parametrize("amplitude", [0.0, 1e-13, 1e-9, 3e-7])
+def test_nearest_rotation_is_the_polar_factor(amplitude):
+    # 3e-7 per entry puts R R^T - I near the 1e-6 that pose inputs may have.
+    _, M = _perturbed_rotations(4000, amplitude, seed=3)
+    X = nearest_rotation(M)
+    U, _, Vt = np.linalg.svd(M)
+    assert np.abs(X - U @ Vt).max() < 2e-14  # the SVD's own rounding is ~3e-15
+    gram = np.einsum("nij,nkj->nik", X, X) - np.eye(3)
+    assert np.abs(gram).max() < 2e-15
+    assert (np.linalg.det(X) > 0).all()
+
+
+def test_nearest_rotation_moves_a_rotation_only_by_rounding_and_rows_are_their_own():
+    R, M = _perturbed_rotations(3000, 1e-7, seed=4)
+    assert np.abs(nearest_rotation(R) - R).max() <= 1e-15  # R: orthonormal to ~4e-16
+    every = nearest_rotation(M)
+    alone = np.concatenate([nearest_rotation(M[i : i + 1]) for i in range(0, 3000, 97)])
+    assert every[::97].tobytes() == alone.tobytes()

@@ -55,6 +55,7 @@ __all__ = [
     "matrix_to_axis_angle",
     "matrix_to_quat",
     "matrix_to_rpy",
+    "nearest_rotation",
     "pose_error",
     "quat_to_matrix",
     "rot_x",
@@ -148,6 +149,42 @@ def rigid_defects(T: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = r
         det[rows] = a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
     return dev, last, det
+
+
+#: Newton steps of ``nearest_rotation``: each squares the distance to the polar factor, so
+#: from the 1e-6 that pose inputs are allowed (``POSE_ORTHONORMAL_TOL``) two reach rounding
+#: and the third settles it; a fixed count keeps every row's result its own.
+POLAR_STEPS = 3
+
+
+def nearest_rotation(R: np.ndarray) -> np.ndarray:
+    """The rotation nearest to each nearly orthonormal 3x3 matrix (its polar factor).
+
+    ``R`` shape (N, 3, 3), finite, each within ~1e-6 of a rotation (``rigid_defects``'
+    ``dev``) with determinant > 0; returns a new (N, 3, 3) array. Newton's iteration for
+    the polar factor, ``X <- (X + X^-T) / 2``, with ``X^-T`` as the rows' cross products
+    over the determinant: element-wise arithmetic in one fixed order, so the bits do not
+    depend on the BLAS kernel (an SVD's do); a rotation orthonormal to rounding moves by
+    ~1e-15 at most. Orthonormal to ~5e-16, within ~1e-14 of the SVD's ``U V^T``
+    (``tests/test_kinematics.py``).
+    """
+    X = np.array(R, dtype=float)
+    for _ in range(POLAR_STEPS):
+        (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = (
+            (X[:, i, 0], X[:, i, 1], X[:, i, 2]) for i in range(3)
+        )
+        cof = (
+            (b1 * c2 - b2 * c1, b2 * c0 - b0 * c2, b0 * c1 - b1 * c0),  # b x c
+            (c1 * a2 - c2 * a1, c2 * a0 - c0 * a2, c0 * a1 - c1 * a0),  # c x a
+            (a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0),  # a x b
+        )
+        det = a0 * cof[0][0] + a1 * cof[0][1] + a2 * cof[0][2]
+        Y = np.empty_like(X)
+        for i in range(3):
+            for j in range(3):
+                Y[:, i, j] = (X[:, i, j] + cof[i][j] / det) * 0.5
+        X = Y
+    return X
 
 
 # ---------------------------------------------------------------- forward kinematics

@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import IkcheckError
 from ..tolerances import POSE_ORTHONORMAL_TOL, QUAT_NORM_TOL
-from .kinematics import quat_to_matrix, rigid_defects, rpy_to_matrix
+from .kinematics import nearest_rotation, quat_to_matrix, rigid_defects, rpy_to_matrix
 from .robot import Robot, _Checker, _SafeNoAliasLoader, parse_yaml
 
 __all__ = ["MAX_POSE_FILE_BYTES", "pose_from_options", "poses_from_file", "poses_to_yaml"]
@@ -156,10 +156,9 @@ class _Batch:
                 f"a rotation part orthonormal to {POSE_ORTHONORMAL_TOL:g} with determinant +1,"
                 f" found {found}",
             )
-        # Nearest rotation (polar factor U V^T): within the tolerance above the input
-        # is a rotation up to rounding, and the solver and the FK error need an exact one.
-        U, _, Vt = np.linalg.svd(R)
-        return U @ Vt, M[:, :3, 3]
+        # Within the tolerance above the input is a rotation up to rounding, and the
+        # solver and the FK error need an exact one.
+        return nearest_rotation(R), M[:, :3, 3]
 
 
 # ---------------------------------------------------------------- command-line forms

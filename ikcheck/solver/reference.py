@@ -102,6 +102,7 @@ from ..model.kinematics import (
     fk,
     fk_frames,
     matrix_to_axis_angle,
+    nearest_rotation,
     pose_error,
     rigid_defects,
 )
@@ -224,8 +225,7 @@ def _as_poses(T) -> np.ndarray:
         T = T.copy()
         T[:, 3] = (0.0, 0.0, 0.0, 1.0)
     if fix.size:  # nearest rotation (polar factor), so every solution can reach it exactly
-        U, _, Vt = np.linalg.svd(T[fix, :3, :3])
-        T[fix, :3, :3] = U @ Vt
+        T[fix, :3, :3] = nearest_rotation(T[fix, :3, :3])
     return T
 
 
