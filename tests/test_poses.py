@@ -7,6 +7,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ikcheck import IkcheckError, fk, load_robot
 from ikcheck.model import poses as poses_mod
@@ -173,6 +175,71 @@ def test_csv_header_order_case_comments_blank_lines_and_bom(puma, tmp_path):
     assert np.allclose(T[0, :3, :3], [[1, 0, 0], [0, 0, -1], [0, 1, 0]], atol=1e-15)
 
 
+_CSV_CELLS = st.one_of(
+    st.floats(-9.0, 9.0).map(repr),
+    st.floats(-9.0, 9.0).map(lambda x: f" {x:.3g} "),
+    st.sampled_from(
+        ["0", "+1.5", "-2e-3", "1_0", "1.", ".5", "\u0661", "abc", "", " ", "inf", "nan"]
+    ),
+)
+
+
+@st.composite
+def _csv_texts(draw):
+    """CSV pose files, mostly well formed, with every kind of fault now and then."""
+    layout = draw(st.sampled_from(list(poses_mod.CSV_HEADERS)))
+    names = draw(st.permutations(layout))
+    header = ",".join(f" {n.upper()}" if draw(st.booleans()) else n for n in names)
+    lines = draw(st.lists(st.sampled_from(["# a note", "", " ,, ", "x"]), max_size=2))
+    lines.append(header)
+    for _ in range(draw(st.integers(1, 6))):
+        line = draw(st.sampled_from(["pose", "pose", "pose", "# c,d", "", "short", "quoted"]))
+        if line == "pose" and "qw" in layout:  # a unit quaternion, sometimes not unit
+            xyz = [repr(draw(st.floats(-2, 2))) for _ in range(3)]
+            quat = np.array([draw(st.floats(-1, 1)) for _ in range(4)]) + 1e-3
+            quat /= np.linalg.norm(quat) * draw(st.sampled_from([1.0, 1.0, 0.5]))
+            values = dict(zip(layout, xyz + [repr(float(v)) for v in quat]))
+            line = ",".join(values[n] for n in names)
+        elif line in ("pose", "short"):
+            cells = [draw(_CSV_CELLS) for _ in range(len(layout) - (line == "short"))]
+            line = ",".join(cells)
+        elif line == "quoted":
+            line = ",".join(['"1"'] + ["0"] * (len(layout) - 1))
+        lines.append(line)
+    end = draw(st.sampled_from(["\n", "\r\n", "\r"]))
+    return end.join(lines) + draw(st.sampled_from(["", end]))
+
+
+def _csv_outcome(reader, robot, text):
+    try:
+        batch = reader(text, "p.csv")
+        return batch.transforms(robot).tobytes(), list(batch.labels)
+    except IkcheckError as exc:
+        return str(exc)
+
+
+@settings(max_examples=300)
+@given(_csv_texts())
+def test_csv_bulk_reading_gives_what_cell_by_cell_reading_gives(puma, text):
+    assert _csv_outcome(poses_mod._csv_batch, puma, text) == _csv_outcome(
+        poses_mod._csv_cells, puma, text
+    )
+
+
+def test_csv_bulk_reading_takes_the_common_file_and_leaves_the_rest(puma):
+    plain = "# poses\nx,y,z,roll,pitch,yaw\n0,1,2,3,4,5\r\n6,7,8,9,10,11\n"
+    batch = poses_mod._csv_plain(plain.replace("\r\n", "\n"), "p.csv")
+    assert batch is not None and batch.labels == ["line 3", "line 4"]
+    assert poses_mod._csv_plain(plain, "p.csv") is not None
+    for other in ("\n# a comment among the poses\n", "\n\n", '\n"1",2,3,4,5,6\n', "\r"):
+        assert poses_mod._csv_plain(plain + other + "1,2,3,4,5,6\n", "p.csv") is None
+
+
+def test_csv_lines_may_end_in_a_lone_carriage_return(puma, tmp_path):
+    (tmp_path / "p.csv").write_bytes(b"x,y,z,roll,pitch,yaw\r0.1,0.2,0.3,0,0,0\r")
+    assert np.allclose(poses_from_file(puma, tmp_path / "p.csv")[0, :3, 3], [0.1, 0.2, 0.3])
+
+
 def test_format_follows_extension_else_csv_header_is_sniffed(puma, tmp_path):
     (tmp_path / "poses.txt").write_text("x,y,z,qw,qx,qy,qz\n0.1,0.2,0.3,1,0,0,0\n")
     assert np.allclose(poses_from_file(puma, tmp_path / "poses.txt")[0, :3, 3], [0.1, 0.2, 0.3])
@@ -312,6 +379,11 @@ BAD_FILES = [
         "x,y,z,qw,qx,qy,qz\n0,0,0,1,0,0,0\n0,0,0,0.5,0,0,0\n",
         "p.csv: line 3 (quat): expected a unit quaternion (w, x, y, z), norm within 0.001 of 1, "
         "found norm 0.5",
+    ),
+    (
+        "p.csv",
+        'x,y,z,roll,pitch,yaw\n"' + "1" * 200_000 + '",0,0,0,0,0\n',
+        "p.csv: line 2: not CSV: field larger than field limit",
     ),
 ]
 

@@ -83,7 +83,7 @@ class _Batch:
         self.place = place
         self.labels: list[str] = []
         self.kinds: list[str] = []  # "matrix" | "quat" | "rpy"
-        self.values: list[list[float]] = []
+        self.values: list[list[float]] | np.ndarray = []  # or (N, size) for one kind
 
     def add(self, label: str, kind: str, values: list[float]) -> None:
         self.labels.append(label)
@@ -106,7 +106,10 @@ class _Batch:
             idx = np.flatnonzero(kinds == kind)
             if idx.size == 0:
                 continue
-            v = np.array([self.values[i] for i in idx], dtype=float).reshape(idx.size, size)
+            if isinstance(self.values, np.ndarray):  # one form, read in bulk (CSV)
+                v = self.values[idx]
+            else:
+                v = np.array([self.values[i] for i in idx], dtype=float).reshape(idx.size, size)
             parts = [(kind, slice(None))]
             if kind != "matrix":
                 parts = [("xyz", slice(0, 3)), (kind, slice(3, None))]
@@ -332,28 +335,93 @@ def _csv_batch(text: str, where: str) -> _Batch:
     """A CSV pose file -> a ``_Batch``. Blank lines and ``#`` comment lines are skipped.
 
     The header names the columns (either layout of ``CSV_HEADERS``, any order,
-    case and spaces ignored); each further line is one pose.
+    case and spaces ignored); each further line is one pose. The common file is read in
+    bulk (``_csv_plain``); anything else, and every file that has a fault, cell by cell
+    (``_csv_cells``), which names the fault.
     """
+    batch = _csv_plain(text, where)
+    return batch if batch is not None else _csv_cells(text, where)
+
+
+def _csv_skipped(cells: list[str]) -> bool:
+    """A blank line (every cell empty or spaces) or a ``#`` comment line."""
+    return all(c.strip() == "" for c in cells) or cells[0].lstrip().startswith("#")
+
+
+def _csv_layout(cells: list[str]) -> tuple[tuple[str, ...], str, list[int]] | None:
+    """The header's layout, its pose form and the file column of each canonical column."""
+    names = [c.strip().lower() for c in cells]
+    for layout, form in CSV_HEADERS.items():
+        if sorted(names) == sorted(layout):
+            return layout, form, [names.index(c) for c in layout]
+    return None
+
+
+def _csv_plain(text: str, where: str) -> _Batch | None:
+    """The common CSV file, read in bulk: no quotes, lines ending in ``\n`` or ``\r\n``, a
+    header (after blank or comment lines, if any), then only lines of as many finite numbers
+    as the header has names (a last line end allowed). None for any other file.
+
+    The same ``_Batch`` as ``_csv_cells`` gives for such a file, labels included
+    (``tests/test_poses.py`` compares the two on generated files); about twice as fast:
+    what is left is one ``float`` per cell.
+    """
+    if '"' in text or "\0" in text:
+        return None
+    if "\r" in text:
+        text = text.replace("\r\n", "\n")
+        if "\r" in text:  # csv would end a line there too
+            return None
+    top = text.split("\n", 64)[:64]  # the header is near the top, or cell by cell
+    first = next((i for i, line in enumerate(top) if not _csv_skipped(line.split(","))), None)
+    if first is None:
+        return None
+    found = _csv_layout(top[first].split(","))
+    body = text[sum(len(line) + 1 for line in top[: first + 1]) :].removesuffix("\n")
+    if found is None or not body or "#" in body or "\n\n" in body:
+        return None  # a comment or blank line among the poses: cell by cell
+    layout, kind, order = found
+    raw = np.frombuffer(body.encode(), dtype=np.uint8)  # "," and "\n" are never in a UTF-8 tail
+    ends = np.flatnonzero(raw == ord("\n"))
+    count = ends.size + 1
+    before = np.searchsorted(np.flatnonzero(raw == ord(",")), ends)  # commas before each end
+    if (np.diff(before, prepend=0, append=body.count(",")) != len(layout) - 1).any():
+        return None
+    try:
+        values = np.array(list(map(float, body.replace("\n", ",").split(","))), dtype=float)
+    except ValueError:
+        return None
+    values = values.reshape(count, len(layout))
+    if not np.isfinite(values).all():
+        return None
+    batch = _Batch(where, lambda label, part: f"{label} ({part})")
+    batch.labels = [f"line {n}" for n in range(first + 2, first + 2 + count)]
+    batch.kinds = [kind] * count
+    batch.values = values[:, order]
+    return batch
+
+
+def _csv_cells(text: str, where: str) -> _Batch:
+    """``_csv_batch`` through the csv module, cell by cell: any file, every fault named."""
     batch = _Batch(where, lambda label, part: f"{label} ({part})")
     header: tuple[str, ...] | None = None
     order: list[int] = []  # file column of each canonical column
     kind = ""
-    reader = csv.reader(io.StringIO(text))
-    for cells in reader:
+    # newline="": lines end at \n, \r\n or a lone \r, as csv expects of a file
+    reader = csv.reader(io.StringIO(text, newline=""))
+    for cells in _csv_rows(reader, where):
         line = reader.line_num
-        if all(c.strip() == "" for c in cells) or cells[0].lstrip().startswith("#"):
+        if _csv_skipped(cells):
             continue
         if header is None:
-            names = [c.strip().lower() for c in cells]
-            for layout, form in CSV_HEADERS.items():
-                if sorted(names) == sorted(layout):
-                    header, kind, order = layout, form, [names.index(c) for c in layout]
-            if header is None:
-                found = ",".join(cells)
-                found = found if len(found) <= 60 else found[:57] + "..."
+            found = _csv_layout(cells)
+            if found is None:
+                shown = ",".join(cells)
+                shown = shown if len(shown) <= 60 else shown[:57] + "..."
                 raise IkcheckError(
-                    f"{where}: line {line}: expected the header {_LAYOUTS}, found '{found}'"
+                    f"{where}: line {line}: expected the header {_LAYOUTS}, found '{shown}'"
                 )
+            header, kind, order = found
             continue
         if len(cells) != len(header):
             raise IkcheckError(
@@ -371,6 +439,17 @@ def _csv_batch(text: str, where: str) -> _Batch:
     if header is None:
         raise IkcheckError(f"{where}: no header: expected a line {_LAYOUTS}")
     return batch
+
+
+def _csv_rows(reader, where: str):
+    """The rows of ``reader``, a fault of the csv module worded with its line."""
+    while True:
+        try:
+            yield next(reader)
+        except StopIteration:
+            return
+        except csv.Error as exc:  # e.g. a cell over csv's field size limit
+            raise IkcheckError(f"{where}: line {reader.line_num}: not CSV: {exc}") from None
 
 
 def _csv_number(cell: str, where: str, line: int, column: str) -> float:
