@@ -235,6 +235,25 @@ def test_csv_bulk_reading_takes_the_common_file_and_leaves_the_rest(puma):
         assert poses_mod._csv_plain(plain + other + "1,2,3,4,5,6\n", "p.csv") is None
 
 
+_PIECES = ["x,y,z,qw,qx,qy,qz", "x,y,z,roll,pitch,yaw", "\n", "\r", ",", '"', "1", "-", "e"]
+_PIECES += ["nan", "#", " ", "\0", "[", "]", "{", "}", ":", "- ", "matrix", "xyz", "quat", "rpy"]
+_PIECES += ["!!python/object", "&a", "*a", "\\", "\x85", "\u2028", "1e999", "9" * 30]
+
+
+@settings(max_examples=400)
+@given(
+    st.lists(st.sampled_from(_PIECES), min_size=1, max_size=40).map("".join),
+    st.sampled_from([".csv", ".yaml", ".json", ".txt"]),
+)
+def test_any_text_is_read_or_refused_in_one_line(puma, tmp_path_factory, text, suffix):
+    path = tmp_path_factory.mktemp("fuzz") / f"p{suffix}"
+    path.write_bytes(text.encode())
+    try:
+        poses_from_file(puma, path)
+    except IkcheckError as exc:
+        assert "\n" not in str(exc) and "\r" not in str(exc)
+
+
 def test_csv_lines_may_end_in_a_lone_carriage_return(puma, tmp_path):
     (tmp_path / "p.csv").write_bytes(b"x,y,z,roll,pitch,yaw\r0.1,0.2,0.3,0,0,0\r")
     assert np.allclose(poses_from_file(puma, tmp_path / "p.csv")[0, :3, 3], [0.1, 0.2, 0.3])
@@ -380,6 +399,7 @@ BAD_FILES = [
         "p.csv: line 3 (quat): expected a unit quaternion (w, x, y, z), norm within 0.001 of 1, "
         "found norm 0.5",
     ),
+    ("p.csv", '"a\nb\x1b",c\n', "p.csv: line 2: expected the header"),
     (
         "p.csv",
         'x,y,z,roll,pitch,yaw\n"' + "1" * 200_000 + '",0,0,0,0,0\n',

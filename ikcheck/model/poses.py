@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import IkcheckError
+from ..texts import printable
 from ..tolerances import POSE_ORTHONORMAL_TOL, QUAT_NORM_TOL
 from .kinematics import nearest_rotation, quat_to_matrix, rigid_defects, rpy_to_matrix
 from .robot import Robot, _Checker, _SafeNoAliasLoader, parse_yaml
@@ -417,7 +418,7 @@ def _csv_cells(text: str, where: str) -> _Batch:
             found = _csv_layout(cells)
             if found is None:
                 shown = ",".join(cells)
-                shown = shown if len(shown) <= 60 else shown[:57] + "..."
+                shown = printable(shown if len(shown) <= 60 else shown[:57] + "...")
                 raise IkcheckError(
                     f"{where}: line {line}: expected the header {_LAYOUTS}, found '{shown}'"
                 )
@@ -454,7 +455,7 @@ def _csv_rows(reader, where: str):
 
 def _csv_number(cell: str, where: str, line: int, column: str) -> float:
     text = cell.strip()
-    shown = text if len(text) <= 30 else text[:27] + "..."
+    shown = printable(text if len(text) <= 30 else text[:27] + "...")
     try:
         x = float(text)
     except ValueError:
