@@ -31,7 +31,7 @@ CONFIGS = [
 ]
 
 _DIGEST = """
-import hashlib
+import hashlib, sys
 import numpy as np, ikcheck
 from ikcheck.model.kinematics import fk, pose_error, transform_inverse
 from ikcheck.solver.geometry import IkClass, robot_geometry
@@ -51,6 +51,15 @@ for name in sorted(ikcheck.bundled_robots()):
                  *pose_error(T[:, None], Tq), transform_inverse(T)):
         digest.update(np.ascontiguousarray(part).tobytes())
     digest.update(repr(sol.config.tolist()).encode())
+# A user's nearly orthonormal matrix is replaced by the nearest rotation (an SVD there gave
+# three hashes under these configurations): through a pose file, and by the API itself.
+from ikcheck.model.poses import poses_from_file, poses_to_yaml
+robot = ikcheck.load_robot("puma560")
+T = fk(robot, rng.uniform(-3, 3, (600, 6)))
+T[:, :3, :3] += rng.uniform(-3e-7, 3e-7, (600, 3, 3))
+open(sys.argv[1], "w").write(poses_to_yaml(robot, T))
+digest.update(poses_from_file(robot, sys.argv[1]).tobytes())
+digest.update(np.nan_to_num(ikcheck.solve(robot, T).q).tobytes())
 print(digest.hexdigest())
 """
 
@@ -62,33 +71,9 @@ def _run(args: list[str], kernel: str, threads: str) -> str:
     return done.stdout
 
 
-_PROJECTED = """
-import hashlib
-import numpy as np, ikcheck
-from ikcheck.model.kinematics import fk
-from ikcheck.model.poses import poses_from_file, poses_to_yaml
-robot = ikcheck.load_robot("puma560")
-rng = np.random.default_rng(0)
-T = fk(robot, rng.uniform(-3, 3, (600, 6)))
-T[:, :3, :3] += rng.uniform(-3e-7, 3e-7, (600, 3, 3))  # accepted, and projected
-open("{path}", "w").write(poses_to_yaml(robot, T))
-digest = hashlib.sha256(poses_from_file(robot, "{path}").tobytes())
-sol = ikcheck.solve(robot, T)  # the API projects the same poses itself
-digest.update(np.nan_to_num(sol.q).tobytes())
-print(digest.hexdigest())
-"""
-
-
-def test_projected_user_poses_are_the_same_bits_on_every_blas_kernel(tmp_path):
-    # A user's nearly orthonormal matrix is replaced by the nearest rotation; an SVD there
-    # gave three different hashes for these poses under the five configurations.
-    script = _PROJECTED.format(path=tmp_path / "poses.yaml")
-    outs = {c: _run([sys.executable, "-c", script], *c) for c in CONFIGS}
-    assert len(set(outs.values())) == 1, outs
-
-
-def test_solver_and_pose_error_bits_are_the_same_on_every_blas_kernel():
-    outs = {c: _run([sys.executable, "-c", _DIGEST], *c) for c in CONFIGS}
+def test_solver_and_pose_error_bits_are_the_same_on_every_blas_kernel(tmp_path):
+    args = [sys.executable, "-c", _DIGEST, str(tmp_path / "poses.yaml")]
+    outs = {c: _run(args, *c) for c in CONFIGS}
     assert len(set(outs.values())) == 1, outs
 
 
