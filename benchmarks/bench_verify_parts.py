@@ -1,6 +1,6 @@
 """CPU time of each part of ``verify``'s own work, without a worker: where ikcheck's time goes.
 
-    python benchmarks/bench_verify_parts.py [--robot puma560] [--samples 100] [--repeat 5]
+    python benchmarks/bench_verify_parts.py [--robot puma560] [--samples 100] [--repeat 5] [--cold]
 
 The parts of one run, each timed with ``time.process_time`` (CPU of this process: a
 shared machine inflates wall times by tens of percent, CPU times much less), median of
@@ -14,6 +14,11 @@ target of ``bench_verify.py``):
   (``CHECK_BATCH`` calls each); ``finish``: the last batch and joining them;
 * ``report``: ``build_report`` (with the diagnosis).
 
+``--cold`` runs each repeat in a fresh interpreter without the warm-up, as ``ikcheck
+verify`` does: each part then also pays what is done once per process (the solver's
+formulas traced and compiled for the robot, numpy's lazily imported modules); the time
+of ``import ikcheck`` and of loading the robot is printed apart (``imports``).
+
 The sum is ikcheck's own CPU per run apart from the worker and the transport (those are
 in ``bench_verify.py``'s ``per call``); per case it is what each call costs beyond the
 tested code. Set ``PYTHONPATH`` to another checkout to time that one.
@@ -22,8 +27,13 @@ tested code. Set ``PYTHONPATH`` to another checkout to time that one.
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
+import subprocess
+import sys
 import time
+
+T_IMPORT = time.process_time()
 
 import ikcheck
 from ikcheck.sandbox.results import CallOutcome, OutputSummary, TargetRun
@@ -78,20 +88,42 @@ def one_run(robot, samples: int, seed: int) -> dict:
     return out
 
 
+def cold_run(args) -> dict:
+    """``one_run`` in a fresh interpreter (``--one-cold``): its parts and ``imports``."""
+    cmd = [sys.executable, __file__, "--robot", args.robot, "--samples", str(args.samples)]
+    cmd += ["--seed", str(args.seed), "--one-cold"]
+    return json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="puma560")
     parser.add_argument("--samples", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--cold", action="store_true", help="each run in a fresh interpreter")
+    parser.add_argument("--one-cold", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
-    robot = ikcheck.load_robot(args.robot)
-    one_run(robot, 2, args.seed)  # warm-up: imports, compiled formulas
-    runs = [one_run(robot, args.samples, args.seed) for _ in range(args.repeat)]
+    if args.one_cold:  # one cold run, for --cold: print its parts as JSON
+        robot = ikcheck.load_robot(args.robot)
+        imports = time.process_time() - T_IMPORT
+        print(json.dumps({**one_run(robot, args.samples, args.seed), "imports": imports}))
+        return
+    if args.cold:
+        runs = [cold_run(args) for _ in range(args.repeat)]
+        name = ikcheck.load_robot(args.robot).name
+    else:
+        robot = ikcheck.load_robot(args.robot)
+        name = robot.name
+        one_run(robot, 2, args.seed)  # warm-up: imports, compiled formulas
+        runs = [one_run(robot, args.samples, args.seed) for _ in range(args.repeat)]
     med = {k: statistics.median(r[k] for r in runs) for k in PARTS}
     total = sum(med.values())
     N = runs[0]["cases"]
-    print(f"{robot.name}: {N} cases (samples {args.samples}); CPU s, median of {args.repeat}")
+    how = "cold, each in a fresh interpreter" if args.cold else "warm"
+    print(f"{name}: {N} cases (samples {args.samples}); CPU s, median of {args.repeat} ({how})")
+    if args.cold:
+        print(f"imports (ikcheck and the robot, not in the total): {statistics.median(r['imports'] for r in runs):.4f} s")
     print(" ".join(f"{k:>9}" for k in (*PARTS, "total", "us/case")))
     print(" ".join(f"{med[k]:9.4f}" for k in PARTS) + f" {total:9.4f} {total / N * 1e6:9.1f}")
 

@@ -246,7 +246,9 @@ def solve(robot, T, *, all_turns: bool = False) -> Solutions:
     -------
     Solutions
     """
-    if not all_turns and kernel.ENABLED:  # one pose in the compiled kernel
+    # one pose in the compiled kernel (its program is built on the first one: a batch,
+    # which the program declines, does not build it)
+    if not all_turns and kernel.ENABLED and np.ndim(T) == 2:
         program = small.pose_program(robot)
         if program is not None:
             sol = program.solve(T)

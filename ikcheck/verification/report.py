@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -56,11 +57,20 @@ class VerifyReport(dict):
     """The report dict (JSON-ready), plus every failing pose for ``--save-failures``.
 
     ``failing_poses`` (F, 4, 4) SI and ``failing_notes`` (F,) str cover all failing
-    cases, while the dict's ``failures`` lists the first ``MAX_FAILURES_LISTED``.
+    cases, while the dict's ``failures`` lists the first ``MAX_FAILURES_LISTED``. The
+    notes are written when first read (only ``--save-failures`` reads them: a failing
+    run can have thousands).
     """
 
     failing_poses: np.ndarray
-    failing_notes: list[str]
+    _notes_of: Callable[[], list[str]]
+    _notes: list[str] | None = None
+
+    @property
+    def failing_notes(self) -> list[str]:
+        if self._notes is None:
+            self._notes = self._notes_of()
+        return self._notes
 
 
 def _num(x) -> float | None:
@@ -70,11 +80,28 @@ def _num(x) -> float | None:
 
 
 def _vec(a) -> list:
-    """A nested list of JSON numbers (None for NaN/inf)."""
+    """A nested list of JSON numbers (None for NaN/inf): ``tolist`` (the same Python
+    floats) where every value is finite, else element by element."""
     a = np.asarray(a, dtype=float)
     if a.ndim == 0:
         return _num(a)
+    if np.isfinite(a).all():
+        return a.tolist()
     return [_vec(x) for x in a]
+
+
+def _median(a: np.ndarray) -> float:
+    """``np.median`` of a non-empty 1-D float array, the same value: numpy's partition
+    (the same ``kth``) and the mean of the middle one or two values; NaN when one is NaN.
+    Without ``np.median``'s NaN check, whose first call imports ``numpy.ma`` (~20 ms of
+    every verify run's report)."""
+    n = a.size
+    kth = [n // 2 - 1, n // 2] if n % 2 == 0 else [(n - 1) // 2]
+    part = np.partition(a, [*kth, -1])
+    if np.isnan(part[-1]):
+        return math.nan
+    middle = part[n // 2 - 1 : n // 2 + 1] if n % 2 == 0 else part[n // 2 : n // 2 + 1]
+    return float(np.mean(middle))
 
 
 def _stats(e_t: np.ndarray, e_r: np.ndarray) -> dict:
@@ -85,7 +112,7 @@ def _stats(e_t: np.ndarray, e_r: np.ndarray) -> dict:
         bad = e.size == 0 or not np.isfinite(e).all()
         out[f"max_{name}_error"] = None if bad else float(e.max())
         finite = e[np.isfinite(e)]
-        out[f"median_{name}_error"] = float(np.median(finite)) if finite.size else None
+        out[f"median_{name}_error"] = _median(finite) if finite.size else None
     return out
 
 
@@ -363,7 +390,7 @@ def call_time_us(outcomes) -> dict:
         return {"calls": 0, "median": None, "p95": None, "max": None}
     return {
         "calls": int(us.size),
-        "median": float(np.median(us)),
+        "median": _median(us),
         "p95": float(np.percentile(us, 95)),
         "max": float(us.max()),
     }
@@ -538,7 +565,14 @@ def build_report(
         for n in report["notes"]:
             n["case"] = int(case)
     report.failing_poses = cases.T[failing]
-    report.failing_notes = [
+    report._notes_of = lambda: _failing_notes(robot, cases, c, ref, outcomes, failing, case)
+    return report
+
+
+def _failing_notes(robot, cases: Cases, c: Checks, ref, outcomes, failing, case) -> list[str]:
+    """``VerifyReport.failing_notes``: one line per failing case (``failing`` (F,) int),
+    what went wrong and its original joint vector in the robot file's units."""
+    return [
         f"case {i if case is None else case}"
         f" ({cases.kind[i]}{', ' + cases.signs[i] if cases.signs[i] else ''}): "
         + "; ".join(
@@ -552,4 +586,3 @@ def build_report(
         )
         for i in failing
     ]
-    return report

@@ -631,30 +631,35 @@ def _random_rotations(rng, count: int) -> np.ndarray:
     return quat_to_matrix(rng.standard_normal((count, 4)))
 
 
-def _clearly_unreachable(robot, T: np.ndarray, solve) -> np.ndarray:
-    """Which poses ``T`` (M, 4, 4) are unreachable, and stay so when moved by
-    ``UNREACHABLE_MARGIN`` (W along each world axis, or a turn about each): (M,) bool.
-    The moved poses are solved only for the poses found unreachable (the reference
-    solves each pose on its own: its answer does not depend on the others in the batch)."""
+def _clearly_unreachable(robot, groups: list[np.ndarray], solve) -> list[np.ndarray]:
+    """Which poses of each of ``groups`` (each (M_i, 4, 4)) are unreachable, and stay so
+    when moved by ``UNREACHABLE_MARGIN`` (W along each world axis, or a turn about each):
+    a list of (M_i,) bool. Every group's poses are solved in one call, then the moved
+    copies of the poses found unreachable in another (the reference solves each pose on
+    its own: its answer does not depend on the others in the batch; two calls instead of
+    two per group save the batch path's fixed costs)."""
+    sizes = [len(T) for T in groups]
+    T = np.concatenate(groups) if groups else np.zeros((0, 4, 4))
     if len(T) == 0:
-        return np.zeros(0, dtype=bool)
+        return [np.zeros(m, dtype=bool) for m in sizes]
     step = UNREACHABLE_MARGIN
-    moved = []
-    for axis in np.eye(3):
-        for sign in (1.0, -1.0):  # the TCP turned about its own position
-            shifted = T.copy()
-            shifted[:, :3, 3] += sign * step * robot.size * axis
-            turned = T.copy()
-            half = sign * step / 2
-            R = quat_to_matrix(np.concatenate([[np.cos(half)], np.sin(half) * axis]))
-            turned[:, :3, :3] = np.einsum("ij,njk->nik", R, T[:, :3, :3])
-            moved += [shifted, turned]
     out = ~solve(robot, T).reachable
     idx = np.flatnonzero(out)
     if idx.size:
-        reachable = solve(robot, np.concatenate([m[idx] for m in moved])).reachable
+        P = T[idx]
+        moved = []
+        for axis in np.eye(3):
+            for sign in (1.0, -1.0):  # the TCP turned about its own position
+                shifted = P.copy()
+                shifted[:, :3, 3] += sign * step * robot.size * axis
+                turned = P.copy()
+                half = sign * step / 2
+                R = quat_to_matrix(np.concatenate([[np.cos(half)], np.sin(half) * axis]))
+                turned[:, :3, :3] = np.einsum("ij,njk->nik", R, P[:, :3, :3])
+                moved += [shifted, turned]
+        reachable = solve(robot, np.concatenate(moved)).reachable
         out[idx] = ~reachable.reshape(len(moved), idx.size).any(axis=0)
-    return out
+    return np.split(out, np.cumsum(sizes)[:-1])
 
 
 def _unreachable_cases(robot, samples: int, rng, solve) -> list[tuple[str, np.ndarray]]:
@@ -683,14 +688,16 @@ def _unreachable_cases(robot, samples: int, rng, solve) -> list[tuple[str, np.nd
     R3 = _random_rotations(rng, samples)
     W3 = B[:3, 3] + np.outer(height, B[:3, 2])
     on_axis = make_transform(R3, W3 - np.einsum("nij,j->ni", R3, w_tcp))
-    out = []
-    if samples and np.isfinite(reach):
-        out.append((KINDS[13], far[_clearly_unreachable(robot, far, solve)]))
-    if samples and robot.joints[0].revolute:
-        out.append((KINDS[14], on_axis[_clearly_unreachable(robot, on_axis, solve)]))
-    if samples:
-        kept = turned[_clearly_unreachable(robot, turned, solve)]
-        out.append((KINDS[15], kept[:samples]))
+    if not samples:
+        return []
+    probes = [(KINDS[15], turned)]  # in KINDS order below
+    if robot.joints[0].revolute:
+        probes.insert(0, (KINDS[14], on_axis))
+    if np.isfinite(reach):
+        probes.insert(0, (KINDS[13], far))
+    kept = _clearly_unreachable(robot, [T for _, T in probes], solve)
+    out = [(kind, T[keep]) for (kind, T), keep in zip(probes, kept)]
+    out[-1] = (KINDS[15], out[-1][1][:samples])
     return out
 
 
