@@ -14,6 +14,7 @@ import pytest
 import ikcheck
 from ikcheck.errors import IkcheckError
 from ikcheck.model.robot import load_robot, robot_from_dict
+from ikcheck.solver.geometry import IkClass, robot_geometry
 from ikcheck.solver.reference import solve
 from ikcheck.verification.checks import (
     COUNTERS,
@@ -193,9 +194,13 @@ def test_checking_batch_by_batch_during_the_run_gives_the_same_checks(puma, synt
         assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), f.name
 
 
-#: Spherical-wrist arms bundled (``_off_fold`` applies to them): revolute and prismatic
-#: joints, shoulder offsets or none, W reaching axis 1 or never.
-SPHERICAL_ROBOTS = ("puma560", "kuka_kr6", "stanford", "abb_irb120", "abb_irb2400")
+#: Bundled arms of every class ``_off_fold`` bounds: spherical wrists (revolute and
+#: prismatic joints, shoulder offsets or none, W reaching axis 1 or never), the UR family
+#: (its planar measure), general 6R (the Jacobian's determinant).
+FOLD_ROBOTS = (
+    "puma560", "kuka_kr6", "stanford", "abb_irb120", "abb_irb2400", "ur5", "ur10e",
+    "general6r_16",
+)  # fmt: skip
 
 
 def _fold_rows(robot):
@@ -206,12 +211,30 @@ def _fold_rows(robot):
     ref = solve(robot, cases.T)
     rng = np.random.default_rng(5)
     random = rng.uniform(-7, 7, (3000, robot.n))
-    return np.concatenate([cases.q[cases.reachable], ref.q[ref.valid], random])
+    rows = [cases.q[cases.reachable], ref.q[ref.valid], random]
+    if robot_geometry(robot).kind is IkClass.GENERAL:  # no boundary cases: Newton to det J = 0
+        rows.append(_singular_rows(robot, random[:300]))
+    return np.concatenate(rows)
 
 
-@pytest.mark.parametrize("name", SPHERICAL_ROBOTS)
+def _singular_rows(robot, q):
+    """Joint vectors (M, n) where the Jacobian of a general arm is singular (Newton on det J
+    along q3 from ``q``), and 1e-7 and 1e-9 off that along q3 (3M, n)."""
+    from ikcheck.verification import checks
+
+    q = q.copy()
+    h = 1e-6
+    for _ in range(30):
+        steps = np.concatenate([q, q + h * np.eye(robot.n)[2], q - h * np.eye(robot.n)[2]])
+        g, gp, gm = np.split(checks._jacobian(robot, steps)[0], 3)
+        slope = (gp - gm) / (2 * h)
+        q[:, 2] -= np.clip(g / np.where(slope == 0, 1.0, slope), -0.3, 0.3)
+    return np.concatenate([q, q + 1e-7 * np.eye(robot.n)[2], q - 1e-9 * np.eye(robot.n)[2]])
+
+
+@pytest.mark.parametrize("name", FOLD_ROBOTS)
 def test_the_fold_offset_slope_bound_holds(name):
-    """_off_fold skips the five evaluations of the boundary offset where one bounds it from
+    """_off_fold skips the evaluations of the boundary offset where one bounds it from
     below: its slope bound must exceed the slope the offset computes, at every vector
     where it claims to hold (by a factor: the bound is doubled, so a wrong derivation
     shows well before the factor 1)."""
@@ -223,23 +246,56 @@ def test_the_fold_offset_slope_bound_holds(name):
     g, slope, valid = checks._measure_slope(robot, q)
     assert valid.mean() > 0.9
     h = checks.FOLD_STEP
-    g0, g2p, g2m, g3p, g3m = np.split(arm_singular_measure(robot, _central_steps(q, (1, 2), h)), 5)
+    if robot_geometry(robot).kind is IkClass.GENERAL:  # the Jacobian's, along every joint
+        det = checks._jacobian(robot, _central_steps(q, range(robot.n), h))[0]
+        g0, *steps = np.split(det, 1 + 2 * robot.n)
+    else:
+        g0, *steps = np.split(arm_singular_measure(robot, _central_steps(q, (1, 2), h)), 5)
     assert np.array_equal(g0, g)  # the same measure, to the bit
-    computed = np.hypot((g2p - g2m) / (2 * h), (g3p - g3m) / (2 * h))
+    computed = np.linalg.norm([(p - m) / (2 * h) for p, m in zip(steps[::2], steps[1::2])], axis=0)
     assert (computed[valid] < 0.75 * slope[valid]).all()
+    far = np.abs(g) > 1e-3 * computed  # offset above 1e-3: the bound decides nearly all
+    assert checks._off_fold(robot, q)[far].mean() > 0.9
 
 
-@pytest.mark.parametrize("name", SPHERICAL_ROBOTS)
+@pytest.mark.parametrize("name", ["general6r_16", "general6r"])
+def test_the_jacobian_column_rates_bound_each_column(name):
+    """Each piece of the general arm's slope bound (_column_rates: how fast column i of the
+    Jacobian moves with joint k) holds on its own, column by column: a wrong or missing
+    case of the derivation fails here even where Hadamard's product hides it."""
+    from ikcheck.verification import checks
+    from ikcheck.verification.sampling import _central_steps
+
+    robot = load_robot(name)
+    q = _fold_rows(robot)[-1500:]
+    h = checks.FOLD_STEP
+    _, linear, z, o, p = checks._jacobian(robot, q)
+    length, rates = checks._column_rates(robot, linear, o, p)
+    _, lin, zs, _, _ = checks._jacobian(robot, _central_steps(q, range(robot.n), h))
+    cols = np.concatenate([lin, np.where(robot.revolute[:, None], zs, 0.0)], axis=2)
+    cols = cols.reshape(1 + 2 * robot.n, len(q), robot.n, 6)
+    for k in range(robot.n):
+        moved = np.linalg.norm(cols[1 + 2 * k] - cols[2 + 2 * k], axis=2) / (2 * h)  # (M, n)
+        assert (moved <= rates[:, k]).all(), k
+        moving = moved.max(axis=0) > 0
+        assert (moved > 0.3 * rates[:, k]).any(axis=0)[moving].all(), k  # not far too loose
+    assert (np.linalg.norm(cols[0], axis=2) < length).all()
+
+
+@pytest.mark.parametrize("name", FOLD_ROBOTS)
 def test_fold_offsets_computed_only_near_a_band_give_the_same_verdicts(name):
-    """Judging the cases (_fold_offsets: each distinct arm once, the offset computed only
-    where _off_fold cannot show it is above the bands) gives every band's verdict of the
-    offset computed at every vector (_boundary_offset), and its exact value in the bands."""
+    """Judging the cases (_fold_offsets: each distinct value of the joints the offset reads
+    once, the offset computed only where _off_fold cannot show it is above the bands) gives
+    every band's verdict of the offset computed at every vector (_boundary_offset), and
+    its exact value in the bands."""
     from ikcheck.verification import checks
     from ikcheck.verification.sampling import wrist_fold_offset
 
     robot = load_robot(name)
     q = _fold_rows(robot)
-    every = np.minimum(_boundary_offset(robot, q), wrist_fold_offset(robot, q[:, 4]))
+    every = _boundary_offset(robot, q)
+    if robot_geometry(robot).kind is IkClass.SPHERICAL_WRIST:
+        every = np.minimum(every, wrist_fold_offset(robot, q[:, 4]))
     pairs = np.stack([q, q[::-1]], axis=1)  # two vectors a case, the same arms too
     use = np.ones(pairs.shape[:2], dtype=bool)
     use[::7, 1] = False

@@ -313,21 +313,31 @@ def _jacobian_offset(robot, q: np.ndarray) -> np.ndarray:
     branches merge (folds), like the boundary of a decoupled arm. q (N, 6) -> (N,); inf
     where it cannot tell (NaN rows too)."""
     out = np.full(len(q), np.inf)
-    h = 1e-6
+    h = FOLD_STEP
     n = robot.n
-    revolute = robot.revolute
     for start in range(0, len(q), JACOBIAN_CHUNK):
         part = np.nan_to_num(q[start : start + JACOBIAN_CHUNK])
-        F = fk_frames(robot, _central_steps(part, range(n), h))
-        z, o, p = F[:, :n, :3, 2], F[:, :n, :3, 3], F[:, n, None, :3, 3]
-        linear = np.where(revolute[:, None], np.cross(z, p - o), z)
-        angular = np.where(revolute[:, None], z, 0.0)
-        J = np.concatenate([linear, angular], axis=2).transpose(0, 2, 1)  # (R, 6, n)
-        det = products.det(J).reshape(1 + 2 * n, len(part))
+        det = _jacobian(robot, _central_steps(part, range(n), h))[0]
+        det = det.reshape(1 + 2 * n, len(part))
         grad = (det[1::2] - det[2::2]) / (2 * h)
         with np.errstate(invalid="ignore", divide="ignore"):
             out[start : start + len(part)] = np.abs(det[0]) / np.linalg.norm(grad, axis=0)
     return np.where(np.isnan(q).any(axis=1) | np.isnan(out), np.inf, out)
+
+
+def _jacobian(robot, q: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The 6 x n geometric Jacobian of joint vectors ``q`` (M, n) and its determinant, row
+    by row (``fk_frames`` and the products do not depend on the batch): ``(det (M,),
+    linear (M, n, 3), z (M, n, 3), o (M, n, 3), p (M, 3))``, column i of J the joint's
+    ``(z_i x (p - o_i), z_i)`` (revolute) or ``(z_i, 0)`` (prismatic), z_i and o_i its
+    axis and a point of it, p the TCP (world frame, m)."""
+    n, revolute = robot.n, robot.revolute
+    F = fk_frames(robot, q)
+    z, o, p = F[:, :n, :3, 2], F[:, :n, :3, 3], F[:, n, :3, 3]
+    linear = np.where(revolute[:, None], np.cross(z, p[:, None] - o), z)
+    angular = np.where(revolute[:, None], z, 0.0)
+    J = np.concatenate([linear, angular], axis=2).transpose(0, 2, 1)  # (M, 6, n)
+    return products.det(J), linear, z, o, p
 
 
 #: Joint vectors per pass of ``_fold_offsets``: the stacked frames of a pass (5 central
@@ -345,6 +355,12 @@ FOLD_PAD = 1e-3
 FOLD_ROUNDING = 1e-9
 
 
+#: The joints each class's fold offset reads (``_boundary_offset``): a spherical wrist's
+#: arm measure moves W with q1..q3, the UR family's planar one reads q3 (``parallel.
+#: planar_measure``); a general 6R's Jacobian reads every joint (None).
+_OFFSET_JOINTS = {IkClass.SPHERICAL_WRIST: [0, 1, 2], IkClass.PARALLEL: [2]}
+
+
 def _fold_offsets(robot, q: np.ndarray, use: np.ndarray) -> np.ndarray:
     """How far (rad or m) each joint vector ``q`` (N, S, n) where ``use`` (N, S) holds is
     from a fold of its pose's solutions, where two branches merge and rounding decides
@@ -355,63 +371,127 @@ def _fold_offsets(robot, q: np.ndarray, use: np.ndarray) -> np.ndarray:
     count, and those are the same as with the offset computed).
 
     The offsets computed are ``_boundary_offset``'s to the bit: every step is row by row
-    (the FK kernel's bits do not depend on the batch, ``model/kinematics.py``). For a
-    spherical wrist the arm's offset reads q1..q3 only (the arm moving W), which the two
-    wrists of a reference configuration share: each distinct arm of a case (its q1..q3
-    the same bits) is judged once."""
+    (the FK kernel's bits do not depend on the batch, ``model/kinematics.py``). The offset
+    reads only some joints (``_OFFSET_JOINTS``: q1..q3 for a spherical wrist, which the two
+    wrists of a reference configuration share; q3 for the UR family): each distinct value
+    of those joints in a case (the same bits) is judged once."""
     N, S, n = q.shape
-    out = np.full((N, S), np.inf)
-    spherical = robot_geometry(robot).kind is IkClass.SPHERICAL_WRIST
-    if spherical:
-        bits = np.ascontiguousarray(q[..., :3]).view(np.int64)
+    kind = robot_geometry(robot).kind
+    reads = _OFFSET_JOINTS.get(kind)
+    first = None
+    if reads is not None:
+        bits = np.ascontiguousarray(q[..., reads]).view(np.int64)
         same = np.repeat(use[:, None, :], S, axis=1)
-        for j in range(3):
+        for j in range(len(reads)):
             same &= bits[:, :, None, j] == bits[:, None, :, j]
-        first = np.argmax(same, axis=2)  # the first used vector of the case with that arm
+        first = np.argmax(same, axis=2)  # the case's first used vector with those values
         rows = np.flatnonzero(use & (first == np.arange(S)))
         arms = np.zeros((len(rows), n))
-        arms[:, :3] = q.reshape(N * S, n)[rows, :3]  # q4..q6 do not move the arm
+        arms[:, reads] = q.reshape(N * S, n)[rows][:, reads]  # the other joints are not read
     else:
         rows = np.flatnonzero(use)
         arms = q.reshape(N * S, n)[rows]
     offset = np.full(len(rows), np.inf)
     near = np.ones(len(rows), dtype=bool)
-    if spherical:
-        for start in range(0, len(rows), FOLD_CHUNK):
-            part = slice(start, start + FOLD_CHUNK)
-            near[part] = ~_off_fold(robot, arms[part])
+    for start in range(0, len(rows), FOLD_CHUNK):
+        part = slice(start, start + FOLD_CHUNK)
+        near[part] = ~_off_fold(robot, arms[part])
     near = np.flatnonzero(near)
     for start in range(0, len(near), FOLD_CHUNK):
         part = near[start : start + FOLD_CHUNK]
         offset[part] = _boundary_offset(robot, arms[part])
+    out = np.full((N, S), np.inf)
     out.reshape(-1)[rows] = offset
-    if spherical:
+    if first is not None:
         out = np.take_along_axis(out, first, axis=1)
-        wrist = wrist_fold_offset(robot, np.where(use, q[..., 4], 0.0))
-        out = np.where(use, np.minimum(out, wrist), np.inf)
-    return out
+    if kind is IkClass.SPHERICAL_WRIST:
+        out = np.minimum(out, wrist_fold_offset(robot, np.where(use, q[..., 4], 0.0)))
+    return np.where(use, out, np.inf)
 
 
 def _off_fold(robot, q: np.ndarray) -> np.ndarray:
-    """Which joint vectors ``q`` (M, n) of a spherical-wrist arm certainly have a
-    ``_boundary_offset`` above ``FOLD_CERTAIN``, from one evaluation of the measure g
-    (``sampling.arm_singular_measure``) instead of the five of the offset. (M,) bool.
+    """Which joint vectors ``q`` (M, n) certainly have a ``_boundary_offset`` above
+    ``FOLD_CERTAIN``, from one evaluation of its measure g instead of the 1 + 2k of the
+    offset (k the joints it differentiates along). (M,) bool.
 
-    The offset is ``|g(q)| / |(D2, D3)|``, Dj the central difference of g along joint j
-    over ``q +- FOLD_STEP``: at most the largest ``|dg/dqj|`` on that segment plus the
-    rounding of the two values over the step. g is a determinant of three columns (c1 of
-    unit length, c2, c3), so ``|dg/dqj| <= sum_i |dci/dqj| prod_{k != i} |ck|``
-    (Hadamard). Moving joint j (revolute: W turns about axis j, ``|dW| <= |W - o_j|``;
-    prismatic: ``|dW| = 1``): a column of a joint up to j (its axis fixed) changes by at most
-    ``|dW|`` (the unit c1 by ``|dW| / r``, r W's distance from axis 1), a column of a
-    joint after j turns with W (``|dci| <= |ci|``; prismatic j: it does not change). Every
-    length is padded by ``FOLD_PAD`` times the row's scale (the robot's size plus W's
-    distances from the three axes), r reduced by it, the bound doubled, and
-    ``FOLD_ROUNDING`` of the scale squared over the step added. False where W is near axis 1
-    (r below twice the pad), for non-finite values, and where the bound does not show it."""
+    The offset is ``|g(q)| / |D|``, D the central differences of g over ``q +-
+    FOLD_STEP``: each at most the largest derivative on that segment plus the rounding of
+    the two values over the step. ``_measure_slope`` bounds ``|D|`` by the class's
+    derivation (Hadamard's inequality on g's determinant); False where the bound does not
+    hold or does not show the offset above ``FOLD_CERTAIN``."""
     g, slope, valid = _measure_slope(robot, q)
     with np.errstate(invalid="ignore"):
         return valid & (np.abs(g) > FOLD_CERTAIN * slope)
+
+
+def _measure_slope(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``_off_fold``'s parts for ``q`` (M, n), by the robot's class: the measure g (M,)
+    as ``_boundary_offset`` computes it, a bound (M,) on the length of its central
+    differences, and where the bound holds (M,) bool (none for an unsupported arm)."""
+    kind = robot_geometry(robot).kind
+    if kind is IkClass.SPHERICAL_WRIST:
+        return _arm_slope(robot, q)
+    if kind is IkClass.PARALLEL:
+        return _planar_slope(robot, q)
+    if kind is IkClass.GENERAL:
+        return _jacobian_slope(robot, q)
+    return np.zeros(len(q)), np.zeros(len(q)), np.zeros(len(q), dtype=bool)
+
+
+def _planar_slope(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``_measure_slope`` for the UR family: g = ``parallel.planar_measure`` of q3, the
+    2-D cross product of t2 with ``R2 Rz(q3) t3`` (``R2`` the 2 x 2 block of a rotation,
+    so of norm <= 1). Its derivative along q3 is at most ``|t2| |t3|`` (along q2 it is 0:
+    the central difference there is exactly 0), every length padded by ``FOLD_PAD``
+    times the robot's size, doubled, plus ``FOLD_ROUNDING`` of the product over the step."""
+    from ..solver.parallel import planar_measure
+
+    _, L, _ = robot.chain
+    pad = FOLD_PAD * robot.size
+    size = (np.linalg.norm(L[1][:3, 3]) + pad) * (np.linalg.norm(L[2][:3, 3]) + pad)
+    g = planar_measure(robot, np.asarray(q, dtype=float)[:, 2])
+    slope = np.full(len(q), 2 * size + FOLD_ROUNDING * size / FOLD_STEP)
+    return g, slope, np.isfinite(g)
+
+
+def _jacobian_slope(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``_measure_slope`` for a general 6R (every joint revolute): g = det J
+    (``_jacobian_offset``'s, to the bit) and a bound on the length of its central
+    differences along all joints.
+
+    Hadamard's inequality on the columns (``_jacobian``): ``|d det / dqk| <= sum_i
+    |dci/dqk| prod_{j != i} |cj|`` (``_column_rates``). Every length is padded by
+    ``FOLD_PAD`` times the row's scale (the robot's size plus the TCP's distances from
+    the axes), the bound doubled, and the determinant's rounding (``FOLD_ROUNDING`` of
+    the largest column times the sum of the products of the others) over the step added."""
+    q = np.asarray(q, dtype=float)
+    det, linear, _, o, p = _jacobian(robot, np.nan_to_num(q))
+    with np.errstate(invalid="ignore", over="ignore"):
+        length, rates = _column_rates(robot, linear, o, p)
+        others = np.empty_like(length)  # prod_{j != i} |cj|, without a division
+        for i in range(robot.n):
+            others[:, i] = np.prod(np.delete(length, i, axis=1), axis=1)
+        rounding = FOLD_ROUNDING * length.max(axis=1) * others.sum(axis=1) / FOLD_STEP
+        bound = (rates * others[:, None, :]).sum(axis=2)  # (M, n): per joint k
+        slope = np.sqrt(((2 * bound + rounding[:, None]) ** 2).sum(axis=1))
+        valid = np.isfinite(q).all(axis=1) & np.isfinite(det) & np.isfinite(slope)
+    return det, slope, valid
+
+
+def _column_rates(robot, linear, o, p) -> tuple[np.ndarray, np.ndarray]:
+    """For a general 6R, from ``_jacobian``'s ``linear``, ``o``, ``p``: the padded lengths
+    ``|ci|`` (M, n) of the Jacobian's columns and bounds (M, n, n) on ``|dci / dqk|`` at
+    [:, k, i]. Moving joint k turns everything after it about axis k: a column i > k
+    turns with it (``|dci| <= |ci|``), and the TCP moves at ``|z_k x (p - o_k)|``
+    (column k's linear part), which moves a column i <= k by at most as much
+    (``z_i x dp``; its axis stays)."""
+    d = np.sqrt(((p[:, None] - o) ** 2).sum(axis=2))  # (M, n) |p - o_k|
+    pad = FOLD_PAD * (robot.size + d.sum(axis=1, keepdims=True))
+    speed = np.sqrt((linear**2).sum(axis=2))  # (M, n) the TCP's speed along each joint
+    length = np.sqrt(speed**2 + 1.0) + pad
+    after = np.arange(robot.n)[None, :] > np.arange(robot.n)[:, None]  # [k, i]: i > k
+    rates = np.where(after, length[:, None, :], speed[:, :, None] + pad[:, :, None])
+    return length, rates
 
 
 def _length(v: np.ndarray) -> np.ndarray:
@@ -419,9 +499,20 @@ def _length(v: np.ndarray) -> np.ndarray:
     return np.sqrt(v[:, 0] ** 2 + v[:, 1] ** 2 + v[:, 2] ** 2)
 
 
-def _measure_slope(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``_off_fold``'s parts for ``q`` (M, n): g (M,) as ``arm_singular_measure`` computes
-    it, the bound (M,) on ``|(D2, D3)|``, and where the bound holds (M,) bool."""
+def _arm_slope(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``_measure_slope`` for a spherical wrist: g (M,) as ``arm_singular_measure``
+    computes it, the bound (M,) on ``|(D2, D3)|``, and where the bound holds (M,) bool.
+
+    g is a determinant of three columns (c1 of unit length, c2, c3), so ``|dg/dqj| <=
+    sum_i |dci/dqj| prod_{k != i} |ck|`` (Hadamard). Moving joint j (revolute: W turns
+    about axis j, ``|dW| <= |W - o_j|``; prismatic: ``|dW| = 1``): a column of a joint up to
+    j (its axis fixed) changes by at most ``|dW|`` (the unit c1 by ``|dW| / r``, r W's
+    distance from axis 1), a column of a joint after j turns with W (``|dci| <= |ci|``;
+    prismatic j: it does not change). Every length is padded by ``FOLD_PAD`` times the
+    row's scale (the robot's size plus W's distances from the three axes), r reduced by
+    it, the bound doubled, and ``FOLD_ROUNDING`` of the scale squared over the step
+    added. Not valid where W is near axis 1 (r below twice the pad) or a value is not
+    finite."""
     z, o, W = _arm(robot, q)
     g, cols, r = arm_columns(robot, z, o, W)
     rev = robot.revolute[:3]
