@@ -198,6 +198,16 @@ class _PlatformFiles:
     " differs between runs.",
 )
 @click.option(
+    "--cache-dir",
+    "cache_dir",
+    default=None,
+    metavar="DIR",
+    help="Keep the sampled cases and their reference solutions in DIR and reuse them when"
+    " the same robot, samples, seed and options come again (the report is the same)."
+    "  [default: $IKCHECK_CACHE_DIR, else $XDG_CACHE_HOME/ikcheck, else ~/.cache/ikcheck]",
+)
+@click.option("--no-cache", is_flag=True, help="Neither read nor write the case cache.")
+@click.option(
     "--html",
     "html_path",
     default=None,
@@ -259,6 +269,8 @@ def verify_command(
     confine,
     forbid,
     timings,
+    cache_dir,
+    no_cache,
     html_path,
     html_timing,
     case,
@@ -277,6 +289,7 @@ def verify_command(
     model = robot_argument(robot)
     from ..sandbox import prestart
     from ..sandbox.target import Command
+    from ..verification.case_cache import default_dir
     from ..verification.report import deterministic
     from ..verification.run import verify
 
@@ -304,6 +317,7 @@ def verify_command(
                 forbid=[m.strip() for m in forbid.split(",") if m.strip()],
                 confine_context="run",
                 case=case,
+                cache_dir=None if no_cache else (cache_dir or default_dir()),
                 **options,
             )
     except IkcheckError as exc:

@@ -243,6 +243,7 @@ def make_plan(
     network_off: bool,
     context: str = "grading",
     environ=None,
+    hide=(),
 ) -> dict:
     """What a confined worker may do, as JSON-ready data for ``worker.apply_plan``.
 
@@ -250,14 +251,16 @@ def make_plan(
     hidden module is granted as its other entries); ``write_dir``: its temporary folder
     (read, write, create, remove); ``forbid``: top-level module names it may not import,
     on top of `ALWAYS_FORBIDDEN`; ``network_off``: also deny TCP with Landlock;
-    ``context``: the word in the refusal ("imports X, which this grading forbids").
-    Every granted path is resolved, and none holds a hidden module.
+    ``context``: the word in the refusal ("imports X, which this grading forbids");
+    ``hide``: more paths granted to no read, like a hidden module's (verify's case cache,
+    which holds reference solutions). Every granted path is resolved, and none holds a
+    hidden module or a ``hide`` path.
     """
     import sysconfig
 
     forbidden = sorted({*ALWAYS_FORBIDDEN, *(f for f in forbid if f)})
     hidden_map = hidden_paths(forbidden)
-    hidden = list(hidden_map)
+    hidden = list(hidden_map) + [os.path.realpath(p) for p in hide]
     sites = _site_dirs()
     prefixes = {sys.base_prefix, sys.prefix, sys.exec_prefix, sys.base_exec_prefix}
     for key in ("stdlib", "platstdlib"):

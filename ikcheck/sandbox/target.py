@@ -240,7 +240,9 @@ class TargetSession:
     worker was started ahead (``prestart.py``; used when its settings are this session's,
     else discarded; closed with the session either way). Raises ``TargetLoadError`` at
     once for a spec that names no file or module or a command that cannot start, and from
-    the first ``run`` (or ``wait_loaded``) for one that fails while loading. Later runs
+    the first ``run`` (or ``wait_loaded``) for one that fails while loading. ``hide``:
+    with ``confine``, paths the tested code may not read even inside a granted folder
+    (verify's case cache; ``confine.make_plan``). Later runs
     reuse the loaded worker (restarted as needed). ``close`` kills it and removes its
     directory.
     """
@@ -258,6 +260,7 @@ class TargetSession:
         forbid: Sequence[str] = (),
         confine_context: str = "run",
         prestarted: Transport | None = None,
+        hide: Sequence[str] = (),
     ):
         try:
             protocol_cls, load, robot_dict, n = _session_args(spec, robot, timeout, load_timeout)
@@ -277,6 +280,7 @@ class TargetSession:
                     code_paths=protocol_cls.code_paths(load),
                     write_dir=transport.workdir,
                     forbid=list(forbid),
+                    hide=hide,
                     network_off=no_network,
                     context=confine_context,
                     environ=transport.env,

@@ -1163,12 +1163,15 @@ class _StreamingChecks:
         strict: bool = False,
         solutions: str = "all",
         near_radius: float = 0.0,
+        judging: SimpleNamespace | None = None,
     ):
         self.args = (robot, cases, ref, tol_translation, tol_rotation)
         self.strict = strict
         self.mode = (solutions, near_radius)
-        jtol = joint_tolerance(robot, tol_translation, tol_rotation)
-        self.judging = _judging(robot, cases, ref, jtol, solutions, near_radius)
+        if judging is None:  # (``judging``: these arguments' ``_judging``, from the case cache)
+            jtol = joint_tolerance(robot, tol_translation, tol_rotation)
+            judging = _judging(robot, cases, ref, jtol, solutions, near_radius)
+        self.judging = judging
         self.parts: list[tuple[int, Checks]] = []
         self.done = 0  # cases checked
         self.seconds = 0.0  # spent checking during the run

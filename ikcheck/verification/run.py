@@ -6,6 +6,7 @@ import time
 
 from ..errors import IkcheckError
 from ..solver.geometry import unsupported_reason
+from .case_cache import CaseCache, Entry, case_key, default_dir
 from .checks import _cases_slice, _StreamingChecks
 from .options import SOLUTIONS, VerifyOptions
 from .report import VerifyReport, build_report, call_time_us
@@ -35,6 +36,7 @@ def verify(
     cases=None,
     reference=None,
     prestarted=None,
+    cache_dir=None,
     **names,
 ) -> VerifyReport:
     """Verify an IK implementation on ``robot`` (docs/verify.md).
@@ -59,6 +61,11 @@ def verify(
     prestarted : sandbox.transport.Transport, optional
         A worker started ahead (``sandbox.prestart``: the command line starts it before
         its own imports), for the run's ``TargetSession``; closed by the run.
+    cache_dir : str or Path, optional
+        Keep the sampled cases, their reference solutions and their judging in this
+        folder, and reuse them in a later run of the same robot, samples, seed and
+        options (``case_cache``; the command line uses ``case_cache.default_dir()``).
+        None (the default): no cache. Not used with ``cases``.
     **names
         Any field of ``VerifyOptions`` by name, replacing the one of ``options``:
         ``verify(robot, "ik.py", seed=3, strict=True)``.
@@ -86,8 +93,9 @@ def verify(
             prestarted.close()
         raise
     t0 = time.perf_counter()
+    cache = CaseCache(cache_dir) if cache_dir is not None and cases is None else None
     run, cases, ref, starts, checks, timing, checked_at = _run(
-        robot, target, opts, start, progress, cases, reference, prestarted
+        robot, target, opts, start, progress, cases, reference, prestarted, cache
     )
     report = build_report(
         robot,
@@ -120,16 +128,24 @@ def verify(
 
 
 def _run(
-    robot, target, opts: VerifyOptions, start, progress, cases, reference=None, prestarted=None
+    robot,
+    target,
+    opts: VerifyOptions,
+    start,
+    progress,
+    cases,
+    reference=None,
+    prestarted=None,
+    cache: CaseCache | None = None,
 ):
     """Sample (unless ``cases``), solve, call the tested IK and check, overlapping the three:
     the worker loads the tested code in the background while ikcheck samples and solves,
     and ikcheck checks the answers in hand while the worker computes the next ones.
     ``reference``: the reference solutions of ``cases`` when the caller has them.
-    ``prestarted``: see ``verify``. Returns (run, cases, reference, starts, checks,
+    ``prestarted``: see ``verify``; ``cache``: where the cases, reference and judging
+    are looked up first and stored after. Returns (run, cases, reference, starts, checks,
     timing, the perf_counter time when the checks ended)."""
     from ..sandbox.target import GiveUp, TargetSession
-    from ..solver.reference import solve
 
     near_radius = start.radius if opts.solutions == "one" and start.mode == "near" else 0.0
     t0 = time.perf_counter()
@@ -144,16 +160,27 @@ def _run(
         forbid=opts.forbid,
         confine_context=opts.confine_context,
         prestarted=prestarted,
-    ) as session:
-        if cases is None:
-            cases = build_cases(robot, int(opts.samples), int(opts.seed), solve=solve)
+        hide=hidden_dirs(cache),
+    ) as session:  # (the worker loads the tested code from here on)
+        key = entry = judging = None
+        if cache is not None:
+            key = case_key(
+                robot, opts.samples, opts.seed, opts.tol_translation, opts.tol_rotation,
+                opts.solutions, near_radius,
+            )  # fmt: skip
+            entry = cache.get(key, robot)
+        if entry is not None:
+            cases, reference, judging = entry.cases, entry.reference, entry.judging
+        elif cases is None:
+            cases = build_cases(robot, int(opts.samples), int(opts.seed), solve=_solve)
         starts = start_configurations(robot, cases.q, start, int(opts.seed))
         if opts.case is not None:
             if reference is not None:
                 reference = _cases_slice(reference, slice(opts.case, opts.case + 1), len(cases))
             cases, starts = _one_case(cases, starts, int(opts.case))
+            judging = None  # (of all the cases; one case's costs nothing)
         t1 = time.perf_counter()
-        ref = solve(robot, cases.T) if reference is None else reference
+        ref = _solve(robot, cases.T) if reference is None else reference
         t2 = time.perf_counter()
         streaming = _StreamingChecks(
             robot,
@@ -164,8 +191,12 @@ def _run(
             strict=bool(opts.strict),
             solutions=opts.solutions,
             near_radius=near_radius,
+            judging=judging,
         )  # judges the cases now, before the calls: the calls' batches only check answers
         t3 = time.perf_counter()
+        if cache is not None and entry is None and opts.case is None:
+            cache.put(key, Entry(cases, ref, streaming.judging))
+        t3_stored = time.perf_counter()
         run = session.run(
             cases.T,
             progress=progress,
@@ -178,9 +209,12 @@ def _run(
     checks = streaming.finish(run.outcomes)
     t5 = time.perf_counter()
     timing = {
+        "cases_cached": entry is not None,
+        "case_cache": cache.status if cache is not None else "off",
+        "case_cache_store_seconds": t3_stored - t3,
         "sampling_seconds": t1 - t0,
         "reference_seconds": t2 - t1,
-        "target_seconds": t4 - t3,
+        "target_seconds": t4 - t3_stored,
         "tested_code_seconds": float(run.seconds_in_target),
         "load_wait_seconds": float(run.seconds_load),
         "tested_import_seconds": float(getattr(run, "seconds_import", 0.0)),
@@ -189,6 +223,20 @@ def _run(
         "checks_during_calls_seconds": streaming.seconds,
     }
     return run, cases, ref, starts, checks, timing, t5
+
+
+def _solve(robot, T):
+    """``solver.reference.solve``, imported only when a run needs it (a cache hit does not)."""
+    from ..solver.reference import solve
+
+    return solve(robot, T)
+
+
+def hidden_dirs(cache: CaseCache | None) -> tuple[str, ...]:
+    """The folders confined tested code may not read even where a grant covers them: the
+    cache folders (``cache``'s and the default one), which hold reference solutions."""
+    dirs = {str(default_dir())} | ({str(cache.folder)} if cache is not None else set())
+    return tuple(sorted(dirs))
 
 
 def _one_case(cases, starts, i: int):
