@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
+import tempfile
 import textwrap
 from pathlib import Path
 
@@ -11,6 +14,13 @@ from click.testing import CliRunner
 from helpers import PUMA_MM_DEG
 
 from ikcheck.cli import main
+
+#: verify's case cache (``IKCHECK_CACHE_DIR``) during the tests: a folder of this session,
+#: for every test and every process a test starts, never the user's ~/.cache/ikcheck
+#: (``tests/test_case_cache.py`` checks it).
+TEST_CACHE_DIR = tempfile.mkdtemp(prefix="ikcheck-test-cache-")
+os.environ["IKCHECK_CACHE_DIR"] = TEST_CACHE_DIR
+atexit.register(shutil.rmtree, TEST_CACHE_DIR, ignore_errors=True)
 
 try:
     from hypothesis import settings

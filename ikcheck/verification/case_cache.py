@@ -261,28 +261,30 @@ class CaseCache:
 
     def __init__(self, folder):
         self.folder = Path(folder).expanduser()
-        self.status = "off"  # what the last get / put did, for --timings
+        self.looked = "off"  # what the last get found
+        self.status = "off"  # what the last get and the put after it did, for --timings
 
     def _path(self, key: str) -> Path:
         return self.folder / f"{key}{_SUFFIX}"
 
     def get(self, key: str, robot) -> Entry | None:
         """The entry of ``key`` for ``robot`` (n joints), or None."""
+        entry = None
         try:
             _check_folder(self.folder)
             data = _read_entry(self._path(key))
             entry = _decode(data, key, robot.n)
+            self.looked = "hit"
         except FileNotFoundError:
-            self.status = "miss"
-            return None
+            self.looked = "miss"
         except Exception as exc:  # whatever a broken or foreign file raises: a miss
-            self.status = f"miss: {_why(exc)}"
-            return None
-        try:
-            os.utime(self._path(key))  # most recently used: pruned last
-        except OSError:
-            pass
-        self.status = "hit"
+            self.looked = f"miss: {_why(exc)}"
+        self.status = self.looked
+        if entry is not None:
+            try:
+                os.utime(self._path(key))  # most recently used: pruned last
+            except OSError:
+                pass
         return entry
 
     def put(self, key: str, entry: Entry) -> None:
@@ -295,9 +297,9 @@ class CaseCache:
             _check_folder(self.folder)
             _atomic_write(self.folder, self._path(key), data)
         except Exception as exc:
-            self.status += f", not stored: {_why(exc)}"
+            self.status = f"{self.looked}, not stored: {_why(exc)}"
             return
-        self.status += ", stored"
+        self.status = f"{self.looked}, stored"
         _prune(self.folder, keep=self._path(key))
 
 
