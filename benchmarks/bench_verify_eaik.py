@@ -1,6 +1,7 @@
 """``verify --timings`` of a thin EAIK wrapper: how much of the run is ikcheck's own time.
 
     python benchmarks/bench_verify_eaik.py [--robot puma560] [--samples 100] [--repeat 5]
+        [--cache off,cold,warm]
 
 The tested IK is EAIK's per-call IK (``eaik.IK_HP.HPRobot.IK``, the model built once
 when the worker imports the target, as in ``peers.py``; the solutions EAIK flags as
@@ -13,6 +14,12 @@ time of the whole command (``cpu``: ikcheck's interpreter with its imports, the 
 and the tested code; wall times on a shared machine vary by tens of percent, CPU much
 less), and the split of ikcheck's part; then the medians. Without eaik installed it says
 so and exits 0.
+
+``--cache`` (default ``off``) names the case-cache modes to time, alternating within each
+repeat: ``off`` runs with ``--no-cache``; ``cold`` with ``--cache-dir`` an empty folder
+(it samples, solves and writes the entry); ``warm`` with a folder filled beforehand (it
+reads the entry). Medians are given per mode. (A checkout without ``--cache-dir`` can only
+run ``off``, which then passes no option.)
 
 Set ``PYTHONPATH`` to another checkout to time that one (before/after in the same
 minutes: alternate the two).
@@ -57,10 +64,11 @@ SPLIT = (
 )
 
 
-def run_once(robot: str, target: str, samples: int) -> dict:
-    """``timing`` of one ``verify --timings --json -`` run in a fresh interpreter."""
+def run_once(robot: str, target: str, samples: int, cache: list[str] | None = None) -> dict:
+    """``timing`` of one ``verify --timings --json -`` run in a fresh interpreter;
+    ``cache``: the case-cache options (none: the checkout's default)."""
     cmd = [sys.executable, "-m", "ikcheck", "verify", robot, "--ik", target]
-    cmd += ["--samples", str(samples), "--timings", "--json", "-"]
+    cmd += ["--samples", str(samples), "--timings", "--json", "-", *(cache or [])]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     done = subprocess.run(cmd, capture_output=True, text=True)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -76,7 +84,11 @@ def main() -> int:
     parser.add_argument("--robot", default="puma560")
     parser.add_argument("--samples", type=int, default=100)
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--cache", default="off", help="off, cold, warm (comma-separated)")
     args = parser.parse_args()
+    modes = [m.strip() for m in args.cache.split(",") if m.strip()]
+    if not modes or set(modes) - {"off", "cold", "warm"}:
+        parser.error("--cache takes off, cold and warm, comma-separated")
     try:
         import eaik  # noqa: F401
     except ImportError:
@@ -85,24 +97,38 @@ def main() -> int:
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "eaik_thin.py"
         path.write_text(TARGET.format(benchmarks=str(HERE), robot=args.robot))
+        warm = Path(tmp) / "warm-cache"
+        options = {"off": ["--no-cache"], "warm": ["--cache-dir", str(warm)]}
+        if modes == ["off"]:
+            options["off"] = []  # any checkout, with or without a case cache
+        if "warm" in modes:
+            run_once(args.robot, f"{path}:ik", args.samples, options["warm"])  # fills it
         print(f"{args.robot}, samples {args.samples}: verify --timings of EAIK's per-call IK")
         head = " ".join(f"{k.replace('_seconds', ''):>9.9s}" for k in SPLIT)
-        print(f"{'total':>6} {'tested':>6} {'ikchk':>6} {'fraction':>8} {'cpu':>6}  {head}")
-        runs = []
-        for _ in range(args.repeat):
-            t = run_once(args.robot, f"{path}:ik", args.samples)
-            runs.append(t)
-            split = " ".join(f"{t.get(k, 0.0):9.3f}" for k in SPLIT)
-            print(
-                f"{t['total_seconds']:6.3f} {t['tested_code_seconds']:6.3f}"
-                f" {t['ikcheck_seconds']:6.3f} {t['ikcheck_fraction']:8.3f}"
-                f" {t['cpu']:6.3f}  {split}"
-            )
-    med = {k: statistics.median(r.get(k, 0.0) for r in runs) for k in runs[0]}
-    print(
-        f"median: total {med['total_seconds']:.3f} s, tested {med['tested_code_seconds']:.3f} s,"
-        f" ikcheck_fraction {med['ikcheck_fraction']:.3f}, cpu {med['cpu']:.3f} s"
-    )
+        print(
+            f"{'cache':>5} {'total':>6} {'tested':>6} {'ikchk':>6} {'fraction':>8} {'cpu':>6}"
+            f"  {head}"
+        )
+        runs: dict[str, list[dict]] = {m: [] for m in modes}
+        for i in range(args.repeat):
+            for mode in modes:
+                cold = ["--cache-dir", str(Path(tmp) / f"cold-{i}")]
+                t = run_once(args.robot, f"{path}:ik", args.samples, options.get(mode, cold))
+                runs[mode].append(t)
+                split = " ".join(f"{t.get(k, 0.0):9.3f}" for k in SPLIT)
+                print(
+                    f"{mode:>5} {t['total_seconds']:6.3f} {t['tested_code_seconds']:6.3f}"
+                    f" {t['ikcheck_seconds']:6.3f} {t['ikcheck_fraction']:8.3f}"
+                    f" {t['cpu']:6.3f}  {split}"
+                )
+    for mode, rows in runs.items():
+        numbers = [k for k, v in rows[0].items() if isinstance(v, (int, float))]
+        med = {k: statistics.median(float(r.get(k, 0.0)) for r in rows) for k in numbers}
+        print(
+            f"median {mode}: total {med['total_seconds']:.3f} s,"
+            f" tested {med['tested_code_seconds']:.3f} s,"
+            f" ikcheck_fraction {med['ikcheck_fraction']:.3f}, cpu {med['cpu']:.3f} s"
+        )
     return 0
 
 

@@ -320,9 +320,10 @@ def _check_folder(folder: Path) -> None:
         raise OSError(errno.EPERM, "folder writable by others", str(folder))
 
 
-def _read_entry(path: Path) -> bytes:
+def _read_entry(path: Path) -> bytearray:
     """The bytes of ``path``: a regular file of this user, not writable by others (no link
-    followed, a FIFO never waited on), at most `MAX_ENTRY_BYTES`. Raises OSError."""
+    followed, a FIFO never waited on), at most `MAX_ENTRY_BYTES`. Raises OSError.
+    (A bytearray, read once: the entry's arrays are views of it.)"""
     flags = os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
     with os.fdopen(os.open(path, flags | getattr(os, "O_CLOEXEC", 0)), "rb") as fh:
         info = os.fstat(fh.fileno())
@@ -330,7 +331,10 @@ def _read_entry(path: Path) -> bytes:
             raise OSError(errno.EINVAL, "not a cache entry", str(path))
         if (hasattr(os, "geteuid") and info.st_uid != os.geteuid()) or info.st_mode & 0o022:
             raise OSError(errno.EPERM, "entry of another user or writable by others", str(path))
-        return fh.read(MAX_ENTRY_BYTES + 1)
+        data = bytearray(info.st_size)
+        if fh.readinto(data) != info.st_size or fh.read(1):
+            raise OSError(errno.EIO, "entry changed while read", str(path))
+        return data
 
 
 def _atomic_write(folder: Path, path: Path, data: bytes) -> None:
@@ -438,20 +442,22 @@ def _encode(entry: Entry, key: str) -> bytes:
     return _MAGIC + len(text).to_bytes(8, "little") + text + payload
 
 
-def _decode(data: bytes, key: str, n: int) -> Entry:
-    """The ``Entry`` in ``data`` made for ``key`` (robot of ``n`` joints); ValueError if
-    it is anything else: another key, a changed byte, other arrays or shapes."""
-    if not data.startswith(_MAGIC):
+def _decode(data: bytearray, key: str, n: int) -> Entry:
+    """The ``Entry`` in ``data`` made for ``key`` (robot of ``n`` joints), its arrays views
+    of ``data``; ValueError if it is anything else: another key, a changed byte, other
+    arrays or shapes."""
+    view = memoryview(data)
+    if view[: len(_MAGIC)] != _MAGIC:
         raise ValueError("not a case cache entry")
     start = len(_MAGIC) + 8
-    size = int.from_bytes(data[len(_MAGIC) : start], "little")
+    size = int.from_bytes(view[len(_MAGIC) : start], "little")
     if size > _MAX_HEADER:
         raise ValueError("header too long")
-    header = json.loads(data[start : start + size])
+    header = json.loads(bytes(view[start : start + size]))
     if not isinstance(header, dict) or header.get("key") != key:
         raise ValueError("entry of another key")
-    payload = bytearray(data[start + size :])  # one writable copy: the arrays view it
-    if hashlib.sha256(payload).hexdigest() != header.get("sha256"):
+    base = start + size
+    if hashlib.sha256(view[base:]).hexdigest() != header.get("sha256"):
         raise ValueError("truncated or changed")
     arrays = {}
     for name, dtype, shape, offset in header["arrays"]:
@@ -460,7 +466,7 @@ def _decode(data: bytes, key: str, n: int) -> Entry:
         if not all(isinstance(d, int) and d >= 0 for d in [*shape, offset]):
             raise ValueError(f"{name}: shape {shape}")
         count = int(np.prod(shape, dtype=np.int64))
-        a = np.frombuffer(payload, dtype=np.dtype(dtype), count=count, offset=offset)
+        a = np.frombuffer(data, dtype=np.dtype(dtype), count=count, offset=base + offset)
         arrays[str(name)] = a.reshape(shape)
     return _build(_checked(arrays, n))
 
@@ -485,7 +491,7 @@ def _checked(arrays: dict, n: int) -> dict[str, np.ndarray]:
                 _check_array(name + ".values", values, "U", (None,), {})
                 if a.size and not (a.min() >= 0 and a.max() < len(values)):
                     raise ValueError(f"{name}: codes out of range")
-                a = values[a]
+                a = _STRINGS.get(name, _same)(values)[a]
             else:
                 _check_array(name, a, kind, shape, dims)
             out[name] = a
@@ -509,13 +515,27 @@ def _check_array(name: str, a, kind: str, shape: tuple, dims: dict) -> None:
             raise ValueError(f"{name}: shape {a.shape}")
 
 
+def _same(values: np.ndarray) -> np.ndarray:
+    return values
+
+
+def _reasons(values: np.ndarray) -> np.ndarray:
+    """The ``Unreachable`` members named by ``values`` (KeyError for another text)."""
+    out = np.empty(len(values), dtype=object)
+    out[:] = [_REASONS[str(v)] for v in values]
+    return out
+
+
+#: How the distinct values of a per-case string field become what verify holds: the
+#: reference's names an object array of str, its reasons of ``Unreachable`` members.
+_STRINGS = {"ref.config": lambda values: values.astype(object), "ref.reason": _reasons}
+
+
 def _build(arrays: dict[str, np.ndarray]) -> Entry:
     """The objects verify uses, from checked arrays."""
     c = {k[6:]: v for k, v in arrays.items() if k.startswith("cases.")}
     c["allowed"], c["excluded"] = (tuple(str(s) for s in c[k]) for k in ("allowed", "excluded"))
     r = {k[4:]: v for k, v in arrays.items() if k.startswith("ref.")}
-    r["config"] = r["config"].astype(object)
-    r["reason"] = np.array([_REASONS[str(s)] for s in r["reason"]], dtype=object)
     r["method"] = str(r["method"])
     j = {f.rstrip("?"): arrays.get(f"judging.{f.rstrip('?')}") for f in JUDGING}
     return Entry(Cases(**c), Solutions(**r), SimpleNamespace(**j))
