@@ -1,6 +1,7 @@
 """Benchmark of ``verify``: wall time, and how it splits between ikcheck and the tested code.
 
-Run: ``python benchmarks/bench_verify.py [--samples 100] [--robot puma560] [--repeat 5]``
+Run: ``python benchmarks/bench_verify.py [--samples 100] [--robot puma560] [--repeat 5]
+[--cache off,cold,warm]``
 
 Verifies, on all 64 sign quadrants x SAMPLES samples (plus the hard cases):
 
@@ -39,6 +40,11 @@ instead, which nothing inflates. "cpu" is the CPU time of ikcheck's own process 
 the run (the worker not included). Each target runs ``--repeat`` times; the run of
 median wall time is shown. The machine's load average (``os.getloadavg``) is printed:
 the wall times of a 2-core machine shared with other work vary by tens of percent.
+
+``--cache`` (default ``off``) names the case-cache modes, one row each per target, the
+modes alternating within each repeat: ``off`` verifies without ``cache_dir`` (the API's
+default); ``cold`` with ``cache_dir`` an empty folder (it samples, solves, judges and
+writes the entry); ``warm`` with a folder filled beforehand (it reads the entry).
 """
 
 from __future__ import annotations
@@ -136,7 +142,7 @@ def _row(name: str, report: dict, wall: float, cpu: float, spin: float | None) -
     after = t["checks_seconds"] - t["checks_during_calls_seconds"] - judged + t["report_seconds"]
     nominal = f"{1 - calls * spin / wall:10.1%}" if spin else f"{'-':>10s}"
     return (
-        f"{name:8s} {calls:6d} {wall:6.3f} {tested:6.3f} {own:6.3f} {own / wall:6.1%}"
+        f"{name:11s} {calls:6d} {wall:6.3f} {tested:6.3f} {own:6.3f} {own / wall:6.1%}"
         f" {(own - start) / (wall - start):6.1%} {nominal} {start:6.3f} {before:6.3f}"
         f" {t['tested_import_seconds']:6.3f}"
         f" {per_call:8.1f} {t['checks_seconds']:6.3f} {t['checks_during_calls_seconds']:6.3f}"
@@ -145,7 +151,7 @@ def _row(name: str, report: dict, wall: float, cpu: float, spin: float | None) -
 
 
 HEADER = (
-    f"{'target':8s} {'calls':>6s} {'wall':>6s} {'tested':>6s} {'ikchk':>6s} {'share':>6s}"
+    f"{'target':11s} {'calls':>6s} {'wall':>6s} {'tested':>6s} {'ikchk':>6s} {'share':>6s}"
     f" {'steady':>6s} {'> N x 50us':>10s} {'start':>6s} {'before':>6s} {'import':>6s}"
     f" {'per call':>8s}"
     f" {'checks':>6s} {'in run':>6s} {'after':>6s} {'cpu':>5s} {'passed':>6s}"
@@ -160,7 +166,11 @@ def main() -> None:
     parser.add_argument("--no-sample", action="store_true", help="Skip samples/puma560_ik.py.")
     parser.add_argument("--repeat", type=int, default=5, help="Runs per target (median shown).")
     parser.add_argument("--no-hangs", action="store_true", help="Skip the always-hanging IK.")
+    parser.add_argument("--cache", default="off", help="off, cold, warm (comma-separated)")
     args = parser.parse_args()
+    modes = [m.strip() for m in args.cache.split(",") if m.strip()]
+    if not modes or set(modes) - {"off", "cold", "warm"}:
+        parser.error("--cache takes off, cold and warm, comma-separated")
     robot = ikcheck.load_robot(args.robot)
     with tempfile.TemporaryDirectory() as tmp:
         targets = _write_targets(robot, args.samples, args.seed, Path(tmp))
@@ -172,14 +182,23 @@ def main() -> None:
             f" load average {os.getloadavg()[0]:.2f}"
         )
         print(HEADER)
+        options = {"samples": args.samples, "seed": args.seed}
+        if "warm" in modes:
+            ikcheck.verify(robot, targets["lookup"], cache_dir=Path(tmp) / "warm", **options)
         for name, target in targets.items():
-            runs = []
-            for _ in range(args.repeat):
-                start, cpu = time.perf_counter(), _cpu()
-                report = ikcheck.verify(robot, target, samples=args.samples, seed=args.seed)
-                runs.append((time.perf_counter() - start, _cpu() - cpu, report))
-            wall, cpu, report = sorted(runs, key=lambda r: r[0])[len(runs) // 2]
-            print(_row(name, report, wall, cpu, SPIN if name == "50us" else None))
+            runs: dict[str, list] = {m: [] for m in modes}
+            for i in range(args.repeat):
+                for mode in modes:
+                    folder = {"off": None, "warm": Path(tmp) / "warm"}
+                    cache_dir = folder.get(mode, Path(tmp) / f"cold-{name}-{i}")
+                    start, cpu = time.perf_counter(), _cpu()
+                    cache = {} if cache_dir is None else {"cache_dir": cache_dir}  # any checkout
+                    report = ikcheck.verify(robot, target, **cache, **options)
+                    runs[mode].append((time.perf_counter() - start, _cpu() - cpu, report))
+            for mode, rows in runs.items():
+                wall, cpu, report = sorted(rows, key=lambda r: r[0])[len(rows) // 2]
+                label = name if modes == ["off"] else f"{name}/{mode}"
+                print(_row(label, report, wall, cpu, SPIN if name == "50us" else None))
         if not args.no_hangs:
             print(_hangs_line(robot, Path(tmp)))
         print(f"load average afterwards {os.getloadavg()[0]:.2f}")

@@ -484,11 +484,20 @@ def _output_section(report: dict) -> str:
     return '<h2 id="output">Output of the tested code</h2>' + "".join(parts) if parts else ""
 
 
+def _timing_value(v) -> str:
+    """Seconds to 3 decimals; a flag or a word (``cases_cached``, ``case_cache``) as it is."""
+    if isinstance(v, float):
+        return f"{v:.3f}"
+    return esc(str(v).lower() if isinstance(v, bool) else str(v))
+
+
 def _timing_section(report: dict) -> str:
     t = report.get("timing")
     if not t:
         return ""
-    rows = "".join(f'<tr><td class="l">{esc(k)}</td><td>{v:.3f}</td></tr>' for k, v in t.items())
+    rows = "".join(
+        f'<tr><td class="l">{esc(k)}</td><td>{_timing_value(v)}</td></tr>' for k, v in t.items()
+    )
     return (
         '<h2 id="timing">Timing</h2><p class="note">Wall times of this run (differ between'
         f" runs).</p><table><tbody>{rows}</tbody></table>"
