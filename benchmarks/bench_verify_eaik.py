@@ -18,7 +18,7 @@ so and exits 0.
 ``--cache`` (default ``off``) names the case-cache modes to time, alternating within each
 repeat: ``off`` runs with ``--no-cache``; ``cold`` with ``--cache-dir`` an empty folder
 (it samples, solves and writes the entry); ``warm`` with a folder filled beforehand (it
-reads the entry). Medians are given per mode. (A checkout without ``--cache-dir`` can only
+reads the entry). Medians are given per mode. (A checkout without the case cache can only
 run ``off``, which then passes no option.)
 
 Set ``PYTHONPATH`` to another checkout to time that one (before/after in the same
@@ -79,6 +79,12 @@ def run_once(robot: str, target: str, samples: int, cache: list[str] | None = No
     return timing
 
 
+def _has_case_cache() -> bool:
+    """Whether the ikcheck that ``python -m ikcheck`` runs here has verify's case cache."""
+    probe = "import ikcheck.verification.case_cache"
+    return subprocess.run([sys.executable, "-c", probe], capture_output=True).returncode == 0
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="puma560")
@@ -98,9 +104,8 @@ def main() -> int:
         path = Path(tmp) / "eaik_thin.py"
         path.write_text(TARGET.format(benchmarks=str(HERE), robot=args.robot))
         warm = Path(tmp) / "warm-cache"
-        options = {"off": ["--no-cache"], "warm": ["--cache-dir", str(warm)]}
-        if modes == ["off"]:
-            options["off"] = []  # any checkout, with or without a case cache
+        off = ["--no-cache"] if _has_case_cache() else []  # (an older checkout has none)
+        options = {"off": off, "warm": ["--cache-dir", str(warm)]}
         if "warm" in modes:
             run_once(args.robot, f"{path}:ik", args.samples, options["warm"])  # fills it
         print(f"{args.robot}, samples {args.samples}: verify --timings of EAIK's per-call IK")
@@ -119,7 +124,7 @@ def main() -> int:
                 print(
                     f"{mode:>5} {t['total_seconds']:6.3f} {t['tested_code_seconds']:6.3f}"
                     f" {t['ikcheck_seconds']:6.3f} {t['ikcheck_fraction']:8.3f}"
-                    f" {t['cpu']:6.3f}  {split}"
+                    f" {t['cpu']:6.3f}  {split}  {t.get('case_cache', '-')}"
                 )
     for mode, rows in runs.items():
         numbers = [k for k, v in rows[0].items() if isinstance(v, (int, float))]
