@@ -16,7 +16,7 @@ import pytest
 from ikcheck.errors import IkcheckError
 from ikcheck.model.kinematics import fk, pose_error
 from ikcheck.model.robot import load_robot, robot_from_dict
-from ikcheck.solver import general
+from ikcheck.solver import general, general_rows
 from ikcheck.solver.general import solve_general
 from ikcheck.solver.limits import wrap_angle
 from ikcheck.solver.reference import solve
@@ -320,7 +320,7 @@ _FK_DIGEST = """
 import hashlib, sys
 import numpy as np
 from ikcheck.model.robot import load_robot
-from ikcheck.solver import general
+from ikcheck.solver import general, general_rows
 robot = load_robot(sys.argv[1])
 q = np.random.default_rng(0).uniform(-3, 3, (3000, 6))
 G = general._chain_frames(general.general_model(robot).program, q)
@@ -361,13 +361,29 @@ def test_singular_newton_matrix_is_not_a_crash():
     q, valid = solve_general(robot, T)
     _check_solutions(robot, T, q, valid)
     assert valid.any()
-    # the stack solve itself: a singular matrix among regular ones
-    rng = np.random.default_rng(3)
-    A = rng.normal(size=(5, 6, 6))
-    A = A @ np.swapaxes(A, 1, 2) + np.eye(6)
-    A[2] = np.ones((6, 6))  # rank 1: LU meets an exact zero pivot
-    b = rng.normal(size=(5, 6, 1))
-    x = general._solve_rows(A, b, general._least_squares)
-    regular = [0, 1, 3, 4]
-    np.testing.assert_array_equal(x[regular], np.linalg.solve(A[regular], b[regular]))
-    np.testing.assert_allclose(x[2], np.linalg.pinv(A[2]) @ b[2], rtol=1e-12, atol=1e-15)
+    # the step itself: an exactly singular J^T J + lam I among regular ones (two equal
+    # joint axes, the error 0, lengths x 10: lam = 1e-15 vanishes in the diagonal), on
+    # both paths
+    program = general.general_model(robot).program
+    q = np.random.default_rng(3).uniform(-np.pi, np.pi, (5, 6))
+    G = general._chain_frames(program, q)
+    G[6:12] *= 10.0
+    G[15] *= 10.0
+    G[1, :, 2], G[7, :, 2] = G[0, :, 2], G[6, :, 2]
+    R = general_rows.residual_parts(general._columns(fk(robot, q)), G[12:])
+    R[:6, 2] = 0.0
+    angle = np.arctan2(R[6], R[7])
+    for stages in _stage_sets():
+        step = general._newton_steps(stages, G, R, angle, np.arange(5))
+        JtJ, g = general_rows.normal_equations(G, R, angle)
+        np.testing.assert_allclose(step[2], np.linalg.pinv(JtJ[2]) @ g[2], rtol=1e-12, atol=1e-15)
+        regular = np.array([0, 1, 3, 4])
+        np.testing.assert_array_equal(step[regular], stages.newton_step(G, R, angle, regular))
+        assert not np.isfinite(stages.newton_step(G, R, angle, np.array([2]))).all()
+
+
+def _stage_sets():
+    """general_rows' numpy arithmetic, and the C kernel's where it is built."""
+    from ikcheck.solver import kernel
+
+    return [general_rows.NUMPY] + ([general_rows.KERNEL] if kernel.BUILT else [])

@@ -52,7 +52,11 @@ class ChainProgram:
     constant. ``frames`` lists which frames: i is ``F_i = B J_1 L_1 ... J_i L_i``
     (``F_0 = B``); without ``last_link`` the last one ends after its joint.
     ``columns_floats`` is the same function without the statements that free
-    dead arrays early (for one vector). ``source`` is the generated code.
+    dead arrays early (for one vector). ``source`` is the generated code; ``ops``
+    its operations ``(target, left, operator, right)`` in order (``left`` a name,
+    ``right`` a name or a float's ``repr``) and ``outputs`` the entries it returns
+    (floats, or ``(sign, name)``), for other interpreters of the same program
+    (``solver/general_rows.py``'s C kernel).
     """
 
     count: int
@@ -61,6 +65,8 @@ class ChainProgram:
     columns_floats: Callable
     source: str
     operations: int
+    ops: tuple[tuple[str, str, str, str], ...] = ()
+    outputs: tuple[Value, ...] = ()
 
 
 def chain_program(robot, count: int | None = None, *, last_link=True, every_frame=False):
@@ -194,6 +200,8 @@ def _compile(B, links, prismatic, count, last_link, every_frame) -> ChainProgram
         columns_floats=_function(source_floats),
         source=source,
         operations=len(b.ops),
+        ops=tuple(b.ops),
+        outputs=tuple(outputs),
     )
 
 

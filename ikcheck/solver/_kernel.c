@@ -703,10 +703,565 @@ static PyTypeObject ProgramType = {
     .tp_getset = Program_getset,
 };
 
+/* ------------------------------------------------------------------ general 6R rows
+ *
+ * The general 6R solver's arithmetic per candidate root (solver/general_rows.py: its
+ * numpy functions are the reference, these the same IEEE operations in the same
+ * order). Between them the caller takes cos, sin, arctan and arctan2 from numpy. Every
+ * sum runs ((0 + t_0) + t_1) + ..., left to right; maximum / minimum follow numpy's
+ * rules (NaN propagates); the systems are solved by Gaussian elimination with partial
+ * pivoting (the first row of the largest |pivot|, as np.argmax picks it: a NaN first)
+ * and back substitution, as model/products.solve. Each row (candidate) on its own: a
+ * row's result does not depend on its batch. Arrays come as C-contiguous buffers;
+ * shapes are checked against each other, indices against their ranges. */
+
+#define G6R_BUFS 10
+
+typedef struct {
+    Py_buffer b[G6R_BUFS];
+    int n;
+} G6rBufs;
+
+static void
+g6r_release(G6rBufs *s)
+{
+    for (int i = 0; i < s->n; i++)
+        PyBuffer_Release(&s->b[i]);
+    s->n = 0;
+}
+
+/* The buffer of obj: kind 'd' float64, 'q' int64, 'i' int32, 'B' uint8 (or bool);
+ * *count items. 0, or -1 with an error set. */
+static int
+g6r_get(G6rBufs *s, PyObject *obj, char kind, int writable, void **ptr, Py_ssize_t *count)
+{
+    Py_buffer *b = &s->b[s->n];
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(obj, b, flags) < 0)
+        return -1;
+    s->n++;
+    const char *f = b->format ? b->format : "B";
+    if (*f == '<' || *f == '=' || *f == '@')
+        f++;
+    int ok;
+    switch (kind) {
+    case 'd': ok = !strcmp(f, "d"); break;
+    case 'q': ok = b->itemsize == 8 && (!strcmp(f, "q") || !strcmp(f, "l")); break;
+    case 'i': ok = b->itemsize == 4 && (!strcmp(f, "i") || !strcmp(f, "l")); break;
+    default: ok = b->itemsize == 1 && (!strcmp(f, "B") || !strcmp(f, "?")); break;
+    }
+    if (!ok) {
+        PyErr_Format(PyExc_ValueError, "g6r: buffer of kind %c expected, got format %s", kind, f);
+        return -1;
+    }
+    *ptr = b->buf;
+    *count = b->len / b->itemsize;
+    return 0;
+}
+
+/* The arguments args as buffers, one kind per character of spec (g6r_get's; 'D' a
+ * float64 buffer written to): their pointers and item counts. 0, or -1 with an error
+ * set and every buffer released. */
+static int
+g6r_args(PyObject *args, const char *spec, G6rBufs *s, void **ptr, Py_ssize_t *count)
+{
+    Py_ssize_t k = (Py_ssize_t)strlen(spec);
+    if (k > G6R_BUFS || PyTuple_GET_SIZE(args) != k) {
+        PyErr_Format(PyExc_TypeError, "g6r: %zd arguments expected", k);
+        return -1;
+    }
+    for (Py_ssize_t i = 0; i < k; i++) {
+        char kind = spec[i] == 'D' ? 'd' : spec[i];
+        if (g6r_get(s, PyTuple_GET_ITEM(args, i), kind, spec[i] == 'D', &ptr[i], &count[i]) < 0) {
+            g6r_release(s);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+static PyObject *
+g6r_shape_error(G6rBufs *s, const char *what)
+{
+    g6r_release(s);
+    PyErr_Format(PyExc_ValueError, "g6r: %s", what);
+    return NULL;
+}
+
+/* Whether every one of the k row indices is in [0, n); else a ValueError, released. */
+static int
+g6r_rows_ok(G6rBufs *s, const int64_t *rows, Py_ssize_t k, Py_ssize_t n, const char *what)
+{
+    for (Py_ssize_t i = 0; i < k; i++)
+        if (rows[i] < 0 || rows[i] >= n) {
+            g6r_release(s);
+            PyErr_Format(PyExc_ValueError, "g6r: %s: row index out of range", what);
+            return 0;
+        }
+    return 1;
+}
+
+/* numpy's maximum(a, b) / minimum(a, b) for a constant b that is not NaN */
+static inline double
+g6r_max(double a, double b)
+{
+    return (isnan(a) || a >= b) ? a : b;
+}
+
+static inline double
+g6r_min(double a, double b)
+{
+    return (isnan(a) || a <= b) ? a : b;
+}
+
+/* A x = b for one n x n system, in place (A row-major, destroyed; x holds b). */
+static void
+g6r_solve(double *A, double *x, int n)
+{
+    for (int k = 0; k < n; k++) {
+        int p = k;
+        double best = fabs(A[k * n + k]);
+        if (!isnan(best))
+            for (int i = k + 1; i < n; i++) {
+                double a = fabs(A[i * n + k]);
+                if (isnan(a) || a > best) {
+                    p = i;
+                    best = a;
+                    if (isnan(a))
+                        break;
+                }
+            }
+        if (p != k) {
+            for (int j = 0; j < n; j++) {
+                double t = A[k * n + j];
+                A[k * n + j] = A[p * n + j];
+                A[p * n + j] = t;
+            }
+            double t = x[k];
+            x[k] = x[p];
+            x[p] = t;
+        }
+        double pivot = A[k * n + k];
+        for (int i = k + 1; i < n; i++) {
+            double f = A[i * n + k] / pivot;
+            for (int j = k; j < n; j++)
+                A[i * n + j] = A[i * n + j] - f * A[k * n + j];
+            x[i] = x[i] - f * x[k];
+        }
+    }
+    for (int k = n - 1; k >= 0; k--) {
+        double acc = x[k];
+        for (int j = k + 1; j < n; j++)
+            acc = acc - A[k * n + j] * x[j];
+        x[k] = acc / A[k * n + k];
+    }
+}
+
+/* g6r_null(E (3, N, 6, 12), n (M,) int64, z (M,), flipped (M,) uint8, start (12,),
+ * out (M, 12)): general_rows._null_vectors. */
+static PyObject *
+g6r_null(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    G6rBufs s = {.n = 0};
+    void *p[6];
+    Py_ssize_t n_[6];
+    if (g6r_args(args, "dqdBdD", &s, p, n_) < 0)
+        return NULL;
+    const double *E = p[0];
+    const int64_t *rows = p[1];
+    const double *z = p[2];
+    const uint8_t *flipped = p[3];
+    const double *start = p[4];
+    double *out = p[5];
+    Py_ssize_t cE = n_[0], cn = n_[1], cz = n_[2], cf = n_[3], cs = n_[4], co = n_[5];
+    if (cE % 216 || cz != cn || cf != cn || cs != 12 || co != 12 * cn)
+        return g6r_shape_error(&s, "null: shapes");
+    Py_ssize_t N = cE / 216;
+    if (!g6r_rows_ok(&s, rows, cn, N, "null"))
+        return NULL;
+    for (Py_ssize_t m = 0; m < cn; m++) {
+        const double *E1 = E + (N + rows[m]) * 72;
+        const double *Ehi = E + ((flipped[m] ? 0 : 2) * N + rows[m]) * 72;
+        const double *Elo = E + ((flipped[m] ? 2 : 0) * N + rows[m]) * 72;
+        double zz = z[m], top[72], A[144], x[12], big = 0.0;
+        for (int i = 0; i < 72; i++) {
+            double t = Ehi[i] * zz + E1[i];
+            t = t * zz;
+            top[i] = t + Elo[i];
+            double a = fabs(top[i]);
+            if (!isnan(big) && (isnan(a) || a > big))
+                big = a;
+        }
+        double shift = 1e-13 * big;
+        memset(A, 0, sizeof A);
+        for (int r = 0; r < 6; r++)
+            for (int c = 0; c < 12; c++) {
+                A[r * 12 + c] = top[r * 12 + c];
+                if (c < 9)
+                    A[(6 + r) * 12 + 3 + c] = top[r * 12 + c];
+            }
+        for (int d = 0; d < 12; d++)
+            A[d * 13] = A[d * 13] + shift;
+        memcpy(x, start, sizeof x);
+        g6r_solve(A, x, 12);
+        double ss = 0.0;
+        for (int i = 0; i < 12; i++)
+            ss = ss + x[i] * x[i];
+        double norm = sqrt(ss);
+        for (int i = 0; i < 12; i++)
+            out[m * 12 + i] = x[i] / norm;
+    }
+    g6r_release(&s);
+    Py_RETURN_NONE;
+}
+
+/* g6r_ratios(v (M, 12), out (2, M, 2)): general_rows._ratios. */
+static PyObject *
+g6r_ratios(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    G6rBufs s = {.n = 0};
+    void *p[2];
+    Py_ssize_t n_[2];
+    if (g6r_args(args, "dD", &s, p, n_) < 0)
+        return NULL;
+    const double *v = p[0];
+    double *out = p[1];
+    Py_ssize_t cv = n_[0], co = n_[1];
+    Py_ssize_t M = cv / 12;
+    if (cv % 12 || co != 4 * M)
+        return g6r_shape_error(&s, "ratios: shapes");
+    for (Py_ssize_t m = 0; m < M; m++) {
+        const double *V = v + 12 * m; /* V[i][j] = V[3 i + j]: x4^i x5^j */
+        for (int col = 0; col < 2; col++) {
+            double cross = 0.0, den = 0.0, num = 0.0;
+            int rows = col ? 4 : 3, cols = col ? 2 : 3;
+            for (int i = 0; i < rows; i++)
+                for (int j = 0; j < cols; j++) {
+                    double a = col ? V[3 * i + j + 1] : V[3 * (i + 1) + j];
+                    double d = V[3 * i + j];
+                    cross = cross + a * d;
+                    den = den + d * d;
+                    num = num + a * a;
+                }
+            out[2 * m + col] = cross / g6r_max(den, 1e-300);
+            out[2 * (M + m) + col] = cross / g6r_max(num, 1e-300);
+        }
+    }
+    g6r_release(&s);
+    Py_RETURN_NONE;
+}
+
+/* g6r_m12(c (M, 3), s (M, 3), P27 (27, 14), Q0 (N, 14), pinv (N, 4, 14), n (M,) int64,
+ * out (M, 4)): general_rows._m12. */
+static PyObject *
+g6r_m12(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    G6rBufs s = {.n = 0};
+    void *p[7];
+    Py_ssize_t n_[7];
+    if (g6r_args(args, "dddddqD", &s, p, n_) < 0)
+        return NULL;
+    const double *c = p[0];
+    const double *sn = p[1];
+    const double *P27 = p[2];
+    const double *Q0 = p[3];
+    const double *pinv = p[4];
+    const int64_t *rows = p[5];
+    double *out = p[6];
+    Py_ssize_t cc = n_[0], cs = n_[1], cp = n_[2], cq = n_[3], ci = n_[4], cn = n_[5], co = n_[6];
+    Py_ssize_t N = cq / 14;
+    if (cc != 3 * cn || cs != cc || cp != 27 * 14 || cq % 14 || ci != 56 * N || co != 4 * cn)
+        return g6r_shape_error(&s, "m12: shapes");
+    if (!g6r_rows_ok(&s, rows, cn, N, "m12"))
+        return NULL;
+    for (Py_ssize_t m = 0; m < cn; m++) {
+        double t[3][3], m45[9], t3m45[27], rhs[14];
+        for (int k = 0; k < 3; k++) {
+            t[k][0] = 1.0;
+            t[k][1] = c[3 * m + k];
+            t[k][2] = sn[3 * m + k];
+        }
+        for (int a = 0; a < 3; a++)
+            for (int b = 0; b < 3; b++)
+                m45[3 * a + b] = t[1][a] * t[2][b];
+        for (int a = 0; a < 3; a++)
+            for (int j = 0; j < 9; j++)
+                t3m45[9 * a + j] = t[0][a] * m45[j];
+        const double *q0 = Q0 + 14 * rows[m], *P = pinv + 56 * rows[m];
+        for (int e = 0; e < 14; e++) {
+            double acc = 0.0;
+            for (int k = 0; k < 27; k++)
+                acc = acc + t3m45[k] * P27[14 * k + e];
+            rhs[e] = acc - q0[e];
+        }
+        for (int i = 0; i < 4; i++) {
+            double acc = 0.0;
+            for (int e = 0; e < 14; e++)
+                acc = acc + P[14 * i + e] * rhs[e];
+            out[4 * m + i] = acc;
+        }
+    }
+    g6r_release(&s);
+    Py_RETURN_NONE;
+}
+
+/* g6r_th6(c (M, 5), s (M, 5), ca (5,), sa (5,), h0 (N, 3), n (M,) int64, out (2, M)):
+ * general_rows._th6_axis. */
+static PyObject *
+g6r_th6(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    G6rBufs s = {.n = 0};
+    void *p[7];
+    Py_ssize_t n_[7];
+    if (g6r_args(args, "dddddqD", &s, p, n_) < 0)
+        return NULL;
+    const double *c = p[0];
+    const double *sn = p[1];
+    const double *ca = p[2];
+    const double *sa = p[3];
+    const double *h0 = p[4];
+    const int64_t *rows = p[5];
+    double *out = p[6];
+    Py_ssize_t cc = n_[0], cs = n_[1], cca = n_[2], csa = n_[3], ch = n_[4], cn = n_[5], co = n_[6];
+    Py_ssize_t N = ch / 3;
+    if (cc != 5 * cn || cs != cc || cca != 5 || csa != 5 || ch % 3 || co != 2 * cn)
+        return g6r_shape_error(&s, "th6: shapes");
+    if (!g6r_rows_ok(&s, rows, cn, N, "th6"))
+        return NULL;
+    for (Py_ssize_t m = 0; m < cn; m++) {
+        double v0 = h0[3 * rows[m]], v1 = h0[3 * rows[m] + 1], v2 = h0[3 * rows[m] + 2];
+        for (int i = 0; i < 5; i++) {
+            double ci = c[5 * m + i], si = sn[5 * m + i];
+            double n0 = ci * v0 + si * v1, w1 = ci * v1 - si * v0;
+            double n1 = ca[i] * w1 + sa[i] * v2, n2 = ca[i] * v2 - sa[i] * w1;
+            v0 = n0;
+            v1 = n1;
+            v2 = n2;
+        }
+        out[m] = v1;
+        out[cn + m] = v0;
+    }
+    g6r_release(&s);
+    Py_RETURN_NONE;
+}
+
+/* Rows of g6r_frames run together: each operation of the chain program is one loop
+ * over a tile of rows (registers of the tile stay in cache; no branch per row). */
+#define G6R_TILE 32
+
+/* g6r_frames(ops (K, 4) int32, consts float64, outs (84, 2) int32, c (6, m), s (6, m),
+ * Tc (4, 3, n), rows (m,) int64, G (16, 3, m), R (9, m)): general_rows._frames, the chain
+ * program (general_rows.chain_code) run on the rows, the residual to Tc[..., rows]. */
+static PyObject *
+g6r_frames(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    G6rBufs s = {.n = 0};
+    void *p[10];
+    Py_ssize_t n_[10];
+    if (g6r_args(args, "ididddqDD", &s, p, n_) < 0)
+        return NULL;
+    const int32_t *ops = p[0];
+    const double *consts = p[1];
+    const int32_t *outs = p[2];
+    const double *c = p[3];
+    const double *sn = p[4];
+    const double *Tc = p[5];
+    const int64_t *rows = p[6];
+    double *G = p[7];
+    double *R = p[8];
+    Py_ssize_t cops = n_[0], ck = n_[1], couts = n_[2], cc = n_[3], cs = n_[4], ct = n_[5], cn = n_[6], cg = n_[7], cr = n_[8];
+    Py_ssize_t m = cn, n = ct / 12, K = cops / 4, nvars = 12 + K;
+    if (cops % 4 || couts != 168 || cc != 6 * m || cs != cc || ct % 12 || cg != 48 * m ||
+        cr != 9 * m)
+        return g6r_shape_error(&s, "frames: shapes");
+    if (!g6r_rows_ok(&s, rows, m, n, "frames"))
+        return NULL;
+    for (Py_ssize_t i = 0; i < K; i++)
+        if (ops[4 * i] != 12 + i || ops[4 * i + 1] < 0 || ops[4 * i + 1] >= 12 + i ||
+            ops[4 * i + 2] < 0 || ops[4 * i + 2] > 2 || ops[4 * i + 3] < 0 ||
+            ops[4 * i + 3] >= nvars + ck || (ops[4 * i + 3] >= 12 + i && ops[4 * i + 3] < nvars))
+            return g6r_shape_error(&s, "frames: bad operation");
+    for (int i = 0; i < 84; i++)
+        if (outs[2 * i] < 0 || outs[2 * i] >= nvars + ck ||
+            (outs[2 * i + 1] != 1 && outs[2 * i + 1] != -1))
+            return g6r_shape_error(&s, "frames: bad output");
+    double *reg = PyMem_Malloc(nvars * G6R_TILE * sizeof(double));
+    if (!reg) {
+        g6r_release(&s);
+        return PyErr_NoMemory();
+    }
+    /* the entries G keeps: (output, row of G): frames 0-5 z axis and origin, the TCP's 4 columns */
+    int keep[48][2];
+    for (int f = 0, k = 0; f < 7; f++)
+        for (int rr = 0; rr < 3; rr++)
+            for (int col = f < 6 ? 2 : 0; col < 4; col++, k++) {
+                keep[k][0] = 12 * f + 4 * rr + col;
+                keep[k][1] = 3 * (f < 6 ? (col == 2 ? f : 6 + f) : 12 + col) + rr;
+            }
+    for (Py_ssize_t lo = 0; lo < m; lo += G6R_TILE) {
+        int w = (int)(m - lo < G6R_TILE ? m - lo : G6R_TILE);
+        for (int k = 0; k < 6; k++)
+            for (int j = 0; j < w; j++) {
+                reg[k * G6R_TILE + j] = c[k * m + lo + j];
+                reg[(6 + k) * G6R_TILE + j] = sn[k * m + lo + j];
+            }
+        for (Py_ssize_t i = 0; i < K; i++) {
+            const int32_t *op = ops + 4 * i;
+            double *d = reg + (Py_ssize_t)op[0] * G6R_TILE;
+            const double *a = reg + (Py_ssize_t)op[1] * G6R_TILE;
+            if (op[3] >= nvars) {
+                double b = consts[op[3] - nvars];
+                if (op[2] == 0)
+                    for (int j = 0; j < w; j++) d[j] = a[j] + b;
+                else if (op[2] == 1)
+                    for (int j = 0; j < w; j++) d[j] = a[j] - b;
+                else
+                    for (int j = 0; j < w; j++) d[j] = a[j] * b;
+            } else {
+                const double *b = reg + (Py_ssize_t)op[3] * G6R_TILE;
+                if (op[2] == 0)
+                    for (int j = 0; j < w; j++) d[j] = a[j] + b[j];
+                else if (op[2] == 1)
+                    for (int j = 0; j < w; j++) d[j] = a[j] - b[j];
+                else
+                    for (int j = 0; j < w; j++) d[j] = a[j] * b[j];
+            }
+        }
+        for (int k = 0; k < 48; k++) {
+            int32_t src = outs[2 * keep[k][0]], sign = outs[2 * keep[k][0] + 1];
+            double *dst = G + (Py_ssize_t)keep[k][1] * m + lo;
+            if (src >= nvars) {
+                double v = sign > 0 ? consts[src - nvars] : -consts[src - nvars];
+                for (int j = 0; j < w; j++) dst[j] = v;
+            } else if (sign > 0) {
+                for (int j = 0; j < w; j++) dst[j] = reg[src * G6R_TILE + j];
+            } else {
+                for (int j = 0; j < w; j++) dst[j] = -reg[src * G6R_TILE + j];
+            }
+        }
+        for (int j = 0; j < w; j++) {
+            Py_ssize_t row = lo + j, at = rows[row];
+            double F[4][3], T[4][3];
+            for (int k = 0; k < 4; k++)
+                for (int rr = 0; rr < 3; rr++) {
+                    F[k][rr] = G[(3 * (12 + k) + rr) * m + row];
+                    T[k][rr] = Tc[(3 * k + rr) * n + at];
+                }
+            double dR[3][3];
+            for (int i = 0; i < 3; i++)
+                for (int jj = 0; jj < 3; jj++)
+                    dR[i][jj] = T[0][i] * F[0][jj] + T[1][i] * F[1][jj] + T[2][i] * F[2][jj];
+            double w0 = 0.5 * (dR[2][1] - dR[1][2]);
+            double w1 = 0.5 * (dR[0][2] - dR[2][0]);
+            double w2 = 0.5 * (dR[1][0] - dR[0][1]);
+            double dp[3];
+            for (int i = 0; i < 3; i++) {
+                dp[i] = T[3][i] - F[3][i];
+                R[i * m + row] = dp[i];
+            }
+            R[3 * m + row] = w0;
+            R[4 * m + row] = w1;
+            R[5 * m + row] = w2;
+            R[6 * m + row] = sqrt(w0 * w0 + w1 * w1 + w2 * w2);
+            R[7 * m + row] = 0.5 * (dR[0][0] + dR[1][1] + dR[2][2] - 1.0);
+            R[8 * m + row] = sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2]);
+        }
+    }
+    PyMem_Free(reg);
+    g6r_release(&s);
+    Py_RETURN_NONE;
+}
+
+/* g6r_step(G (16, 3, m), R (9, m), angle (m,), rows (k,) int64, out (k, 6)):
+ * general_rows._newton_step of the rows. */
+static PyObject *
+g6r_step(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    G6rBufs s = {.n = 0};
+    void *p[5];
+    Py_ssize_t n_[5];
+    if (g6r_args(args, "dddqD", &s, p, n_) < 0)
+        return NULL;
+    const double *G = p[0];
+    const double *R = p[1];
+    const double *angle = p[2];
+    const int64_t *rows = p[3];
+    double *out = p[4];
+    Py_ssize_t cg = n_[0], cr = n_[1], ca = n_[2], cn = n_[3], co = n_[4];
+    Py_ssize_t m = ca;
+    if (cg != 48 * m || cr != 9 * m || co != 6 * cn)
+        return g6r_shape_error(&s, "step: shapes");
+    if (!g6r_rows_ok(&s, rows, cn, m, "step"))
+        return NULL;
+    for (Py_ssize_t at = 0; at < cn; at++) {
+        Py_ssize_t row = rows[at];
+#define GV(g, k) G[(3 * (g) + (k)) * m + row]
+        double sin = R[6 * m + row], e[6], A[6][6], JtJ[36], g[6];
+        double factor = sin > 1e-12 ? angle[row] / g6r_max(sin, 1e-300) : 1.0;
+        for (int k = 0; k < 3; k++) {
+            e[k] = R[k * m + row];
+            e[3 + k] = R[(3 + k) * m + row] * factor;
+        }
+        for (int i = 0; i < 6; i++) {
+            double z0 = GV(i, 0), z1 = GV(i, 1), z2 = GV(i, 2);
+            double r0 = GV(15, 0) - GV(6 + i, 0), r1 = GV(15, 1) - GV(6 + i, 1),
+                   r2 = GV(15, 2) - GV(6 + i, 2);
+            A[i][0] = z1 * r2 - z2 * r1;
+            A[i][1] = z2 * r0 - z0 * r2;
+            A[i][2] = z0 * r1 - z1 * r0;
+            A[i][3] = z0;
+            A[i][4] = z1;
+            A[i][5] = z2;
+        }
+#undef GV
+        for (int i = 0; i < 6; i++)
+            for (int j = 0; j <= i; j++) { /* a b = b a: the same sum either way */
+                double acc = 0.0;
+                for (int k = 0; k < 6; k++)
+                    acc = acc + A[i][k] * A[j][k];
+                JtJ[6 * i + j] = JtJ[6 * j + i] = acc;
+            }
+        double ss = 0.0;
+        for (int k = 0; k < 6; k++)
+            ss = ss + e[k] * e[k];
+        double lam = g6r_min(sqrt(ss), 1e-1);
+        lam = lam * lam + 1e-15;
+        for (int i = 0; i < 6; i++) {
+            JtJ[7 * i] = JtJ[7 * i] + lam;
+            double acc = 0.0;
+            for (int k = 0; k < 6; k++)
+                acc = acc + A[i][k] * e[k];
+            g[i] = acc;
+        }
+        g6r_solve(JtJ, g, 6);
+        for (int i = 0; i < 6; i++)
+            out[6 * at + i] = g[i];
+    }
+    g6r_release(&s);
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef kernel_functions[] = {
+    {"g6r_null", g6r_null, METH_VARARGS, "general_rows._null_vectors in C."},
+    {"g6r_ratios", g6r_ratios, METH_VARARGS, "general_rows._ratios in C."},
+    {"g6r_m12", g6r_m12, METH_VARARGS, "general_rows._m12 in C."},
+    {"g6r_th6", g6r_th6, METH_VARARGS, "general_rows._th6_axis in C."},
+    {"g6r_frames", g6r_frames, METH_VARARGS, "general_rows._frames in C."},
+    {"g6r_step", g6r_step, METH_VARARGS, "general_rows._newton_step in C."},
+    {NULL, NULL, 0, NULL},
+};
+
 static struct PyModuleDef kernel_module = {
     PyModuleDef_HEAD_INIT, "_kernel",
-    "The optional compiled kernel of ikcheck's small-batch path (solver/kernel.py).", -1,
-    NULL,
+    "The optional compiled kernel of ikcheck's small-batch path (solver/kernel.py) and of"
+    " the general 6R solver's rows (solver/general_rows.py).", -1,
+    kernel_functions,
 };
 
 PyMODINIT_FUNC

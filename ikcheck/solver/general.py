@@ -70,6 +70,7 @@ import numpy as np
 
 from ..errors import IkcheckError
 from ..model.chain_program import ChainProgram, chain_program
+from ..model import products
 from ..model.angles import TWO_PI
 from ..model.kinematics import (
     rot_x,
@@ -78,6 +79,7 @@ from ..model.kinematics import (
     transform_inverse,
 )
 from ..tolerances import DUPLICATE_TOL
+from . import general_rows
 from .limits import wrap_angle
 
 __all__ = ["GeneralModel", "general_model", "solve_general"]
@@ -137,6 +139,8 @@ class _Elimination:
     const: np.ndarray  # (3, 12): where Q's constant column goes (coefficient of 1 * 1 * 1)
     P27: np.ndarray  # (27, 14): P with (1, c3, s3) x m45 flattened, for the back substitution
     nodes: np.ndarray  # (27, 4): ``_node_frames``, for ``_rhs_coefficients``
+    link_cos: np.ndarray  # (5,): cos of the links' alpha (back substitution of th6)
+    link_sin: np.ndarray  # (5,): sin of the links' alpha
 
 
 @dataclass(frozen=True)
@@ -308,7 +312,7 @@ def _elimination(B, L, reverse, offsets, rng=None) -> _Elimination:
     P27 = P.transpose(0, 2, 1).reshape(27, 14)
     return _Elimination(
         dh, B0, tool, P, W3, W45, offsets, reverse, _deflation(P, W3, W45), PW, const, P27,
-        _node_frames(dh),
+        _node_frames(dh), np.cos(dh[:, 3]), np.sin(dh[:, 3]),
     )
 
 
@@ -365,17 +369,7 @@ def _chain_frames(program: ChainProgram, q: np.ndarray) -> np.ndarray:
     bit (Newton then converges in the arithmetic that judges the solutions).
     """
     qt = np.ascontiguousarray(q.T)
-    entries = program.columns(np.cos(qt), np.sin(qt), qt)  # 7 frames x (R00 R01 R02 p0 R10 ...)
-    G = np.empty((16, 3, q.shape[0]))
-    for f in range(7):
-        for r in range(3):
-            if f < 6:
-                G[f, r] = entries[12 * f + 4 * r + 2]
-                G[6 + f, r] = entries[12 * f + 4 * r + 3]
-            else:
-                for k in range(4):
-                    G[12 + k, r] = entries[12 * f + 4 * r + k]
-    return G
+    return general_rows.frame_columns(program, np.cos(qt), np.sin(qt))
 
 
 def _residual(Tc: np.ndarray, Fc: np.ndarray):
@@ -385,30 +379,9 @@ def _residual(Tc: np.ndarray, Fc: np.ndarray):
     distance of the origins (m), dr (M,): the angle of R_T R_F^T (rad))``; ``dt``, ``dr``
     are the pose error of the notes (``kinematics.pose_error``), element-wise.
     """
-    # dR = R_T R_F^T: dR_ij = sum_k T_ik F_jk, k the column
-    dR = Tc[0, :, None] * Fc[0, None] + Tc[1, :, None] * Fc[1, None] + Tc[2, :, None] * Fc[2, None]
-    w = 0.5 * np.stack([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0], dR[1, 0] - dR[0, 1]])
-    cos = 0.5 * (dR[0, 0] + dR[1, 1] + dR[2, 2] - 1.0)
-    sin = np.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-    angle = np.arctan2(sin, cos)
-    dp = Tc[3] - Fc[3]
-    dt = np.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
-    # w = sin(angle) axis; angle / sin -> 1 for small angles (near pi the direction is
-    # rough, which only slows a far start; converging candidates are near 0)
-    factor = np.where(sin > 1e-12, angle / np.maximum(sin, 1e-300), 1.0)
-    return np.concatenate([dp, w * factor]), dt, angle
-
-
-def _jacobian_t(G: np.ndarray) -> np.ndarray:
-    """``J^T`` (6, 6, M) from ``_chain_frames``' output: row i is (z_i x (p - o_i), z_i)."""
-    z = G[:6]  # (6, 3, M)
-    r = G[15] - G[6:12]
-    A = np.empty((6, 6, G.shape[-1]))
-    A[:, 0] = z[:, 1] * r[:, 2] - z[:, 2] * r[:, 1]
-    A[:, 1] = z[:, 2] * r[:, 0] - z[:, 0] * r[:, 2]
-    A[:, 2] = z[:, 0] * r[:, 1] - z[:, 1] * r[:, 0]
-    A[:, 3:] = z
-    return A
+    R = general_rows.residual_parts(Tc, Fc)
+    angle = np.arctan2(R[6], R[7])
+    return general_rows.residual_vector(R, angle), R[8], angle
 
 
 def _pose_errors(program, T, q):
@@ -420,12 +393,13 @@ def _polish(program, T, q, iterations):
     """Damped Newton (Levenberg-Marquardt) on the full FK: ``q`` (M, 6) -> (M, 6), which
     rows converged (M,) bool, and the pose error (dt, dr) (M,) each of the returned rows.
 
-    ``T`` (M, 4, 4). The damping shrinks with the error: Newton steps near a solution
-    (quadratic convergence), short damped ones far away; steps are capped at 0.5 rad.
-    A row stops (converged) after a step of at most ``POLISHED`` rad on every joint
-    (see there), so most rows take 1-2 of the ``iterations``; the FK after a row's last
-    step gives its pose error.
+    ``T`` (M, 4, 4). The damping shrinks with the error (``general_rows.normal_equations``);
+    steps are capped at 0.5 rad. A row stops (converged) after a step of at most
+    ``POLISHED`` rad on every joint (see there), so most rows take 1-2 of the
+    ``iterations``; the FK after a row's last step gives its pose error. The arithmetic
+    between numpy's cos, sin and arctan2 is ``general_rows``' (numpy or C, the same bits).
     """
+    stages = general_rows.stages()
     q = np.array(q, dtype=float)
     Tc = _columns(T)
     n = q.shape[0]
@@ -435,26 +409,38 @@ def _polish(program, T, q, iterations):
     for it in range(iterations + 1):
         if not active.size:
             break
-        F = _chain_frames(program, q[active])
-        e, dt[active], dr[active] = _residual(Tc[..., active], F[12:])
-        moving = ~converged[active]
-        if it == iterations or not moving.any():
+        qt = np.ascontiguousarray(q[active].T)
+        G, R = stages.frames(program, np.cos(qt), np.sin(qt), Tc, active)
+        angle = np.arctan2(R[6], R[7])
+        dt[active], dr[active] = R[8], angle
+        moving = np.flatnonzero(~converged[active])
+        if it == iterations or not moving.size:
             break
-        active, F, e = active[moving], F[..., moving], e[:, moving]
-        A = _jacobian_t(F)  # (6, 6, m)
-        JtJ = np.einsum("ikm,jkm->ijm", A, A)  # (6, 6, m): no BLAS, each sum in k order
-        err = np.sqrt((e * e).sum(0))
-        lam = np.minimum(1e-1, err) ** 2 + 1e-15
-        JtJ[range(6), range(6)] += lam
-        g = np.einsum("ikm,km->im", A, e)  # (6, m)
-        # at a singular solution with the error at rounding level the damping (1e-15)
-        # is lost in J^T J's diagonal and LU can meet an exact zero pivot: that row
-        # takes the least-squares step (np.linalg.solve would fail the whole stack)
-        step = _solve_rows(JtJ.transpose(2, 0, 1), g.T[..., None], _least_squares)[..., 0]
+        step = _newton_steps(stages, G, R, angle, moving)
+        active = active[moving]
         big = np.abs(step).max(-1, keepdims=True)
         q[active] += step * np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))
         converged[active[big[:, 0] <= POLISHED]] = True
     return q, converged, dt, dr
+
+
+def _newton_steps(stages, G, R, angle, rows) -> np.ndarray:
+    """``stages.newton_step`` of the rows ``rows`` (k,), (k, 6): at a singular solution
+    with the error at rounding level the damping (1e-15) is lost in J^T J's diagonal
+    and the elimination can meet an exact zero pivot; that row takes the least-squares
+    step instead."""
+    step = stages.newton_step(G, R, angle, rows)
+    bad = np.flatnonzero(~np.isfinite(step).all(-1))
+    if bad.size:
+        at = rows[bad]
+        JtJ, g = general_rows.normal_equations(G[..., at], R[:, at], angle[at])
+        step[bad] = _least_squares(JtJ, g[..., None])[..., 0]
+    return step
+
+
+def _least_squares(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The minimum-norm least-squares solution ``pinv(A) b``, (M, k, k) and (M, k, 1)."""
+    return np.linalg.pinv(A) @ b
 
 
 def _settle(program, T, q):
@@ -480,7 +466,7 @@ def _settle(program, T, q):
     for _ in range(SETTLE_ITERATIONS):
         if not active.size:
             break
-        J = _jacobian_t(F).transpose(2, 1, 0)  # (m, 6, 6)
+        J = general_rows.jacobian_t(F).transpose(2, 1, 0)  # (m, 6, 6)
         step = (np.linalg.pinv(J, rcond=SETTLE_RCOND) @ e.T[..., None])[..., 0]
         big = np.abs(step).max(-1)
         step *= np.minimum(1.0, 0.5 / np.maximum(big, 1e-300))[:, None]
@@ -696,80 +682,30 @@ def _cond(A, Ainv):
     return np.where(np.isfinite(c), c, np.inf)
 
 
-def _ratio_angle(num: np.ndarray, den: np.ndarray, axis: tuple) -> np.ndarray:
-    """Half-angle ``psi`` with ``tan(psi / 2) = num / den`` fitted over ``axis`` (least squares).
-
-    Uses the ratio or its inverse, whichever is at most 1, so that psi = pi is exact.
-    """
-    cross = (num * den).sum(axis)
-    x = cross / np.maximum((den * den).sum(axis), 1e-300)
-    r = cross / np.maximum((num * num).sum(axis), 1e-300)
-    return np.where(np.abs(x) <= 1.0, 2 * np.arctan(x), 2 * np.arctan2(1.0, r))
-
-
-def _null_vectors(E: np.ndarray, n: np.ndarray, z: np.ndarray, flipped: np.ndarray) -> np.ndarray:
-    """Null vectors (M, 12) of the polynomials of rows ``n`` at roots ``z``.
+def _null_vectors(stages, E: np.ndarray, n: np.ndarray, z: np.ndarray, flipped: np.ndarray):
+    """Unit null vectors (M, 12) of the polynomials of rows ``n`` at roots ``z``.
 
     ``E`` (3, N, 6, 12): the 6 equations' coefficients of x3^k (``_pencil``: the
     12 x 12 polynomial is them and them times x4). ``z`` is x3, or 1/x3 where
-    ``flipped``. ``INVERSE_STEPS`` of inverse iteration at the root: cheaper than the
-    companion's eigenvectors, and as accurate.
+    ``flipped``. One solve of inverse iteration at the root (``general_rows``):
+    cheaper than the companion's eigenvectors, and as accurate. Where the
+    elimination meets an exact zero pivot (M(z) singular in floating point), the
+    SVD's null vector (the limit of the solve, up to scale).
     """
-    # the reversed polynomial (flipped) is E2 + E1 z + E0 z^2: Horner from the other end
-    hi = np.where(flipped, 0, 2)
-    top = E[hi, n] * z[:, None, None] + E[1, n]
-    top *= z[:, None, None]
-    top += E[2 - hi, n]
-    m = len(z)
-    Mz = np.zeros((m, 12, 12))
-    Mz[:, :6] = top
-    Mz[:, 6:, 3:] = top[..., :9]
-    # a shift at rounding level keeps the solve regular (some M(z) are exactly singular
-    # in floating point) without moving the null direction
-    Mz.reshape(m, 144)[:, ::13] += 1e-13 * np.abs(top).max(axis=(1, 2))[:, None]
-    v = np.broadcast_to(_START_VECTOR, (m, 12))[..., None]
-    for _ in range(INVERSE_STEPS):
-        v = _solve_or_null(Mz, v)
-        v = v / np.linalg.norm(v, axis=1, keepdims=True)
-    return v[..., 0]
+    v = stages.null_vectors(E, n, z, flipped)
+    bad = np.flatnonzero(~np.isfinite(v).all(-1))
+    if bad.size:
+        x = np.linalg.svd(general_rows.null_matrices(E, n[bad], z[bad], flipped[bad]))[2][:, -1]
+        v[bad] = x / products.norm(x)[:, None]
+    return v
 
 
-def _solve_rows(A: np.ndarray, b: np.ndarray, alone) -> np.ndarray:
-    """``A^-1 b`` for (M, k, k) and (M, k, 1); an exactly singular ``A`` gets ``alone(A, b)``
-    (both of shape (1, ...)) instead.
-
-    ``np.linalg.solve`` refuses the whole stack when one matrix is singular: the stack
-    is halved until the singular matrices are alone, so every other row gets the same
-    LU solve as in any batch (a row's result does not depend on its batch) and the cost
-    stays ~2x one solve per singular row, not a factorization of the whole stack.
-    """
-    try:
-        return np.linalg.solve(A, b)
-    except np.linalg.LinAlgError:
-        if A.shape[0] == 1:
-            return alone(A, b)
-        h = A.shape[0] // 2
-        return np.concatenate([_solve_rows(A[:h], b[:h], alone), _solve_rows(A[h:], b[h:], alone)])
-
-
-def _solve_or_null(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """``_solve_rows`` where a singular ``A`` gives its SVD null vector (the limit of
-    ``A^-1 b`` up to scale)."""
-    return _solve_rows(A, b, lambda A, b: np.linalg.svd(A)[2][:, -1, :, None])
-
-
-def _least_squares(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The minimum-norm least-squares solution ``pinv(A) b``, (M, k, k) and (M, k, 1)."""
-    return np.linalg.pinv(A) @ b
-
-
-#: Inverse-iteration solves per null vector: at a root known to rounding, one solve
-#: from a generic start already lands on the null direction (the error is the ratio
-#: of M(z)'s two smallest singular values, ~1e-12 and less; Newton removes the rest).
-INVERSE_STEPS = 1
-#: Start of the inverse iteration: any vector with a component along every null
-#: vector (a fixed, irregular one).
-_START_VECTOR = np.cos(np.arange(1, 13) * 1.7)
+def _half_angles(stages, v: np.ndarray) -> np.ndarray:
+    """psi4, psi5 (M, 2) from the null vectors ``v`` (M, 12): ``tan(psi / 2)`` is the
+    least-squares ratio of ``general_rows``' ``ratios``, or its inverse where that is at
+    most 1 in size, so that psi = pi is exact."""
+    x, r = stages.ratios(v)
+    return np.where(np.abs(x) <= 1.0, 2 * np.arctan(x), 2 * np.arctan2(1.0, r))
 
 
 def _roots(el: _Elimination, H: np.ndarray):
@@ -807,7 +743,7 @@ def _roots(el: _Elimination, H: np.ndarray):
     # null vectors for the candidates only (typically 4-8 of the 16), in the order of
     # np.nonzero(cand); here, where the block's pencil is still in cache
     n, k = np.nonzero(cand)
-    v = _null_vectors(E, n, z[n, k], flipped[n])
+    v = _null_vectors(general_rows.stages(), E, n, z[n, k], flipped[n])
     return psi3, cand, sure, suspect, close, v, pinv, Q0, H[:, :3, 0]
 
 
@@ -826,31 +762,21 @@ def _eliminate(el: _Elimination, H: np.ndarray):
     parts = [_roots(el, H[lo : lo + BLOCK]) for lo in range(0, N, BLOCK)]
     psi3, cand, sure, suspect, close, v, pinv, Q0, h0 = (np.concatenate(x) for x in zip(*parts))
     R = cand.shape[1]
-    # back substitution for the candidates (flat, in the order of their null vectors)
+    # back substitution for the candidates (flat, in the order of their null vectors);
+    # the arithmetic between numpy's cos, sin and arctan is general_rows'
+    stages = general_rows.stages()
     n, k = np.nonzero(cand)
-    v = v.reshape(-1, 4, 3)
-    psi4 = _ratio_angle(v[:, 1:, :], v[:, :3, :], (-2, -1))
-    psi5 = _ratio_angle(v[:, :, 1:], v[:, :, :2], (-2, -1))
-    q3, q4, q5 = psi3[n, k] + el.offsets[0], psi4 + el.offsets[1], psi5 + el.offsets[2]
-    m45 = (_trig3(q4)[:, :, None] * _trig3(q5)[:, None, :]).reshape(-1, 9)
-    # P(th3) m45 - q_const: the robot's P, and Q's constant column (m45[0] = t3[0] = 1)
-    t3m45 = (_trig3(q3)[:, :, None] * m45[:, None, :]).reshape(-1, 27)
-    rhs = np.einsum("mk,ke->me", t3m45, el.P27) - Q0[n]  # (M, 14)
-    m12 = np.einsum("mie,me->mi", pinv[n], rhs)
-    q1 = np.arctan2(m12[:, 3], m12[:, 2])
-    q2 = np.arctan2(m12[:, 1], m12[:, 0])
-    # Rz(th6) = (A1 ... A5)^-1 H: its first column is R5^T ... R1^T times H's, with
-    # R_i^T = Rx(alpha_i)^T Rz(th_i)^T applied in turn
-    v0, v1, v2 = h0[n, 0], h0[n, 1], h0[n, 2]
-    for i, qi in enumerate((q1, q2, q3, q4, q5)):
-        t = qi + el.dh[i, 0]
-        c, s = np.cos(t), np.sin(t)
-        ca, sa = np.cos(el.dh[i, 3]), np.sin(el.dh[i, 3])
-        v0, w1 = c * v0 + s * v1, c * v1 - s * v0
-        v1, v2 = ca * w1 + sa * v2, ca * v2 - sa * w1
+    psi = _half_angles(stages, v)
+    q345 = np.stack([psi3[n, k], psi[:, 0], psi[:, 1]], -1) + el.offsets  # (M, 3)
+    # m12 from P(th3) m45 - q_const: the robot's P, and Q's constant column
+    m12 = stages.m12(np.cos(q345), np.sin(q345), el.P27, Q0, pinv, n)
+    q12 = np.arctan2(m12[:, [3, 1]], m12[:, [2, 0]])  # q1, q2
+    # Rz(th6) = (A1 ... A5)^-1 H: its first column is R5^T ... R1^T times H's
+    t = np.concatenate([q12, q345], -1) + el.dh[:, 0]
+    v1, v0 = stages.th6_axis(np.cos(t), np.sin(t), el.link_cos, el.link_sin, h0, n)
     q6 = np.arctan2(v1, v0)
     q = np.zeros((N, R, 6))
-    q[n, k] = np.stack([q1, q2, q3, q4, q5, q6], -1)
+    q[n, k] = np.concatenate([q12, q345, q6[:, None]], -1)
     return q, cand, sure, suspect, close
 
 

@@ -1,0 +1,181 @@
+"""The general 6R solver's per-candidate arithmetic in C (``_kernel.c``'s ``g6r_*``) gives
+the numpy reference's bits (``solver/general_rows.py``): stage by stage on random and
+degenerate inputs (zero pivots, NaN, signed zeros), and whole ``solve_general`` results,
+every byte, on thousands of poses of the 16-solution arm, random arms, fold, singular
+and half-angle-blind-spot poses and the perturbed path of degenerate arms.
+
+Skipped when the extension is not built (no compiler at install time), unless
+``IKCHECK_REQUIRE_KERNEL=1`` (``.ci/run`` sets it where a compiler exists).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_general6r import ROBOT16, _fold_point, _random_robot
+
+from ikcheck.model.kinematics import fk
+from ikcheck.model.robot import load_robot
+from ikcheck.solver import general, general_rows, kernel
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from general6r_completeness import random_arm  # noqa: E402
+
+REQUIRED = os.environ.get("IKCHECK_REQUIRE_KERNEL") == "1"
+pytestmark = pytest.mark.skipif(
+    not general_rows.BUILT and not REQUIRED,
+    reason="the compiled kernel (ikcheck/solver/_kernel.c) is not built: no C compiler or "
+    "Python headers at install time (pip install -e . builds it in place)",
+)
+C, PY = general_rows.KERNEL, general_rows.NUMPY
+
+
+def _same(a, b):
+    """The same bits: equal values, NaN where NaN, the same sign of every zero."""
+    a, b = np.asarray(a), np.asarray(b)
+    assert a.shape == b.shape and a.dtype == b.dtype
+    nan = np.isnan(a)
+    np.testing.assert_array_equal(nan, np.isnan(b))
+    np.testing.assert_array_equal(a[~nan], b[~nan])
+    np.testing.assert_array_equal(np.signbit(a[~nan]), np.signbit(b[~nan]))
+
+
+def test_the_stages_are_built_where_required():
+    assert general_rows.BUILT
+
+
+def test_null_vectors_and_ratios():
+    rng = np.random.default_rng(1)
+    N, M = 40, 600
+    E = rng.normal(size=(3, N, 6, 12))
+    E[:, 3] = 0.0  # M(z) = 0, no shift: the elimination's zero pivot (NaN)
+    E[1, 4, 2, 5] = np.nan
+    E[:, 5, :, 7] = 0.0  # a zero column: a zero pivot at step 7 or later
+    E[:, 6, 2] = E[:, 6, 1]  # two equal rows
+    n = rng.integers(0, N, M)
+    n[:5] = [3, 4, 5, 6, 3]
+    z = rng.normal(size=M) * 10.0 ** rng.integers(-3, 3, M)
+    z[5:8] = [0.0, -0.0, 1e-300]
+    flipped = rng.random(M) < 0.3
+    v = C.null_vectors(E, n, z, flipped)
+    _same(v, PY.null_vectors(E, n, z, flipped))
+    finite = np.isfinite(v).all(1)
+    assert not finite[np.isin(n, [3, 4])].any() and finite[~np.isin(n, [3, 4, 5, 6])].all()
+    v[:3] = 0.0
+    v[3, 1:] = 0.0
+    v[4] = -0.0
+    _same(C.ratios(v), PY.ratios(v))
+
+
+def test_back_substitution_stages():
+    rng = np.random.default_rng(2)
+    N, M = 30, 500
+    n = rng.integers(0, N, M)
+    q = rng.uniform(-4, 4, (M, 5))
+    c, s = np.cos(q), np.sin(q)
+    c[:3], s[3:6] = 0.0, -0.0
+    P27, Q0, pinv = rng.normal(size=(27, 14)), rng.normal(size=(N, 14)), rng.normal(size=(N, 4, 14))
+    _same(C.m12(c[:, :3], s[:, :3], P27, Q0, pinv, n), PY.m12(c[:, :3], s[:, :3], P27, Q0, pinv, n))
+    ca, sa, h0 = rng.normal(size=5), rng.normal(size=5), rng.normal(size=(N, 3))
+    ca[2], sa[1] = 0.0, -0.0
+    _same(C.th6_axis(c, s, ca, sa, h0, n), PY.th6_axis(c, s, ca, sa, h0, n))
+
+
+@pytest.mark.parametrize("name", ["general6r_16", "puma560", "ur5", "kuka_kr6", "random"])
+def test_frames_and_newton_steps(name):
+    robot = _random_robot(3) if name == "random" else load_robot(ROBOT16 if name == "general6r_16" else name)
+    program = general.general_model(robot).program
+    rng = np.random.default_rng(3)
+    m, n = 700, 300
+    q = rng.uniform(-np.pi, np.pi, (m, 6))
+    q[:50] = np.round(q[:50] * 2 / np.pi) * np.pi / 2  # exact zeros of cos or sin (near)
+    Tc = general._columns(fk(robot, rng.uniform(-np.pi, np.pi, (n, 6))))
+    rows = rng.integers(0, n, m)
+    qt = np.ascontiguousarray(q.T)
+    c, s = np.cos(qt), np.sin(qt)
+    G, R = C.frames(program, c, s, Tc, rows)
+    Gp, Rp = PY.frames(program, c, s, Tc, rows)
+    _same(G, Gp)
+    _same(R, Rp)
+    angle = np.arctan2(R[6], R[7])
+    R[:, :20] = 0.0  # at the pose: the damping 1e-15 only
+    R[:6, 20:25] = 1e-200
+    some = np.flatnonzero(rng.random(m) < 0.7)
+    _same(C.newton_step(G, R, angle, some), PY.newton_step(G, R, angle, some))
+
+
+def test_stages_refuse_bad_shapes_and_indices():
+    rng = np.random.default_rng(4)
+    E = rng.normal(size=(3, 5, 6, 12))
+    with pytest.raises(ValueError, match="out of range"):
+        C.null_vectors(E, np.array([0, 5]), np.ones(2), np.zeros(2, bool))
+    with pytest.raises(ValueError, match="out of range"):
+        C.null_vectors(E, np.array([-1]), np.ones(1), np.zeros(1, bool))
+    with pytest.raises(ValueError, match="shapes"):
+        C.null_vectors(E[:, :, :5], np.array([0]), np.ones(1), np.zeros(1, bool))
+    with pytest.raises(ValueError, match="out of range"):
+        C.m12(np.ones((1, 3)), np.ones((1, 3)), np.ones((27, 14)), np.ones((2, 14)),
+              np.ones((2, 4, 14)), np.array([2]))  # fmt: skip
+    program = general.general_model(load_robot("puma560")).program
+    c = np.ones((6, 3))
+    with pytest.raises(ValueError, match="out of range"):
+        C.frames(program, c, c, np.ones((4, 3, 2)), np.array([0, 1, 2]))
+    G, R = C.frames(program, c, c, np.ones((4, 3, 3)), np.array([0, 1, 2]))
+    with pytest.raises(ValueError, match="out of range"):
+        C.newton_step(G, R, np.ones(3), np.array([3]))
+    with pytest.raises(ValueError, match="shapes"):
+        C.newton_step(G, R, np.ones(2), np.array([0]))
+    with pytest.raises(ValueError, match="kind"):
+        kernel._kernel.g6r_ratios(np.ones((2, 12), np.float32), np.empty((2, 2, 2)))
+
+
+def _both(robot, T):
+    """solve_general's (q, valid) with the numpy stages and with the C stages."""
+    out = []
+    for enabled in (False, True):
+        kernel_state = kernel.ENABLED
+        kernel.ENABLED = enabled
+        try:
+            out.append(general.solve_general(robot, T))
+        finally:
+            kernel.ENABLED = kernel_state
+    return out
+
+
+def _pose_sets():
+    r16 = load_robot(ROBOT16)
+    rng = np.random.default_rng(11)
+    special = rng.uniform(-np.pi, np.pi, (100, 6))
+    special[:50, 2] = np.pi
+    special[50:, 4] = 0.0
+    folds = []
+    for seed in (1, 2, 3):
+        qf, k = _fold_point(r16, seed)
+        folds += [qf + s * k for s in (0.0, 1e-9, 1e-7, 1e-5, 1e-3, -1e-5)]
+    return [
+        ("general6r_16", r16, np.concatenate([rng.uniform(-np.pi, np.pi, (2000, 6)), special, folds])),
+        ("random_arm0", random_arm(0), rng.uniform(-np.pi, np.pi, (800, 6))),
+        ("random_arm1", random_arm(1), np.concatenate([
+            rng.uniform(-np.pi, np.pi, (800, 6)),
+            # the singular Newton matrix of test_general6r (the least-squares step)
+            [[1.18833180004094, -1.989715163279901, -0.2943940942794412, -1.2266115122869985,
+              -2.3800344005950675, 1.4653182382145538]],
+        ])),  # fmt: skip
+        ("random_robot0", _random_robot(0), rng.uniform(-np.pi, np.pi, (800, 6))),
+        ("puma560", load_robot("puma560"), rng.uniform(-np.pi, np.pi, (60, 6))),
+        ("ur5", load_robot("ur5"), rng.uniform(-np.pi, np.pi, (60, 6))),
+    ]
+
+
+@pytest.mark.parametrize("case", _pose_sets(), ids=lambda c: c[0])
+def test_solve_general_same_bytes_with_and_without_the_kernel(case):
+    _, robot, q0 = case
+    T = fk(robot, q0)
+    (q_py, valid_py), (q_c, valid_c) = _both(robot, T)
+    assert valid_c.any(1).mean() > 0.9
+    assert q_c.tobytes() == q_py.tobytes()
+    assert valid_c.tobytes() == valid_py.tobytes()
