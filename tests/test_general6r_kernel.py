@@ -2,7 +2,9 @@
 the numpy reference's bits (``solver/general_rows.py``): stage by stage on random and
 degenerate inputs (zero pivots, NaN, signed zeros), and whole ``solve_general`` results,
 every byte, on thousands of poses of the 16-solution arm, random arms, fold, singular
-and half-angle-blind-spot poses and the perturbed path of degenerate arms.
+and half-angle-blind-spot poses and the perturbed path of degenerate arms. The kernel's
+own eigenvalue routine gives LAPACK's eigenvalues to rounding, and with it
+``solve_general`` gives the same count on every pose as with LAPACK's.
 
 Skipped when the extension is not built (no compiler at install time), unless
 ``IKCHECK_REQUIRE_KERNEL=1`` (``.ci/run`` sets it where a compiler exists).
@@ -14,6 +16,8 @@ import os
 import sys
 from pathlib import Path
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from test_general6r import ROBOT16, _fold_point, _random_robot
@@ -21,6 +25,7 @@ from test_general6r import ROBOT16, _fold_point, _random_robot
 from ikcheck.model.kinematics import fk
 from ikcheck.model.robot import load_robot
 from ikcheck.solver import general, general_rows, kernel
+from ikcheck.solver.limits import wrap_angle
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from general6r_completeness import random_arm  # noqa: E402
@@ -133,17 +138,18 @@ def test_stages_refuse_bad_shapes_and_indices():
         kernel._kernel.g6r_ratios(np.ones((2, 12), np.float32), np.empty((2, 2, 2)))
 
 
-def _both(robot, T):
-    """solve_general's (q, valid) with the numpy stages and with the C stages."""
-    out = []
-    for enabled in (False, True):
-        kernel_state = kernel.ENABLED
-        kernel.ENABLED = enabled
-        try:
-            out.append(general.solve_general(robot, T))
-        finally:
-            kernel.ENABLED = kernel_state
-    return out
+def _solved(robot, T, stages):
+    """solve_general's (q, valid) with ``stages`` for general_rows' arithmetic."""
+    chosen = general_rows.stages
+    general_rows.stages = lambda: stages
+    try:
+        return general.solve_general(robot, T)
+    finally:
+        general_rows.stages = chosen
+
+
+#: The numpy stages with the kernel's eigenvalues: the C stages' bits.
+PY_C_EIGVALS = SimpleNamespace(**{**vars(PY), "eigvals": C.eigvals})
 
 
 def _pose_sets():
@@ -173,9 +179,52 @@ def _pose_sets():
 
 @pytest.mark.parametrize("case", _pose_sets(), ids=lambda c: c[0])
 def test_solve_general_same_bytes_with_and_without_the_kernel(case):
+    """The C stages give the numpy stages' bytes; with LAPACK's eigenvalues instead of the
+    kernel's (the path without the kernel) the same count on every pose, each solution
+    within 1e-9 rad of one of the other path's (near-singular solutions differ by up to
+    ~4e-11, as LAPACK's own under another BLAS kernel; fold twins by up to ~3e-7)."""
     _, robot, q0 = case
     T = fk(robot, q0)
-    (q_py, valid_py), (q_c, valid_c) = _both(robot, T)
+    q_c, valid_c = _solved(robot, T, C)
+    q_py, valid_py = _solved(robot, T, PY_C_EIGVALS)
     assert valid_c.any(1).mean() > 0.9
     assert q_c.tobytes() == q_py.tobytes()
     assert valid_c.tobytes() == valid_py.tobytes()
+    q_l, valid_l = _solved(robot, T, PY)
+    np.testing.assert_array_equal(valid_c.sum(1), valid_l.sum(1))
+    for i in np.flatnonzero(valid_c.any(1)):  # as sets: equal q1 may come in either order
+        a, b = q_c[i][valid_c[i]], q_l[i][valid_l[i]]
+        d = np.abs(wrap_angle(a[:, None] - b[None])).max(-1)
+        assert d.min(1).max() < (1e-6 if case[0] == "general6r_16" and i >= 2100 else 1e-9)
+
+
+def _matched(a, b):
+    """The largest distance from an eigenvalue of a row of ``a`` to the nearest of ``b``'s
+    row, relative to 1 + |value|: (N,)."""
+    return (np.abs(a[:, :, None] - b[:, None, :]).min(-1) / (1 + np.abs(a))).max(-1)
+
+
+def test_eigenvalues_are_lapacks_to_rounding():
+    robot = load_robot(ROBOT16)
+    model = general.general_model(robot)
+    T = fk(robot, np.random.default_rng(12).uniform(-np.pi, np.pi, (300, 6)))
+    for el in (model.main, model.retry):
+        C3, *_ = general._pencil(el, general._chain_h(el, T))
+        K = general._companion(C3, el.deflate)[0]
+        ours, lapack = C.eigvals(K), np.linalg.eigvals(K)
+        assert _matched(ours, lapack).max() < 1e-11 and _matched(lapack, ours).max() < 1e-11
+        np.testing.assert_array_equal((ours.imag == 0).sum(1), (lapack.imag == 0).sum(1))
+    rng = np.random.default_rng(13)
+    A = rng.normal(size=(400, 16, 16))
+    A[:100] *= 10.0 ** rng.integers(-6, 7, (100, 16, 1))  # badly scaled rows: balancing
+    A[100:150] = np.triu(A[100:150])  # already triangular: real, the diagonal
+    A[150] = 0.0
+    A[151] = np.diag(np.arange(16.0))[::-1]  # a permutation-like (anti-diagonal) matrix
+    A[152:160, :, :8] = 0.0  # a zero block: a zero eigenvalue of multiplicity 8
+    ours, lapack = C.eigvals(A), np.linalg.eigvals(A)
+    assert _matched(ours, lapack).max() < 1e-9 and _matched(lapack, ours).max() < 1e-9
+    np.testing.assert_array_equal(np.sort(ours[100:150].real), np.sort(np.diagonal(A[100:150], 0, 1, 2)))
+    assert (ours[150] == 0).all()
+    for n in (24, 5, 2, 1):  # other sizes (24: the companion without the deflation)
+        B = rng.normal(size=(20, n, n))
+        assert _matched(C.eigvals(B), np.linalg.eigvals(B)).max() < 1e-10

@@ -1247,6 +1247,232 @@ g6r_step(PyObject *mod, PyObject *args)
     Py_RETURN_NONE;
 }
 
+/* ------------------------------------------------------------------ eigenvalues
+ *
+ * The eigenvalues of the general 6R's companion matrices (solver/general_rows.py,
+ * KERNEL.eigvals), written for these small dense matrices (16 x 16; 24 x 24 without the
+ * deflation): balancing by powers of 2 (exact), Householder reduction to upper
+ * Hessenberg form, then implicit double-shift (Francis) QR steps on the unreduced
+ * window at the bottom, a subdiagonal entry negligible next to its two diagonal
+ * neighbours splitting the window off. Only the window is transformed (the eigenvalues
+ * of a block triangular matrix are its diagonal blocks'). A matrix that does not converge
+ * in 30 n steps is reported, and the caller takes LAPACK's eigenvalues for it. Not
+ * LAPACK's bits (dgeev orders its work differently): the roots agree to rounding, and
+ * Newton polishes every candidate on the full FK anyway. */
+
+/* The eigenvalues (wr + i wi) of the n x n matrix A (row-major; destroyed). 1: done; 0: no
+ * convergence or a value not finite. */
+static int
+g6r_eig1(double *A, int n, double *wr, double *wi)
+{
+#define H(i, j) A[(i) * n + (j)]
+    /* balance: scale row i by 1/f and column i by f (f a power of 2) while that makes
+     * the off-diagonal norms of row and column i much closer */
+    for (int sweep = 0, again = 1; again && sweep < 64; sweep++) {
+        again = 0;
+        for (int i = 0; i < n; i++) {
+            double c = 0.0, r = 0.0;
+            for (int j = 0; j < n; j++)
+                if (j != i) {
+                    c += fabs(H(j, i));
+                    r += fabs(H(i, j));
+                }
+            if (!(c > 0.0) || !(r > 0.0) || !isfinite(c + r))
+                continue;
+            double f = 1.0, cf = c; /* cf = c f^2 */
+            while (cf < 0.5 * r && f < 0x1p500) {
+                f *= 2.0;
+                cf *= 4.0;
+            }
+            while (cf >= 2.0 * r && f > 0x1p-500) {
+                f *= 0.5;
+                cf *= 0.25;
+            }
+            if ((cf + r) / f < 0.95 * (c + r)) {
+                again = 1;
+                for (int j = 0; j < n; j++) {
+                    H(i, j) /= f;
+                    H(j, i) *= f;
+                }
+            }
+        }
+    }
+    /* Hessenberg: a reflector per column zeroes its entries below the subdiagonal */
+    double v[32];
+    for (int k = 0; k < n - 2; k++) {
+        double scale = 0.0;
+        for (int i = k + 1; i < n; i++)
+            scale += fabs(H(i, k));
+        if (scale == 0.0)
+            continue;
+        double ss = 0.0;
+        for (int i = k + 1; i < n; i++) {
+            v[i] = H(i, k) / scale;
+            ss += v[i] * v[i];
+        }
+        double norm = sqrt(ss), x0 = v[k + 1];
+        double beta = x0 >= 0.0 ? -norm : norm;
+        v[k + 1] = x0 - beta; /* no cancellation: beta has the other sign */
+        double vv = 0.0;
+        for (int i = k + 1; i < n; i++)
+            vv += v[i] * v[i];
+        double tau = 2.0 / vv;
+        for (int j = k + 1; j < n; j++) { /* from the left: rows k+1.. */
+            double p = 0.0;
+            for (int i = k + 1; i < n; i++)
+                p += v[i] * H(i, j);
+            p *= tau;
+            for (int i = k + 1; i < n; i++)
+                H(i, j) -= p * v[i];
+        }
+        for (int i = 0; i < n; i++) { /* from the right: columns k+1.. */
+            double p = 0.0;
+            for (int j = k + 1; j < n; j++)
+                p += H(i, j) * v[j];
+            p *= tau;
+            for (int j = k + 1; j < n; j++)
+                H(i, j) -= p * v[j];
+        }
+        H(k + 1, k) = beta * scale;
+        for (int i = k + 2; i < n; i++)
+            H(i, k) = 0.0;
+    }
+    double norm = 0.0; /* for a window whose diagonal is 0 */
+    for (int i = 0; i < n; i++)
+        for (int j = i > 0 ? i - 1 : 0; j < n; j++)
+            norm += fabs(H(i, j));
+    int u = n - 1, its = 0, steps = 0;
+    while (u >= 0) {
+        int l = u; /* the window l..u: H(l, l-1) negligible */
+        for (; l > 0; l--) {
+            double s = fabs(H(l - 1, l - 1)) + fabs(H(l, l));
+            if (s == 0.0)
+                s = norm;
+            if (fabs(H(l, l - 1)) <= DBL_EPSILON * s) {
+                H(l, l - 1) = 0.0;
+                break;
+            }
+        }
+        if (l == u) {
+            wr[u] = H(u, u);
+            wi[u] = 0.0;
+            u -= 1;
+            its = 0;
+            continue;
+        }
+        if (l == u - 1) { /* a 2 x 2 block: two real eigenvalues or a conjugate pair */
+            double a = H(u - 1, u - 1), b = H(u - 1, u), c = H(u, u - 1), d = H(u, u);
+            double p = 0.5 * (a - d), q = p * p + b * c;
+            if (q >= 0.0) {
+                double z = p + copysign(sqrt(q), p);
+                wr[u - 1] = d + z;
+                wr[u] = z != 0.0 ? d - (b / z) * c : d + z;
+                wi[u - 1] = wi[u] = 0.0;
+            } else {
+                wr[u - 1] = wr[u] = d + p;
+                wi[u - 1] = sqrt(-q);
+                wi[u] = -wi[u - 1];
+            }
+            u -= 2;
+            its = 0;
+            continue;
+        }
+        if (steps++ >= 30 * n)
+            return 0;
+        its++;
+        double s, t; /* sum and product of the two shifts */
+        if (its % 10 == 0) { /* exceptional shifts: out of a cycle */
+            double w = fabs(H(u, u - 1)) + fabs(H(u - 1, u - 2));
+            s = 1.5 * w;
+            t = w * w;
+        } else { /* the eigenvalues of the trailing 2 x 2 */
+            double a = H(u - 1, u - 1), b = H(u - 1, u), c = H(u, u - 1), d = H(u, u);
+            s = a + d;
+            t = a * d - b * c;
+        }
+        /* the first column of (H - s1)(H - s2) = H^2 - s H + t, then chase the bulge */
+        double h00 = H(l, l), h10 = H(l + 1, l);
+        double x = h00 * h00 + H(l, l + 1) * h10 - s * h00 + t;
+        double y = h10 * (h00 + H(l + 1, l + 1) - s);
+        double z = h10 * H(l + 2, l + 1);
+        for (int k = l; k < u; k++) {
+            int three = k < u - 1;
+            if (k > l) {
+                x = H(k, k - 1);
+                y = H(k + 1, k - 1);
+                z = three ? H(k + 2, k - 1) : 0.0;
+            }
+            double scale = fabs(x) + fabs(y) + fabs(z);
+            if (scale == 0.0)
+                continue;
+            x /= scale;
+            y /= scale;
+            z /= scale;
+            double r = sqrt(x * x + y * y + z * z);
+            double beta = x >= 0.0 ? -r : r;
+            double v1 = y / (x - beta), v2 = z / (x - beta), tau = (beta - x) / beta;
+            for (int j = k > l ? k - 1 : l; j <= u; j++) { /* from the left */
+                double p = H(k, j) + v1 * H(k + 1, j);
+                if (three)
+                    p += v2 * H(k + 2, j);
+                p *= tau;
+                H(k, j) -= p;
+                H(k + 1, j) -= p * v1;
+                if (three)
+                    H(k + 2, j) -= p * v2;
+            }
+            int last = k + 3 < u ? k + 3 : u;
+            for (int i = l; i <= last; i++) { /* from the right */
+                double p = H(i, k) + v1 * H(i, k + 1);
+                if (three)
+                    p += v2 * H(i, k + 2);
+                p *= tau;
+                H(i, k) -= p;
+                H(i, k + 1) -= p * v1;
+                if (three)
+                    H(i, k + 2) -= p * v2;
+            }
+            if (k > l) {
+                H(k, k - 1) = beta * scale;
+                H(k + 1, k - 1) = 0.0;
+                if (three)
+                    H(k + 2, k - 1) = 0.0;
+            }
+        }
+    }
+    for (int i = 0; i < n; i++)
+        if (!isfinite(wr[i]) || !isfinite(wi[i]))
+            return 0;
+    return 1;
+#undef H
+}
+
+/* g6r_eigvals(K (N, n, n), wr (N, n), wi (N, n), ok (N,) uint8): g6r_eig1 of each matrix;
+ * ok[i] = 0 where it did not converge. */
+static PyObject *
+g6r_eigvals(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    G6rBufs s = {.n = 0};
+    void *p[4];
+    Py_ssize_t n_[4];
+    if (g6r_args(args, "dDDB", &s, p, n_) < 0)
+        return NULL;
+    const double *K = p[0];
+    double *wr = p[1], *wi = p[2];
+    uint8_t *ok = p[3];
+    Py_ssize_t N = n_[3], n = N ? n_[1] / N : 0;
+    if (n_[1] != N * n || n_[2] != n_[1] || n_[0] != n_[1] * n || n > 32)
+        return g6r_shape_error(&s, "eigvals: shapes");
+    double A[32 * 32];
+    for (Py_ssize_t i = 0; i < N; i++) {
+        memcpy(A, K + i * n * n, n * n * sizeof(double));
+        ok[i] = (uint8_t)g6r_eig1(A, (int)n, wr + i * n, wi + i * n);
+    }
+    g6r_release(&s);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef kernel_functions[] = {
     {"g6r_null", g6r_null, METH_VARARGS, "general_rows._null_vectors in C."},
     {"g6r_ratios", g6r_ratios, METH_VARARGS, "general_rows._ratios in C."},
@@ -1254,6 +1480,7 @@ static PyMethodDef kernel_functions[] = {
     {"g6r_th6", g6r_th6, METH_VARARGS, "general_rows._th6_axis in C."},
     {"g6r_frames", g6r_frames, METH_VARARGS, "general_rows._frames in C."},
     {"g6r_step", g6r_step, METH_VARARGS, "general_rows._newton_step in C."},
+    {"g6r_eigvals", g6r_eigvals, METH_VARARGS, "Eigenvalues of small real matrices (KERNEL.eigvals)."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -26,7 +26,7 @@ manipulators", IEEE T-RA 10(5), 1994), written from the papers' description:
    a subspace that depends on the robot only (``_deflation``), so the companion is
    projected once per pose onto its complement: a 16 x 16 matrix whose eigenvalues are
    the other 16 roots (``_companion``; ``np.linalg.eigvals``, stacked over the poses,
-   in blocks of ``BLOCK``). The null vector of the 12 x 12 polynomial at a root (one
+   in blocks of ``BLOCK``, or the compiled kernel's routine: ``general_rows``). The null vector of the 12 x 12 polynomial at a root (one
    inverse-iteration solve) gives ``v``, hence th4 and th5; the ``m12`` least-squares
    solution gives th1 and th2, and ``A1 ... A5`` gives th6.
 5. Every candidate gets damped Newton steps on the full forward kinematics
@@ -721,7 +721,8 @@ def _roots(el: _Elimination, H: np.ndarray):
     K, flipped, cond = _companion(C, el.deflate)
     finite = np.isfinite(K).all(axis=(1, 2))
     K[~finite] = 0.0
-    vals = np.linalg.eigvals(K)  # (N, R); null vectors for the candidates only
+    stages = general_rows.stages()
+    vals = stages.eigvals(K)  # (N, R); null vectors for the candidates only
     R = vals.shape[1]  # 16 roots (deflated), or 24 with the spurious +-i
     mag = 1.0 + np.abs(vals)
     cand = np.abs(vals.imag) <= IMAG_TOL * mag
@@ -743,7 +744,7 @@ def _roots(el: _Elimination, H: np.ndarray):
     # null vectors for the candidates only (typically 4-8 of the 16), in the order of
     # np.nonzero(cand); here, where the block's pencil is still in cache
     n, k = np.nonzero(cand)
-    v = _null_vectors(general_rows.stages(), E, n, z[n, k], flipped[n])
+    v = _null_vectors(stages, E, n, z[n, k], flipped[n])
     return psi3, cand, sure, suspect, close, v, pinv, Q0, H[:, :3, 0]
 
 

@@ -15,9 +15,13 @@ sqrt, comparisons, numpy's rules for maximum / minimum / where) in an order fixe
 The functions of ``NUMPY`` are that arithmetic in numpy: the reference. ``_kernel.c``
 has the same operations in C (``g6r_*``; built with ``-ffp-contract=off``, no FMA), so
 ``KERNEL`` gives the same bits, every row on its own (a row's result does not depend on
-its batch), ~5x faster. ``stages()`` picks ``KERNEL`` when the compiled kernel is built
+its batch), ~3-5x faster. ``stages()`` picks ``KERNEL`` when the compiled kernel is built
 and enabled (``kernel.ENABLED``), else ``NUMPY``; ``tests/test_general6r_kernel.py``
 compares the two, byte for byte.
+
+Both also carry the companion matrices' eigenvalues (``eigvals``): LAPACK's in
+``NUMPY``, the kernel's own routine in ``KERNEL`` (~2x faster; the same roots to rounding,
+not the same bits, so the solver's last bits differ between the two, its counts do not).
 
 Shapes: M candidates (rows), N poses of a block; ``n`` (M,) the pose of each row.
 """
@@ -232,6 +236,7 @@ def _newton_step(G, R, angle, rows) -> np.ndarray:
 
 
 NUMPY = SimpleNamespace(
+    eigvals=np.linalg.eigvals,  # LAPACK's dgeev
     null_vectors=_null_vectors,
     ratios=_ratios,
     m12=_m12,
@@ -242,6 +247,22 @@ NUMPY = SimpleNamespace(
 
 
 # ---------------------------------------------------------------- C (_kernel.c)
+
+
+def _c_eigvals(K: np.ndarray) -> np.ndarray:
+    """Eigenvalues (N, n) complex of the matrices ``K`` (N, n, n), by ``_kernel.c``'s own
+    routine (balancing, Hessenberg, Francis double-shift QR): ~2x faster than LAPACK's
+    ``dgeev`` on 16 x 16, the same roots to rounding, not LAPACK's bits. A matrix that
+    does not converge gets LAPACK's."""
+    N, n = K.shape[:2]
+    wr, wi, ok = np.empty((N, n)), np.empty((N, n)), np.empty(N, np.uint8)
+    kernel._kernel.g6r_eigvals(np.ascontiguousarray(K, dtype=float), wr, wi, ok)
+    vals = wr + 1j * wi
+    bad = np.flatnonzero(ok == 0)
+    if bad.size:
+        vals[bad] = np.linalg.eigvals(K[bad])
+    return vals
+
 
 
 def _c_null_vectors(E, n, z, flipped):
@@ -293,6 +314,7 @@ def _rows(n):
 
 
 KERNEL = SimpleNamespace(
+    eigvals=_c_eigvals,
     null_vectors=_c_null_vectors,
     ratios=_c_ratios,
     m12=_c_m12,
