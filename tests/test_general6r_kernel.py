@@ -228,3 +228,9 @@ def test_eigenvalues_are_lapacks_to_rounding():
     for n in (24, 5, 2, 1):  # other sizes (24: the companion without the deflation)
         B = rng.normal(size=(20, n, n))
         assert _matched(C.eigvals(B), np.linalg.eigvals(B)).max() < 1e-10
+    # a matrix it cannot finish is reported (the caller then takes LAPACK's)
+    B = rng.normal(size=(3, 16, 16))
+    B[1, 3, 4] = np.nan
+    wr, wi, ok = np.empty((3, 16)), np.empty((3, 16)), np.empty(3, np.uint8)
+    kernel._kernel.g6r_eigvals(B, wr, wi, ok)
+    assert ok.tolist() == [1, 0, 1]
