@@ -377,12 +377,17 @@ def _final_trig(q, polished, trig, lean):
     right at the slots ``lean`` (N, 4) for the values ``polished`` (N, 4, 3): the others,
     and the values the wrap to (-pi, pi] changed, are evaluated here (``q`` the final
     values, NaN read as 0 as the finishing reads them)."""
+    empty = np.isnan(q)  # read as 0: cos 1, sin 0
     # by the bits: the wrap turns -0.0 into +0.0, whose sine is another
-    stale = ~lean[..., None] | (q.view(np.int64) != polished.view(np.int64)) | np.isnan(q)
-    at = np.nonzero(stale)
-    x = np.nan_to_num(q[at])
-    trig[at + (0,)] = np.cos(x)
-    trig[at + (1,)] = np.sin(x)
+    stale = (~lean[..., None] | (q.view(np.int64) != polished.view(np.int64))) & ~empty
+    flat = trig.reshape(-1, 2)  # a view: trig is _polish_lean's own
+    at = np.flatnonzero(stale)
+    x = q.reshape(-1)[at]
+    flat[at, 0] = np.cos(x)
+    flat[at, 1] = np.sin(x)
+    at = np.flatnonzero(empty)
+    flat[at, 0] = 1.0
+    flat[at, 1] = 0.0
     return trig
 
 
@@ -1084,13 +1089,15 @@ def _polish_lean(
     q = q.copy()
     residual = np.full(ok.shape, np.inf)
     final = None if model.prismatic3 else np.zeros((*ok.shape, 3, 2))
-    idx = np.nonzero(ok)
-    if idx[0].size == 0:
+    idx = np.flatnonzero(ok)  # the roots, as slots of (N * 4) (q, residual: new arrays)
+    if idx.size == 0:
         return q, residual, final
-    qs = list(q[idx].T.copy())  # q1, q2, q3 of the roots (contiguous)
-    target = p[idx[0]].T
-    W, parts = _wrist_lean(model, *qs, trig=None if trig is None else _take(trig, idx))
-    at = np.arange(idx[0].size)  # the roots that ``parts`` are of
+    qs = list(q.reshape(-1, 3)[idx].T.copy())  # q1, q2, q3 of the roots (contiguous)
+    target = p[idx // ok.shape[1]].T
+    if trig is not None:
+        trig = [None if t is None else t.reshape(-1)[idx] for t in trig]
+    W, parts = _wrist_lean(model, *qs, trig=trig)
+    at = np.arange(idx.size)  # the roots that ``parts`` are of
     trig_now = list(parts[:6])  # cos and sin of qs, for every root
     for k in range(POLISH_ITERATIONS):
         d = [target[i] - W[i] for i in range(3)]
@@ -1120,10 +1127,10 @@ def _polish_lean(
                 trig_now[i][act] = parts[i]
         at = act
     d = [target[i] - W[i] for i in range(3)]
-    residual[idx] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
-    q[idx] = np.stack(qs, -1)
+    residual.reshape(-1)[idx] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    q.reshape(-1, 3)[idx] = np.stack(qs, -1)
     if final is not None:
-        final[idx] = np.stack(trig_now, -1).reshape(-1, 3, 2)
+        final.reshape(-1, 6)[idx] = np.stack(trig_now, -1)
     return q, residual, final
 
 
