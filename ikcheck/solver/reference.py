@@ -365,7 +365,7 @@ def _solve_general(
     config = np.where(valid, CONFIG_NAMES[code], "")
     repeat = np.nonzero(_names_repeat(code, valid))[0]
     if repeat.size:
-        config[repeat] = _disambiguate(config[repeat], valid[repeat])
+        config[repeat] = _disambiguate(config[repeat], valid[repeat], code[repeat])
 
     reachable = valid.any(-1)
     arm_reaches = arm.ok.any(-1)
@@ -418,7 +418,7 @@ def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarr
         near = _near_duplicates(q[repeat], valid[repeat], robot.revolute)
         fallback[repeat[near]] = True
         keep = repeat[~near]
-        config[keep] = _disambiguate(config[keep], valid[keep])
+        config[keep] = _disambiguate(config[keep], valid[keep], code[keep])
     wrist_sing = (valid & (sin_t <= SINGULAR_FLAG_TOL) & model.wrist.can_be_singular).any(-1)
     on_axis = arm.axis1_distance <= SINGULAR_FLAG_TOL
     flags = (wrist_sing, on_axis & reachable, arm.boundary & reachable)
@@ -1092,9 +1092,11 @@ def _names(robot, model: _Model, p, q, family) -> np.ndarray:
     return (4 * ~front + 2 * ~up + flip).astype(np.int8)
 
 
-def _disambiguate(config: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """Suffix ``#2``, ``#3``... to later solutions of a pose that repeat a name."""
-    orig = config
+def _disambiguate(config: np.ndarray, valid: np.ndarray, keys=None) -> np.ndarray:
+    """Suffix ``#2``, ``#3``... to later solutions of a pose that repeat a name.
+    ``keys``: equal exactly where the names are (their codes: cheaper to compare than
+    strings), or None for the names themselves."""
+    orig = config if keys is None else keys
     config = config.copy()
     K = config.shape[1]
     for j in range(1, K):
