@@ -1036,13 +1036,6 @@ def _jacobian_lean(model: ArmModel, W, c1, s1, c2, s2, c3, s3, v):
     return [[cols[j][i] for j in range(3)] for i in range(3)]
 
 
-def _take(values, rows):
-    """``values`` (a nested list or tuple of arrays and numbers) at ``rows``, numbers kept."""
-    if isinstance(values, (list, tuple)):
-        return type(values)(_take(x, rows) for x in values)
-    return values[rows] if np.ndim(values) else values
-
-
 def _cross(a, b):
     return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 
@@ -1097,40 +1090,24 @@ def _polish_lean(
     if trig is not None:
         trig = [None if t is None else t.reshape(-1)[idx] for t in trig]
     W, parts = _wrist_lean(model, *qs, trig=trig)
-    at = np.arange(idx.size)  # the roots that ``parts`` are of
-    trig_now = list(parts[:6])  # cos and sin of qs, for every root
     for k in range(POLISH_ITERATIONS):
         d = [target[i] - W[i] for i in range(3)]
         dist = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
         # Every root takes the first step: from the closed form's few ulps it lands on
         # the rounding of W itself (cheap here, unlike a stacked forward).
-        act = np.nonzero(dist > (0.0 if k == 0 else POLISH_DONE * model.scale))[0]
-        if act.size == 0:
+        act = dist > (0.0 if k == 0 else POLISH_DONE * model.scale)
+        if not act.any():
             break
-        # Only the roots still active are stepped and evaluated again (a subset of the
-        # last step's: a root that stopped keeps its W), with the Jacobian only when a
-        # step follows: the same arithmetic for each root as stepping them all.
-        if act.size == len(dist):  # all of them (the first step, as a rule)
-            step = _solve3(_jacobian_lean(model, W, *parts), d)
-            qs = [qs[j] + step[j] for j in range(3)]
-            W, parts = _wrist_lean(model, *qs)
-            trig_now = list(parts[:6])
-        else:
-            pa = parts if act.size == at.size else _take(parts, np.searchsorted(at, act))
-            step = _solve3(_jacobian_lean(model, _take(W, act), *pa), _take(d, act))
-            for j in range(3):
-                qs[j][act] = qs[j][act] + step[j]
-            Wn, parts = _wrist_lean(model, *_take(qs, act))
-            for i in range(3):
-                W[i][act] = Wn[i]
-            for i in range(6 if final is not None else 4):
-                trig_now[i][act] = parts[i]
-        at = act
+        # The Jacobian only when a step follows (on random poses every root is done
+        # after the first step: the last evaluation needs W alone).
+        step = _solve3(_jacobian_lean(model, W, *parts), d)
+        qs = [np.where(act, qs[j] + step[j], qs[j]) for j in range(3)]
+        W, parts = _wrist_lean(model, *qs)
     d = [target[i] - W[i] for i in range(3)]
     residual.reshape(-1)[idx] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     q.reshape(-1, 3)[idx] = np.stack(qs, -1)
     if final is not None:
-        final.reshape(-1, 6)[idx] = np.stack(trig_now, -1)
+        final.reshape(-1, 6)[idx] = np.stack(parts[:6], -1)  # cos and sin of qs
     return q, residual, final
 
 
