@@ -135,7 +135,7 @@ def _histogram(e_t: np.ndarray, e_r: np.ndarray) -> dict:
 
 
 def _kind_counts(cases: Cases, c: Checks) -> dict:
-    """What grade's score weighs (docs/grade.md), per case (N,) int, for ``_kind_sums``: counts
+    """What grade's score weighs (docs/grade.md), per case (N,) int, summed per kind: counts
     of what was asked (whatever the call did) and of what the tested IK got right.
 
     ``configurations``/``configurations_found`` in-limit reference configurations to return
@@ -180,18 +180,33 @@ def _kind_counts(cases: Cases, c: Checks) -> dict:
     return {k: np.asarray(v).astype(np.int64) for k, v in per_case.items()}
 
 
-def _kind_sums(per_case: dict, sel: np.ndarray) -> dict:
-    """``_kind_counts`` summed over the cases ``sel`` (N,) bool (ints)."""
-    return {k: int(v[sel].sum()) for k, v in per_case.items()}
+def _index_of(values: np.ndarray, names) -> np.ndarray:
+    """The index in ``names`` of each of ``values`` (N,) str, -1 for none of them: (N,) int
+    (one dictionary look-up a case instead of a comparison of every case per name)."""
+    where = {name: i for i, name in enumerate(names)}
+    return np.fromiter((where.get(v, -1) for v in np.asarray(values).tolist()), int, len(values))
 
 
-def _check_rows(cases: Cases, c: Checks, one: bool = False) -> list[dict]:
+def _per_index(index: np.ndarray, values, count: int) -> np.ndarray:
+    """How many cases (``values`` None), or the sum of ``values`` (N,) bool or int, per
+    ``index`` (N,) in 0..count-1 (``_index_of``; -1 counts nowhere): (count,) int."""
+    weights = None if values is None else np.asarray(values, dtype=np.float64)  # exact ints
+    return np.bincount(index + 1, weights=weights, minlength=count + 1)[1:].astype(np.int64)
+
+
+def _check_rows(
+    cases: Cases, c: Checks, one: bool = False, stats: dict | None = None
+) -> list[dict]:
     """Rows of the checks table: cases, failures, error statistics. ``one``
     (``solutions="one"``): a ``SOLVED_CHECK`` row after the first, duplicates are not
-    failures, and the rows of what is information there carry ``information`` counts."""
+    failures, and the rows of what is information there carry ``information`` counts.
+    ``stats``: the ``_stats`` of the reachable cases' solutions (check 2's), when the
+    caller has them."""
     ok = c.status == "ok"
     joint = ok & cases.reachable
     sol_reach = cases.reachable[c.owner] if len(c.owner) else np.zeros(0, bool)
+    if stats is None:
+        stats = _stats(c.translation_error[sol_reach], c.rotation_error[sol_reach])
     none = _stats(np.zeros(0), np.zeros(0))
     rows = [
         (CHECKS[0], len(ok), int((~ok).sum()), none),
@@ -208,7 +223,7 @@ def _check_rows(cases: Cases, c: Checks, one: bool = False) -> list[dict]:
             CHECKS[2],
             int(joint.sum()),
             int((c.wrong_count > 0).sum()),
-            _stats(c.translation_error[sol_reach], c.rotation_error[sol_reach]),
+            stats,
         ),
         (
             CHECKS[3],
@@ -462,29 +477,25 @@ def build_report(
     totals = c.totals(cases, solutions)
     sol_reach = cases.reachable[c.owner] if len(c.owner) else np.zeros(0, bool)
     stats = _stats(c.translation_error[sol_reach], c.rotation_error[sol_reach])
-    has_q = cases.reachable
+    quadrant = np.where(cases.reachable, _index_of(cases.signs, cases.allowed), -1)
+    counts = _per_index(quadrant, None, len(cases.allowed))
+    failed = _per_index(quadrant, c.failed, len(cases.allowed))
     quadrants = []
-    for signs in cases.allowed:
-        sel = has_q & (cases.signs == signs)
-        quadrants.append(
-            {"signs": signs, "cases": int(sel.sum()), "failures": int((sel & c.failed).sum())}
-        )
+    for i, signs in enumerate(cases.allowed):
+        quadrants.append({"signs": signs, "cases": int(counts[i]), "failures": int(failed[i])})
         if one:
-            quadrants[-1].update(_success(c, sel))
+            quadrants[-1].update(_success(c, quadrant == i))
+    kind = _index_of(cases.kind, KINDS)
+    sums = {
+        "cases": _per_index(kind, None, len(KINDS)),
+        "failures": _per_index(kind, c.failed, len(KINDS)),
+        **{k: _per_index(kind, v, len(KINDS)) for k, v in _kind_counts(cases, c).items()},
+    }
     kinds = []
-    per_case = _kind_counts(cases, c)
-    for kind in KINDS:
-        sel = cases.kind == kind
-        kinds.append(
-            {
-                "kind": kind,
-                "cases": int(sel.sum()),
-                "failures": int((sel & c.failed).sum()),
-                **_kind_sums(per_case, sel),
-            }
-        )
+    for i, name in enumerate(KINDS):
+        kinds.append({"kind": name, **{k: int(v[i]) for k, v in sums.items()}})
         if one:
-            kinds[-1].update(_success(c, sel))
+            kinds[-1].update(_success(c, kind == i))
     starts_at = np.concatenate([[0], np.cumsum(c.count)[:-1]]).astype(int)
     failing = np.flatnonzero(c.failed)
     outcomes = run.outcomes
@@ -543,7 +554,7 @@ def build_report(
             "samples_per_quadrant": int(samples),
         },
         kinds=kinds,
-        checks=_check_rows(cases, c, one),
+        checks=_check_rows(cases, c, one, stats),
         wrist_singular_q5=_vec(wrist_singular_q5(robot)),
         failing_cases=int(failing.size),
         failures=failures,
