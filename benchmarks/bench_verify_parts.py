@@ -1,6 +1,7 @@
 """CPU time of each part of ``verify``'s own work, without a worker: where ikcheck's time goes.
 
-    python benchmarks/bench_verify_parts.py [--robot puma560] [--samples 100] [--repeat 5] [--cold]
+    python benchmarks/bench_verify_parts.py [--robot puma560] [--samples 100] [--repeat 5]
+        [--answers reference|no-singular] [--cold]
 
 The parts of one run, each timed with ``time.process_time`` (CPU of this process: a
 shared machine inflates wall times by tens of percent, CPU times much less), median of
@@ -14,6 +15,8 @@ target of ``bench_verify.py``):
   (``CHECK_BATCH`` calls each); ``finish``: the last batch and joining them;
 * ``report``: ``build_report`` (with the diagnosis).
 
+``--answers no-singular`` answers only one configuration at the wrist-singular cases (a
+failing run, as EAIK's: its report spells out and diagnoses the failures).
 ``--cold`` runs each repeat in a fresh interpreter without the warm-up, as ``ikcheck
 verify`` does: each part then also pays what is done once per process (the solver's
 formulas traced and compiled for the robot, numpy's lazily imported modules); the time
@@ -46,8 +49,11 @@ from ikcheck.verification.starts import parse_start
 PARTS = ("sampling", "reference", "judging", "batches", "finish", "report")
 
 
-def one_run(robot, samples: int, seed: int) -> dict:
-    """CPU seconds of each part of one run (``PARTS``)."""
+def one_run(robot, samples: int, seed: int, answers: str = "reference") -> dict:
+    """CPU seconds of each part of one run (``PARTS``). ``answers``: "reference" (every
+    reference configuration: a passing run), or "no-singular" (only the first one at the
+    cases the reference flags wrist-singular, as an IK that leaves the singularity out:
+    a failing run, its failures spelled out and diagnosed)."""
     out = {}
     t = time.process_time()
     cases = build_cases(robot, samples, seed)
@@ -55,7 +61,10 @@ def one_run(robot, samples: int, seed: int) -> dict:
     t = time.process_time()
     ref = solve(robot, cases.T)
     out["reference"] = time.process_time() - t
-    outcomes = [CallOutcome("ok", ref.q[i][ref.valid[i]], seconds=1e-5) for i in range(len(cases))]
+    rows = [ref.q[i][ref.valid[i]] for i in range(len(cases))]
+    if answers == "no-singular":
+        rows = [r[:1] if ref.wrist_singular[i] else r for i, r in enumerate(rows)]
+    outcomes = [CallOutcome("ok", r, seconds=1e-5) for r in rows]
     t = time.process_time()
     streaming = checks._StreamingChecks(robot, cases, ref, 1e-6, 1e-6)
     out["judging"] = time.process_time() - t
@@ -91,7 +100,7 @@ def one_run(robot, samples: int, seed: int) -> dict:
 def cold_run(args) -> dict:
     """``one_run`` in a fresh interpreter (``--one-cold``): its parts and ``imports``."""
     cmd = [sys.executable, __file__, "--robot", args.robot, "--samples", str(args.samples)]
-    cmd += ["--seed", str(args.seed), "--one-cold"]
+    cmd += ["--seed", str(args.seed), "--answers", args.answers, "--one-cold"]
     return json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
 
 
@@ -101,13 +110,15 @@ def main() -> None:
     parser.add_argument("--samples", type=int, default=100)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--answers", choices=("reference", "no-singular"), default="reference")
     parser.add_argument("--cold", action="store_true", help="each run in a fresh interpreter")
     parser.add_argument("--one-cold", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.one_cold:  # one cold run, for --cold: print its parts as JSON
         robot = ikcheck.load_robot(args.robot)
         imports = time.process_time() - T_IMPORT
-        print(json.dumps({**one_run(robot, args.samples, args.seed), "imports": imports}))
+        parts = one_run(robot, args.samples, args.seed, args.answers)
+        print(json.dumps({**parts, "imports": imports}))
         return
     if args.cold:
         runs = [cold_run(args) for _ in range(args.repeat)]
@@ -115,13 +126,16 @@ def main() -> None:
     else:
         robot = ikcheck.load_robot(args.robot)
         name = robot.name
-        one_run(robot, 2, args.seed)  # warm-up: imports, compiled formulas
-        runs = [one_run(robot, args.samples, args.seed) for _ in range(args.repeat)]
+        one_run(robot, 2, args.seed, args.answers)  # warm-up: imports, compiled formulas
+        runs = [one_run(robot, args.samples, args.seed, args.answers) for _ in range(args.repeat)]
     med = {k: statistics.median(r[k] for r in runs) for k in PARTS}
     total = sum(med.values())
     N = runs[0]["cases"]
     how = "cold, each in a fresh interpreter" if args.cold else "warm"
-    print(f"{name}: {N} cases (samples {args.samples}); CPU s, median of {args.repeat} ({how})")
+    print(
+        f"{name}: {N} cases (samples {args.samples}), answers {args.answers}; CPU s, median of"
+        f" {args.repeat} ({how})"
+    )
     if args.cold:
         print(f"imports (ikcheck and the robot, not in the total): {statistics.median(r['imports'] for r in runs):.4f} s")
     print(" ".join(f"{k:>9}" for k in (*PARTS, "total", "us/case")))

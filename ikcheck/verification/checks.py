@@ -453,7 +453,7 @@ def _planar_slope(robot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
 
     _, L, _ = robot.chain
     pad = FOLD_PAD * robot.size
-    size = (np.linalg.norm(L[1][:3, 3]) + pad) * (np.linalg.norm(L[2][:3, 3]) + pad)
+    size = (products.norm(L[1][:3, 3]) + pad) * (products.norm(L[2][:3, 3]) + pad)
     g = planar_measure(robot, np.asarray(q, dtype=float)[:, 2])
     slope = np.full(len(q), 2 * size + FOLD_ROUNDING * size / FOLD_STEP)
     return g, slope, np.isfinite(g)
