@@ -191,13 +191,16 @@ class ArmSolutions:
     ``ARM_ACCEPT``, ``boundary`` (N,) a double root was merged, ``axis1_distance``
     (N,) distance of W from axis 1 (m), ``near_double`` (N,) the general case's poses
     near a double root (``NEAR_DOUBLE``: their roots are the eigenvalues'), all false
-    in the other cases."""
+    in the other cases. ``trig`` (N, 4, 3, 2): cos and sin of ``nan_to_num(q)``, for
+    the general case with a revolute joint 3 (most of them come from the polish's last
+    evaluation, free), else None."""
 
     q: np.ndarray
     ok: np.ndarray
     boundary: np.ndarray
     axis1_distance: np.ndarray
     near_double: np.ndarray
+    trig: np.ndarray | None = None
 
 
 def _unsupported(kinds: str) -> IkcheckError:
@@ -339,10 +342,11 @@ def solve_arm(model: ArmModel, p: np.ndarray) -> ArmSolutions:
     p = np.asarray(p, float)
     axis1 = np.hypot(p[:, 0], p[:, 1])
     ph = p - np.array([0.0, 0.0, model.h])
+    final = None
     if model.case == "general":
-        q, ok, boundary, near = _solve_general(model, ph)
+        q, ok, boundary, near, trig = _solve_general(model, ph)
         q = np.where(ok[..., None], q, np.nan)
-        q, residual = _polish_general(model, ph, q, ok, near)
+        q, residual, final = _polish_general(model, ph, q, ok, near, trig)
     else:
         solver = {
             "q1-first": _solve_q1_first,
@@ -354,6 +358,7 @@ def solve_arm(model: ArmModel, p: np.ndarray) -> ArmSolutions:
         q, residual = _polish(model, ph, q, ok)
         near = np.zeros(len(p), bool)
     ok = ok & (residual <= ARM_ACCEPT)
+    polished = q.copy() if final is not None else None
     if not model.prismatic3:
         q[..., 2] = wrap_angle(q[..., 2])
     q[..., :2] = wrap_angle(q[..., :2])
@@ -363,7 +368,22 @@ def solve_arm(model: ArmModel, p: np.ndarray) -> ArmSolutions:
         boundary=boundary,
         axis1_distance=axis1,
         near_double=near,
+        trig=None if final is None else _final_trig(q, polished, *final),
     )
+
+
+def _final_trig(q, polished, trig, lean):
+    """``ArmSolutions.trig`` from the lean polish's last cos and sin ``trig`` (N, 4, 3, 2),
+    right at the slots ``lean`` (N, 4) for the values ``polished`` (N, 4, 3): the others,
+    and the values the wrap to (-pi, pi] changed, are evaluated here (``q`` the final
+    values, NaN read as 0 as the finishing reads them)."""
+    # by the bits: the wrap turns -0.0 into +0.0, whose sine is another
+    stale = ~lean[..., None] | (q.view(np.int64) != polished.view(np.int64)) | np.isnan(q)
+    at = np.nonzero(stale)
+    x = np.nan_to_num(q[at])
+    trig[at + (0,)] = np.cos(x)
+    trig[at + (1,)] = np.sin(x)
+    return trig
 
 
 def _q1_from(v: np.ndarray, p: np.ndarray) -> np.ndarray:
@@ -533,9 +553,11 @@ def _pieper_f(model: ArmModel, p: np.ndarray, q3: np.ndarray) -> np.ndarray:
 
 def _solve_general(model: ArmModel, p: np.ndarray):
     """The general case (module docstring) for points p (N, 3): ``(q (N, 4, 3), candidate
-    (N, 4), boundary (N,) all false, near_double (N,))``. q3 from the closed-form roots, or
-    for the poses near a double root from the companion-matrix eigenvalues (``NEAR_DOUBLE``);
-    q2 from the 2x2 system, q1 by atan2."""
+    (N, 4), boundary (N,) all false, near_double (N,), trig)``. q3 from the closed-form
+    roots, or for the poses near a double root from the companion-matrix eigenvalues
+    (``NEAR_DOUBLE``); q2 from the 2x2 system, q1 by atan2. ``trig``: ``(cos q2, sin q2,
+    cos q3, sin q3)`` (N, 4) each (q3's None for a sliding joint 3), right for the poses
+    not near a double root (the others' q may change after them: ``_axis_pairs``)."""
     N = p.shape[0]
     if model.prismatic3:
         coef = _poly_coefficients(model, p)
@@ -543,34 +565,70 @@ def _solve_general(model: ArmModel, p: np.ndarray):
         cand = np.abs(im) < CIRCLE_TOL * (1 + np.abs(re))
         hard = _near_double(re / model.scale, re, im, None, residual)
         q3 = _newton_f(model, p, re)
+        trig3 = None
     else:
-        trig = _trig_coefficients(model, p)
-        q3, cand, hard = _trig_roots4(trig)
-        q3 = _newton_trig(trig, q3)
+        coef = _trig_coefficients(model, p)
+        q3, cand, hard = _trig_roots4(coef)
+        q3, *trig3 = _newton_trig(coef, q3)
     rows = np.nonzero(hard)[0]
     if rows.size:  # near a double root: the eigenvalues decide (NEAR_DOUBLE)
         q3[rows], cand[rows] = _eig_roots(model, p[rows])
-    q = _q21_from_q3(model, p, q3)
+    q, trig = _q21_from_q3(model, p, q3, trig3, hard if rows.size else None)
     axis = np.hypot(p[:, 0], p[:, 1])
     rows = np.nonzero(hard & (axis > ON_AXIS * model.scale) & (axis < AXIS_PAIR * model.scale))[0]
     if rows.size:  # W next to axis 1: each member of a close pair on its own side
         q[rows] = _axis_pairs(model, p[rows], q[rows], cand[rows])
-    return q, cand, np.zeros(N, bool), hard
+    return q, cand, np.zeros(N, bool), hard, trig
 
 
-def _q21_from_q3(model: ArmModel, p: np.ndarray, q3: np.ndarray) -> np.ndarray:
+def _q21_from_q3(model: ArmModel, p: np.ndarray, q3: np.ndarray, trig3=None, stale=None):
     """(q1, q2, q3) (N, 4, 3) for roots q3 (N, 4): q2 from the 2x2 system of E1, E2, q1
-    by atan2."""
-    # q2 from the 2x2 system [[A1, B1], [A2, B2]] (c2, s2) = (C1, C2)
-    (A1, B1, C1), (A2, B2, C2), u = _pieper_terms(model, p[:, None, :], q3)
+    by atan2; and ``(cos q2, sin q2, cos q3, sin q3)`` (q3's None for a sliding joint 3).
+    ``trig3``: ``(cos q3, sin q3)`` when at hand (``_newton_trig``'s), right but for the
+    poses ``stale`` (N,) (bool, or None: all right).
+
+    Element-wise on (N, 4) arrays: the operations of ``_pieper_terms`` and ``_v`` on the
+    stacked (N, 4, 3) vectors, in their order, so the same bits without the stacks.
+    Their 3-term sums are spelt out: ``einsum``'s of ``|p|^2`` and ``|u|^2`` as
+    ``(x0 x0 + x2 x2) + x1 x1`` (its two-lane order, checked bit for bit), ``vecmat``'s
+    as ``((0 + x0 m0) + x1 m1) + x2 m2``.
+    """
+    U0, U1, U2 = model.U
+    R1, t1 = model.R1, model.t1
+    a = matvec(R1.T, t1)
+    r = R1[2, :]
+    if model.prismatic3:  # u = U0 + q3 U1 (``ArmModel.u``)
+        ux, uy, uz = (U0[k] + q3 * U1[k] for k in range(3))
+        c3 = s3 = None
+    else:
+        if trig3 is None:
+            c3, s3 = np.cos(q3), np.sin(q3)
+        else:
+            c3, s3 = trig3
+            if stale is not None:
+                c3[stale], s3[stale] = np.cos(q3[stale]), np.sin(q3[stale])
+        ux, uy, uz = ((U0[k] + c3 * U1[k]) + s3 * U2[k] for k in range(3))
+    px, py, pz = (p[:, k, None] for k in range(3))
+    pp = (px * px + pz * pz) + py * py
+    uu = (ux * ux + uz * uz) + uy * uy
+    # E1: A1 c2 + B1 s2 = C1, E2: A2 c2 + B2 s2 = C2 (``_pieper_terms``)
+    A1 = 2 * (a[0] * ux + a[1] * uy)
+    B1 = 2 * (a[1] * ux - a[0] * uy)
+    C1 = pp - uu - dot(t1, t1) - 2 * a[2] * uz
+    A2 = r[0] * ux + r[1] * uy
+    B2 = r[1] * ux - r[0] * uy
+    C2 = pz - t1[2] - r[2] * uz
     det = A1 * B2 - A2 * B1
     c2 = C1 * B2 - C2 * B1
     s2 = A1 * C2 - A2 * C1
     sgn = np.where(det < 0, -1.0, 1.0)
     q2 = np.arctan2(sgn * s2, sgn * c2)
-    v = _v(model, q2, q3)
-    q1 = _q1_from(v, p[:, None, :])
-    return np.stack([q1, q2, q3], -1)
+    # v = R1 Rz(q2) u + t1 (``_v``), only its x and y: q1 = atan2 of cross and dot with p
+    c, s = np.cos(q2), np.sin(q2)
+    ru = (c * ux - s * uy, s * ux + c * uy, uz)
+    vx, vy = (((ru[0] * R1[i, 0] + 0.0) + ru[1] * R1[i, 1]) + ru[2] * R1[i, 2] + t1[i] for i in range(2))
+    q1 = np.arctan2(vx * py - vy * px, vx * px + vy * py)
+    return np.stack([q1, q2, q3], -1), (c, s, c3, s3)
 
 
 #: The three ways of splitting 4 root slots into 2 pairs.
@@ -802,24 +860,25 @@ def _newton_trig(coef: tuple, q3: np.ndarray) -> np.ndarray:
     """Two Newton steps on the trigonometric quartic ``coef`` for roots q3 (N, 4), each
     clipped to 0.1 rad and kept only where it does not increase |f|: at a double root
     (workspace boundary, shoulder singularity) both f and f' are rounding noise there,
-    and their ratio is no step."""
+    and their ratio is no step. Returns q3 and its cos and sin (computed on the way)."""
     A0, A1, B1, A2, B2 = (x[:, None] for x in coef)
 
     def f_and_df(q):
         c, s = np.cos(q), np.sin(q)
         c2, s2 = c * c - s * s, 2 * c * s
         f = A0 + A1 * c + B1 * s + A2 * c2 + B2 * s2
-        return f, B1 * c - A1 * s + 2 * (B2 * c2 - A2 * s2)
+        return f, B1 * c - A1 * s + 2 * (B2 * c2 - A2 * s2), c, s
 
-    f, df = f_and_df(q3)
+    f, df, c, s = f_and_df(q3)
     for _ in range(2):
         dq = np.divide(f, df, out=np.zeros_like(f), where=np.abs(df) > 0)
         q_new = q3 - np.clip(dq, -0.1, 0.1)
-        f_new, df_new = f_and_df(q_new)
+        f_new, df_new, c_new, s_new = f_and_df(q_new)
         better = np.abs(f_new) <= np.abs(f)
         q3 = np.where(better, q_new, q3)
         f, df = np.where(better, f_new, f), np.where(better, df_new, df)
-    return q3
+        c, s = np.where(better, c_new, c), np.where(better, s_new, s)
+    return q3, c, s
 
 
 def rows_times(X: np.ndarray, C: np.ndarray) -> np.ndarray:
@@ -921,35 +980,62 @@ def _forward_lean(model: ArmModel, q1, q2, q3):
     ``(W, J)`` with W a list of 3 arrays (frame B, axis-1 shift) and ``J[i][j]`` = d W_i /
     d q_j: the quantities of ``arm_forward`` and ``_polish``'s cross products, computed in
     the frame after J1 on 1-D arrays (no stacks of 3x3 products), then turned by Rz(q1)."""
-    R1, t1, R2, t2, w = model.R1, model.t1, model.R2, model.t2, model.w
+    W, parts = _wrist_lean(model, q1, q2, q3)
+    return W, _jacobian_lean(model, W, *parts)
+
+
+def _wrist_lean(model: ArmModel, q1, q2, q3, trig=None):
+    """W of ``_forward_lean`` alone: ``(W, parts)``, parts = ``(c1, s1, c2, s2, c3, s3,
+    v)`` the values ``_jacobian_lean`` takes besides W (cos and sin of the joints, c3 and
+    s3 None for a slide; v = W in the frame after J1). ``trig``: ``(cos q2, sin q2,
+    cos q3, sin q3)`` when at hand."""
+    R2, t2, w = model.R2, model.t2, model.w
+    if trig is None:
+        c2, s2 = np.cos(q2), np.sin(q2)
+        c3, s3 = (None, None) if model.prismatic3 else (np.cos(q3), np.sin(q3))
+    else:
+        c2, s2, c3, s3 = trig
     if model.prismatic3:
         wl = [w[0], w[1], w[2] + q3]
     else:
-        c3, s3 = np.cos(q3), np.sin(q3)
         wl = [c3 * w[0] - s3 * w[1], s3 * w[0] + c3 * w[1], w[2]]
     u = [R2[i, 0] * wl[0] + R2[i, 1] * wl[1] + R2[i, 2] * wl[2] + t2[i] for i in range(3)]
-    c2, s2 = np.cos(q2), np.sin(q2)
+    v = _r1_rz2(model.R1, c2, s2, u, model.t1)  # W in the frame after J1
+    c1, s1 = np.cos(q1), np.sin(q1)
+    W = [c1 * v[0] - s1 * v[1], s1 * v[0] + c1 * v[1], v[2]]
+    return W, (c1, s1, c2, s2, c3, s3, v)
 
-    def r1_rz2(x, shift):  # R1 Rz(q2) x + shift
-        y = [c2 * x[0] - s2 * x[1], s2 * x[0] + c2 * x[1], x[2]]
-        return [R1[i, 0] * y[0] + R1[i, 1] * y[1] + R1[i, 2] * y[2] + shift[i] for i in range(3)]
 
-    v = r1_rz2(u, t1)  # W in the frame after J1
-    z3 = r1_rz2(R2[:, 2], (0.0, 0.0, 0.0))
+def _r1_rz2(R1, c2, s2, x, shift):
+    """``R1 Rz(q2) x + shift`` entry by entry (x, shift: 3 arrays or numbers)."""
+    y = [c2 * x[0] - s2 * x[1], s2 * x[0] + c2 * x[1], x[2]]
+    return [R1[i, 0] * y[0] + R1[i, 1] * y[1] + R1[i, 2] * y[2] + shift[i] for i in range(3)]
+
+
+def _jacobian_lean(model: ArmModel, W, c1, s1, c2, s2, c3, s3, v):
+    """The arm Jacobian ``J[i][j]`` of ``_forward_lean`` from ``_wrist_lean``'s values
+    (c3, s3 not needed: they are in v)."""
+    R1, t1, R2, t2 = model.R1, model.t1, model.R2, model.t2
+    z3 = _r1_rz2(R1, c2, s2, R2[:, 2], (0.0, 0.0, 0.0))
     col2 = _cross(R1[:, 2], [v[i] - t1[i] for i in range(3)])  # axis 2 through t1
     if model.prismatic3:
         col3 = z3
     else:
-        o3 = r1_rz2(t2, t1)
+        o3 = _r1_rz2(R1, c2, s2, t2, t1)
         col3 = _cross(z3, [v[i] - o3[i] for i in range(3)])
-    c1, s1 = np.cos(q1), np.sin(q1)
-    W = [c1 * v[0] - s1 * v[1], s1 * v[0] + c1 * v[1], v[2]]
     cols = [
         [-W[1], W[0], 0.0],  # e3 x W
         [c1 * col2[0] - s1 * col2[1], s1 * col2[0] + c1 * col2[1], col2[2]],
         [c1 * col3[0] - s1 * col3[1], s1 * col3[0] + c1 * col3[1], col3[2]],
     ]
-    return W, [[cols[j][i] for j in range(3)] for i in range(3)]
+    return [[cols[j][i] for j in range(3)] for i in range(3)]
+
+
+def _take(values, rows):
+    """``values`` (a nested list or tuple of arrays and numbers) at ``rows``, numbers kept."""
+    if isinstance(values, (list, tuple)):
+        return type(values)(_take(x, rows) for x in values)
+    return values[rows] if np.ndim(values) else values
 
 
 def _cross(a, b):
@@ -972,47 +1058,73 @@ def _solve3(J, r):
     return [(C[0][j] * r[0] + C[1][j] * r[1] + C[2][j] * r[2]) * inv for j in range(3)]
 
 
-def _polish_general(model: ArmModel, p, q, ok, near):
+def _polish_general(model: ArmModel, p, q, ok, near, trig):
     """``_polish`` for the general case: the poses ``near`` (N,) a double root (their roots
     from the eigenvalues, ``NEAR_DOUBLE``) with ``arm_forward``, the others with
-    ``_polish_lean``. Returns the polished q and |W(q) - p| (N, 4)."""
-    q, residual = _polish_lean(model, p, q, ok & ~near[:, None])
+    ``_polish_lean`` (``trig``: ``_solve_general``'s). Returns the polished q, |W(q) - p|
+    (N, 4) and ``(final, lean)``: ``_polish_lean``'s cos and sin and the slots they are
+    right at (None for a slide)."""
+    lean = ok & ~near[:, None]
+    q, residual, final = _polish_lean(model, p, q, lean, trig)
     rows = np.nonzero(near)[0]
     if rows.size:
         q[rows], residual[rows] = _polish(model, p[rows], q[rows], ok[rows])
-    return q, residual
+    return q, residual, None if final is None else (final, lean)
 
 
 def _polish_lean(
-    model: ArmModel, p: np.ndarray, q: np.ndarray, ok: np.ndarray
+    model: ArmModel, p: np.ndarray, q: np.ndarray, ok: np.ndarray, trig=None
 ) -> tuple[np.ndarray, np.ndarray]:
     """``_polish`` for arms whose roots are well separated (a regular arm Jacobian: the
     general case away from double roots), element-wise: Newton steps ``J^-1 (p - W)`` on
-    the roots not yet at full precision. Returns the polished q and |W(q) - p| (N, 4),
-    inf where not ok."""
+    the roots not yet at full precision. ``trig``: cos and sin of q2 and q3 (N, 4) when at
+    hand (``_solve_general``'s; q3's None for a slide). Returns the polished q,
+    |W(q) - p| (N, 4) (inf where not ok) and the cos and sin of the polished q1, q2, q3
+    (N, 4, 3, 2), right where ok (None for a slide)."""
     q = q.copy()
     residual = np.full(ok.shape, np.inf)
+    final = None if model.prismatic3 else np.zeros((*ok.shape, 3, 2))
     idx = np.nonzero(ok)
     if idx[0].size == 0:
-        return q, residual
-    qs = [q[idx][:, j] for j in range(3)]
+        return q, residual, final
+    qs = list(q[idx].T.copy())  # q1, q2, q3 of the roots (contiguous)
     target = p[idx[0]].T
-    W, J = _forward_lean(model, *qs)
+    W, parts = _wrist_lean(model, *qs, trig=None if trig is None else _take(trig, idx))
+    at = np.arange(idx[0].size)  # the roots that ``parts`` are of
+    trig_now = list(parts[:6])  # cos and sin of qs, for every root
     for k in range(POLISH_ITERATIONS):
         d = [target[i] - W[i] for i in range(3)]
         dist = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
         # Every root takes the first step: from the closed form's few ulps it lands on
         # the rounding of W itself (cheap here, unlike a stacked forward).
-        act = dist > (0.0 if k == 0 else POLISH_DONE * model.scale)
-        if not act.any():
+        act = np.nonzero(dist > (0.0 if k == 0 else POLISH_DONE * model.scale))[0]
+        if act.size == 0:
             break
-        step = _solve3(J, d)
-        qs = [np.where(act, qs[j] + step[j], qs[j]) for j in range(3)]
-        W, J = _forward_lean(model, *qs)
+        # Only the roots still active are stepped and evaluated again (a subset of the
+        # last step's: a root that stopped keeps its W), with the Jacobian only when a
+        # step follows: the same arithmetic for each root as stepping them all.
+        if act.size == len(dist):  # all of them (the first step, as a rule)
+            step = _solve3(_jacobian_lean(model, W, *parts), d)
+            qs = [qs[j] + step[j] for j in range(3)]
+            W, parts = _wrist_lean(model, *qs)
+            trig_now = list(parts[:6])
+        else:
+            pa = parts if act.size == at.size else _take(parts, np.searchsorted(at, act))
+            step = _solve3(_jacobian_lean(model, _take(W, act), *pa), _take(d, act))
+            for j in range(3):
+                qs[j][act] = qs[j][act] + step[j]
+            Wn, parts = _wrist_lean(model, *_take(qs, act))
+            for i in range(3):
+                W[i][act] = Wn[i]
+            for i in range(6 if final is not None else 4):
+                trig_now[i][act] = parts[i]
+        at = act
     d = [target[i] - W[i] for i in range(3)]
     residual[idx] = np.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
     q[idx] = np.stack(qs, -1)
-    return q, residual
+    if final is not None:
+        final[idx] = np.stack(trig_now, -1).reshape(-1, 3, 2)
+    return q, residual, final
 
 
 def _lstsq3(J: np.ndarray, b: np.ndarray) -> np.ndarray:
