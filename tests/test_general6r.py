@@ -290,6 +290,17 @@ def test_unreachable_pose_has_no_solution():
     assert not valid.any()
 
 
+def test_no_poses_no_solutions():
+    # on main, solve_general (and ikcheck.solve of a general 6R) raised ValueError here
+    import ikcheck
+
+    robot = _load("general6r_16")
+    q, valid = solve_general(robot, np.zeros((0, 4, 4)))
+    assert q.shape == (0, 16, 6) and valid.shape == (0, 16) and valid.dtype == bool
+    sol = ikcheck.solve(robot, np.zeros((0, 4, 4)))
+    assert sol.q.shape[0] == 0 and sol.valid.shape[0] == 0
+
+
 def test_refuses_prismatic_and_wrong_dof():
     with pytest.raises(IkcheckError, match="prismatic"):
         solve_general(load_robot("stanford"), np.eye(4)[None])

@@ -958,6 +958,8 @@ def solve_general(robot, T) -> tuple[np.ndarray, np.ndarray]:
     T = np.asarray(T, dtype=float)
     if T.ndim != 3 or T.shape[1:] != (4, 4):
         raise IkcheckError(f"poses must have shape (N, 4, 4), got {T.shape}")
+    if T.shape[0] == 0:  # no block to solve (the blocks' results are concatenated)
+        return np.zeros((0, SLOTS, 6)), np.zeros((0, SLOTS), bool)
     if T.shape[0] <= CHUNK:
         return _solve_block(model, T)
     # every step is row by row, so chunks give the same answers; chunks bound the
