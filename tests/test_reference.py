@@ -571,3 +571,13 @@ def test_random_robots_against_numerical_solver(seed):
     assert (_match(robot, sol.q, q) & sol.valid).any(-1).all()
     for i, found in zip((0, 1), numeric_solutions(robot, T[:2], starts=384)):
         assert len(found) == sol.valid[i].sum()
+
+
+@pytest.mark.parametrize("name", sorted(bundled_robots()))
+@pytest.mark.parametrize("all_turns", [False, True])
+def test_no_poses_give_no_solutions_of_the_robots_shape(name, all_turns):
+    # The quartic path's chunks and all_turns' reshape failed on an empty batch.
+    robot = load_robot(name)
+    sol = ikcheck.solve(robot, np.zeros((0, 4, 4)), all_turns=all_turns)
+    assert len(sol) == 0 and sol.q.shape[0] == 0 and sol.q.shape[2] == robot.n
+    assert sol.valid.shape == sol.config.shape == sol.translation_error.shape == sol.q.shape[:2]

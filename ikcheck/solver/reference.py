@@ -398,7 +398,9 @@ def _solve_quartic_path(robot, model: _Model, qfm: QuarticFastModel, T: np.ndarr
     the rest (``quartic_fallback``)."""
     p = _wrist_centre(robot, model, T)
     # Chunks of CHUNK poses (the arm's temporaries are (n, 4): they stay in cache).
-    arm = _concat_arms([solve_arm(model.arm, p[s : s + CHUNK]) for s in range(0, len(p), CHUNK)])
+    arm = _concat_arms(
+        [solve_arm(model.arm, p[s : s + CHUNK]) for s in range(0, max(len(p), 1), CHUNK)]
+    )
     # as solve_arm gave it, for the poses handed on (_valid_first moves slots in place)
     given = replace(arm, q=arm.q.copy(), ok=arm.ok.copy(), trig=None)
     # The arm solutions that exist first (stable): the poses kept below then have their
@@ -511,7 +513,9 @@ def _concat_arms(parts: list) -> ArmSolutions:
     fields = ArmSolutions.__dataclass_fields__
     return ArmSolutions(
         **{
-            k: None if getattr(parts[0], k) is None else np.concatenate([getattr(a, k) for a in parts])
+            k: None
+            if getattr(parts[0], k) is None
+            else np.concatenate([getattr(a, k) for a in parts])
             for k in fields
         }
     )
@@ -931,7 +935,7 @@ def _add_turns(robot, sol: Solutions) -> Solutions:
         return np.broadcast_to(a[:, :, None], (N, K, G)).reshape(N, K * G)
 
     return Solutions(
-        q=np.where(keep[..., None], qn, np.nan).reshape(N, K * G, -1),
+        q=np.where(keep[..., None], qn, np.nan).reshape(N, K * G, q.shape[-1]),
         valid=keep.reshape(N, K * G),
         within_limits=(keep & within).reshape(N, K * G),
         config=np.where(keep, np.broadcast_to(sol.config[:, :, None], (N, K, G)), "").reshape(
