@@ -32,6 +32,7 @@ import tempfile
 from pathlib import Path
 
 from .. import __version__
+from ..atomic_files import atomic_write as _write_bytes
 
 __all__ = [
     "GradeCache",
@@ -210,15 +211,6 @@ def _canonical(result) -> str | None:
 
 
 def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see the old file or the new one, never half."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    """Write ``text`` (UTF-8) to ``path`` so that readers see the old file or the new one,
+    never half."""
+    _write_bytes(path, text.encode("utf-8"), prefix=f".{path.name}.", suffix=".tmp")

@@ -28,8 +28,8 @@ import numpy as np
 
 from . import worker as _w
 from .proctree import CallProcess
-from .results import CallOutcome
 from .protocols import Limits, TargetLoadError, TargetProtocol
+from .results import CallOutcome
 from .run_state import RunState
 from .transport import (
     EXIT_WAIT,

@@ -57,7 +57,7 @@ import numpy as np
 from ..errors import IkcheckError
 from . import confine as _confine
 from .command_protocol import CMD_WINDOW, MAX_LINE_BYTES, CommandProtocol
-from .protocols import Limits, TargetLoadError, TargetProtocol, checked_confinement
+from .protocols import Limits, TargetLoadError, checked_confinement
 from .python_protocol import AHEAD_CHUNKS, CHUNK, DEATH_REPORT_WAIT, PythonProtocol
 from .results import STATUSES, CallOutcome, OutputSummary, TargetRun
 from .run_state import GiveUp

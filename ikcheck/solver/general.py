@@ -69,9 +69,9 @@ from functools import lru_cache
 import numpy as np
 
 from ..errors import IkcheckError
-from ..model.chain_program import ChainProgram, chain_program
 from ..model import products
 from ..model.angles import TWO_PI
+from ..model.chain_program import ChainProgram, chain_program
 from ..model.kinematics import (
     rot_x,
     rot_z,

@@ -45,13 +45,11 @@ from __future__ import annotations
 import errno
 import functools
 import hashlib
-import io
 import json
 import os
 import platform
 import stat
 import sys
-import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -60,6 +58,7 @@ from types import SimpleNamespace
 import numpy as np
 
 from .. import __version__
+from ..atomic_files import atomic_write
 from ..solver.solutions import Solutions, Unreachable
 from .sampling import Cases
 
@@ -299,7 +298,7 @@ class CaseCache:
                 raise OSError(errno.EFBIG, "entry too large")
             self.folder.mkdir(mode=0o700, parents=True, exist_ok=True)
             _check_folder(self.folder)
-            _atomic_write(self.folder, self._path(key), data)
+            atomic_write(self._path(key), data, prefix=_TEMP_PREFIX, suffix=_SUFFIX)
         except Exception as exc:
             self.status = f"{self.looked}, not stored: {_why(exc)}"
             return
@@ -339,20 +338,6 @@ def _read_entry(path: Path) -> bytearray:
         if fh.readinto(data) != info.st_size or fh.read(1):
             raise OSError(errno.EIO, "entry changed while read", str(path))
         return data
-
-
-def _atomic_write(folder: Path, path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=_TEMP_PREFIX, suffix=_SUFFIX)  # mode 0600
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def _prune(folder: Path, keep: Path) -> None:
