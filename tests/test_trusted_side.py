@@ -526,7 +526,9 @@ def test_forged_frames_kill_a_victim_when_trusted(tmp_path, monkeypatch, name):
     try:
         path = _forger(tmp_path, name, victim.pid)
         monkeypatch.setattr(CallProcess, "check", classmethod(_trusting_check))
-        with TargetSession(f"{path}:ik", PUMA, timeout=2) as session:
+        # load_timeout: after the forged R_DIED the run waits that long for a reload that
+        # never comes (the default 30 s); the victim is killed before.
+        with TargetSession(f"{path}:ik", PUMA, timeout=2, load_timeout=10) as session:
             session.run(PUMA_POSES)
         assert victim.wait(timeout=30) == -9
     finally:
