@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 from pathlib import Path
 
 import numpy as np
@@ -327,3 +328,47 @@ def test_axis_in_any_direction_and_not_unit(robot_file):
     assert np.allclose(chain.axes[1], [0, 0.6, 0.8])
     q = random_q(2, count=200)
     assert np.abs(fk(robot, q) - chain_fk(chain, q)).max() < TOL
+
+
+#: Kinova's Gen3 lite as its vendor writes it (pi as 3.1416): axes 2 and 3 7.3e-6 rad
+#: from parallel, so their common normal, which any D-H table must use, is 38 km away.
+KINOVA = URDF / "kinova_gen3_lite.urdf"
+NEAR_PARALLEL = (
+    "the axes of joint 'joint_2' and 'joint_3' are 7.3e-06 rad from parallel, so their"
+    " common normal is 3.81e+04 m away: no D-H table of this chain is accurate (is an"
+    " angle rounded, e.g. rpy 3.1416 for pi? write it to 15 digits)"
+)
+
+
+def test_nearly_parallel_axes_are_refused_saying_why(invoke):
+    """Not as a robot file in millimetres (the D-H row's 38 km offset), and not by
+    ``dh`` alone printing that table: the same one line everywhere."""
+    with pytest.raises(IkcheckError) as info:
+        load_robot(f"{KINOVA}:tool_frame")
+    assert str(info.value) == f"{KINOVA}: {NEAR_PARALLEL}"
+    pose = ["--xyz", "0.3", "0", "0.4", "--rpy", "0", "0", "0"]
+    for command in (["fk", "0", "0", "0", "0", "0", "0"], ["solve", *pose], ["dh"], ["dh", "--modified"]):
+        result = invoke(command[0], str(KINOVA), *command[1:])
+        assert result.exit_code == 2, (command, result.stdout)
+        assert result.stderr == f"Error: {KINOVA}: {NEAR_PARALLEL}\n"
+
+
+def test_nearly_parallel_axes_written_to_15_digits_load_and_solve(robot_file):
+    """The refusal's advice works: pi and pi/2 to 15 digits give Kinova's own D-H
+    table (a2 = 0.28 m, parallel axes 2 and 3), FK equal to the URDF's, and
+    solutions that reach their poses."""
+    exact = {"1.5708": "1.5707963267949", "3.1416": "3.14159265358979"}
+    text = re.sub(
+        r'rpy="([^"]*)"',
+        lambda m: 'rpy="' + re.sub(r"[0-9.]+", lambda v: exact.get(v[0], v[0]), m[1]) + '"',
+        KINOVA.read_text(),
+    )
+    assert text.count("3.14159265358979") == 1 and text.count("1.5707963267949") == 4
+    path = robot_file(text, "gen3_lite.urdf")
+    robot, chain = load_robot(path), load_chain(path)
+    assert [round(j.a, 12) for j in robot.joints][1] == 0.28
+    q = np.random.default_rng(3).uniform(robot.lower, robot.upper, (200, 6))
+    assert np.abs(fk(robot, q) - chain_fk(chain, q)).max() < TOL
+    sol = ikcheck.solve(robot, chain_fk(chain, q[:20]))
+    assert sol.reachable.all()
+    assert max(sol.translation_error[sol.valid].max(), sol.rotation_error[sol.valid].max()) < 1e-9

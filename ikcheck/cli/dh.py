@@ -101,10 +101,9 @@ def dh_renderable(table) -> Table:
 @xacro_option
 def dh_command(robot: str, modified: bool, as_yaml: bool, angle_unit: str | None) -> None:
     try:
-        chain = load_chain(robot, xacro_args_of_context())
+        table = dh_table(load_chain(robot, xacro_args_of_context()), modified=modified)
     except IkcheckError as exc:
         raise UsageError(str(exc)) from None
-    table = dh_table(chain, modified=modified)
     if angle_unit is not None:
         table = dataclasses.replace(table, angle_unit=angle_unit)
     if as_yaml:

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import IkcheckError
 from .chain import SerialChain, joint_frames
 from .kinematics import matrix_to_rpy, rot_x, rot_z, rpy_to_matrix, trans, transform_inverse
 
@@ -248,11 +249,37 @@ def _next_frame(prev, line, hint, x_hint, modified: bool, scale: float, next_lin
     return _frame(origin, x, u), rule
 
 
+def _far() -> float:
+    """A row length (m) no D-H table of an arm has: what a robot file refuses."""
+    from .robot import MAX_LENGTH_M
+
+    return MAX_LENGTH_M
+
+
+def _refuse_far(chain: SerialChain, k: int, z1, z2, length: float) -> None:
+    """Row ``k`` reaches ``length`` m out: axis k+1 (direction ``z1``) and the next
+    line (axis k+2 or the flange's z; ``z2``) are nearly, not exactly, parallel, so
+    their common normal, which every D-H table must use, lies ~length / angle away.
+    Refused, saying why (FK through such a row loses ~1e-16 of its length, and the
+    robot file it makes is refused); the usual cause is an angle written rounded."""
+    angle = math.asin(min(1.0, float(np.linalg.norm(np.cross(z1, z2)))))
+    names = [repr(name) for name in chain.joint_names] + ["the flange's z axis"]
+    raise IkcheckError(
+        f"{chain.source or chain.name}: the axes of joint {names[k]} and {names[k + 1]}"
+        f" are {angle:.2g} rad from parallel, so their common normal is {length:.3g} m"
+        " away: no D-H table of this chain is accurate (is an angle rounded, e.g. rpy"
+        " 3.1416 for pi? write it to 15 digits)"
+    )
+
+
 def dh_table(chain: SerialChain, modified: bool = False) -> DHTable:
     """The D-H table of ``chain`` (standard, or modified with ``modified=True``).
 
-    FK of the table equals FK of the chain for every q (to rounding, ~1e-15 m);
-    the frames are chosen as the module docstring says.
+    FK of the table equals FK of the chain for every q (to rounding, ~1e-15 m; axes
+    within ``PARALLEL_TOL`` of parallel are taken as parallel, which moves FK by up
+    to that angle times the arm's length); the frames are chosen as the module
+    docstring says. Raises ``IkcheckError`` where a row would reach beyond 100 m
+    (``_refuse_far``: two axes nearly, not exactly, parallel).
     """
     J, flange = joint_frames(chain)
     n = chain.n
@@ -276,6 +303,9 @@ def dh_table(chain: SerialChain, modified: bool = False) -> DHTable:
                 prev, flange_line if last else lines[k + 1], hint, hint, False, scale
             )
         a, alpha, d, theta = row_of(prev, F)
+        if max(abs(a), abs(d)) > _far():
+            z_next = (flange_line if last else lines[k + 1])[1]
+            _refuse_far(chain, k, lines[k][1], z_next, max(abs(a), abs(d)))
         prev = prev @ matrix(a, alpha, d, theta)  # realized: rounding stays in this row
         rows.append(
             DHRow(
