@@ -345,6 +345,20 @@ def test_stanford_prismatic():
     ).all()
 
 
+def test_a_seven_joint_arm_is_refused_for_its_joint_count_alone():
+    """A 7-joint arm (KUKA iiwa, Franka, Kinova Gen3) may have a spherical wrist: the
+    one reason is the count, and the robot is named as verify names it."""
+    seven = load_robot("puma560").to_dict()
+    seven["name"] = "seven"
+    seven["joints"] = seven["joints"] + [{"d": 0.1}]
+    with pytest.raises(IkcheckError) as info:
+        solve(robot_from_dict(seven), np.eye(4))
+    assert str(info.value).startswith(
+        "seven: cannot solve IK for this robot: 7 joints, not 6; supported: 6 joints"
+    )
+    assert "no spherical wrist" not in str(info.value)
+
+
 def test_refused_robots():
     five = load_robot("puma560").to_dict()
     five["joints"] = five["joints"][:5]

@@ -313,9 +313,11 @@ def _derive(robot) -> RobotGeometry:
             **common,
         )
     general = robot.n == 6 and not prismatic.any()
+    # Not 6 joints is the one reason (a 7-joint arm may well have a spherical wrist).
+    reason = why if robot.n != 6 else f"no spherical wrist ({wrist.reason}), no three parallel axes ({why})"
     return RobotGeometry(
         kind=IkClass.GENERAL if general else IkClass.UNSUPPORTED,
-        reason=f"no spherical wrist ({wrist.reason}), no three parallel axes ({why})",
+        reason=reason,
         parallel=None,
         centre_joint=0,
         centre_local=None,

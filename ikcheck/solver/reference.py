@@ -281,8 +281,8 @@ def solve(robot, T, *, all_turns: bool = False) -> Solutions:
     elif geo.kind is IkClass.GENERAL:
         T = _as_poses(T)
         sol = _solve_general_6r(robot, T)
-    else:
-        raise IkcheckError(geo.message)
+    else:  # named as verify names it (verification.run.check_verifiable)
+        raise IkcheckError(f"{robot.name}: cannot solve IK for this robot: {geo.message}")
     if all_turns:
         sol = _add_turns(robot, sol)
     sol = _compact(sol)
