@@ -372,3 +372,16 @@ def test_nearly_parallel_axes_written_to_15_digits_load_and_solve(robot_file):
     sol = ikcheck.solve(robot, chain_fk(chain, q[:20]))
     assert sol.reachable.all()
     assert max(sol.translation_error[sol.valid].max(), sol.rotation_error[sol.valid].max()) < 1e-9
+
+
+def test_leaves_behind_mimic_joints_are_not_candidate_tips(invoke):
+    """ABB's IRB 6640 (and 6600, Fanuc's M-900iB) hang a balancer from links 1 and 2 on
+    mimic joints: its piston is a leaf, but never a tip, so the arm needs none."""
+    path = URDF / "abb_irb6640.urdf"
+    robot = load_robot(path)
+    assert robot.n == 6 and robot == load_robot(f"{path}:tool0")
+    result = invoke("solve", str(path), "--xyz", "1.5", "0.2", "1.8", "--rpy", "0", "1.2", "0")
+    assert result.exit_code == 0 and "8 solutions" in result.stdout, result.stdout
+    # named anyway, the piston is refused for its mimic joint
+    with pytest.raises(IkcheckError, match="joint 'joint_piston' mimics joint 'joint_2'"):
+        load_robot(f"{path}:link_piston")

@@ -5,7 +5,8 @@ parser, and xacro), imported only when a URDF is read.
 
 * The tip is the only leaf link below a movable joint, or the link named as
   ``robot.urdf:TIP_LINK``. (Leaves reached through fixed joints only, such as
-  ROS-Industrial's ``base`` frame, are not candidates.)
+  ROS-Industrial's ``base`` frame, are not candidates, nor are leaves behind a
+  mimic joint, such as a balancer's piston, while another leaf is.)
 * Fixed joints fold into the neighbouring transforms; ``revolute``, ``continuous``
   and ``prismatic`` joints become the chain's joints with their origin and axis as
   the URDF has them (the axis through the joint frame's origin, normalized; absent:
@@ -228,6 +229,10 @@ def _pick_tip(model, where: str, tip: str | None):
             )
         return _path(parent_joint, tip), tip
     leaves = sorted(n for n in links if not children[n] and movable(n))
+    # A leaf behind a mimic joint (a balancer's piston, a gripper's finger) can never be
+    # the tip (the chain would be refused), so it does not make the choice ambiguous.
+    independent = [n for n in leaves if not any(j.mimic for j in _path(parent_joint, n))]
+    leaves = independent or leaves
     if not leaves:
         raise IkcheckError(
             f"{where}: no movable joint: expected at least one revolute, continuous or"
