@@ -398,3 +398,29 @@ def _stage_sets():
     from ikcheck.solver import kernel
 
     return [general_rows.NUMPY] + ([general_rows.KERNEL] if kernel.BUILT else [])
+
+
+#: Joint vectors of Kinova's Jaco 2 (tests/urdf/kinova_j2n6s300.urdf) near a fold:
+#: the pose's solutions (count from an independent multi-start least-squares solver)
+#: include a twin pair that the perturbed arms made complex; both were lost before.
+JACO_NEAR_FOLD = [
+    ([1.2952204273683936, 2.084435573863458, 1.4122555244311876, 1.8772002131820873,
+      -0.1425388465280406, -1.498135100020782], 8),
+    ([-0.7582571637611784, 1.993829761512219, 2.897180865648579, 0.987992645506095,
+      -2.5063691041943796, -0.7503080594267657], 6),
+    ([-0.8689638832314728, 2.359147798917544, 2.8778360543440495, 1.5947635332868373,
+      -2.6162166427624958, 2.678890584936963], 4),
+    ([2.146483874289366, 2.4132794853534643, 0.9597308638463083, 3.0865439966960304,
+      -2.943673243268285, -1.4351259475822988], 10),
+]
+
+
+def test_twins_of_a_degenerate_arm_near_a_fold_are_found():
+    pytest.importorskip("urdf_parser_py")
+    robot = load_robot(Path(__file__).parent / "urdf" / "kinova_j2n6s300.urdf")
+    assert not general.general_model(robot).exact  # the perturbed-arm path
+    q0 = np.array([q for q, _ in JACO_NEAR_FOLD])
+    T = fk(robot, q0)
+    qs, valid = solve_general(robot, T)
+    _check_solutions(robot, T, qs, valid, q0)
+    assert valid.sum(1).tolist() == [count for _, count in JACO_NEAR_FOLD]

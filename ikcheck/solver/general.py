@@ -93,6 +93,13 @@ SLOTS = 16
 #: near-double real root into a complex pair with imaginary parts ~ sqrt(eps) ~ 1e-8,
 #: and Newton decides; clearly complex roots (most are >> 1e-3 off) are dropped here.
 IMAG_TOL = 1e-3
+#: On a perturbed copy of a degenerate arm (``GeneralModel.exact`` False), a conjugate
+#: pair with |imag| <= this * (1 + |value|) also seeds two candidates (``_roots``):
+#: the perturbation (``PERTURBATION``) turns real twins of a pose near a fold into such
+#: pairs (Kinova's Jaco j2n6s300: both twins lost on 0.25-0.4 % of random poses before;
+#: 0.5 and no bound at all find the same). Seeds that are no solution are dropped by
+#: the polish.
+TWIN_TOL = 0.5
 #: A root this clearly real (|imag| <= ...) must polish to a solution; if not, the
 #: row is suspect (its back-substitution or eigenvector was not accurate).
 REAL_SURE = 1e-7
@@ -141,6 +148,7 @@ class _Elimination:
     nodes: np.ndarray  # (27, 4): ``_node_frames``, for ``_rhs_coefficients``
     link_cos: np.ndarray  # (5,): cos of the links' alpha (back substitution of th6)
     link_sin: np.ndarray  # (5,): sin of the links' alpha
+    perturbed: bool = False  # of a perturbed copy of the arm (``GeneralModel.exact`` False)
 
 
 @dataclass(frozen=True)
@@ -312,7 +320,7 @@ def _elimination(B, L, reverse, offsets, rng=None) -> _Elimination:
     P27 = P.transpose(0, 2, 1).reshape(27, 14)
     return _Elimination(
         dh, B0, tool, P, W3, W45, offsets, reverse, _deflation(P, W3, W45), PW, const, P27,
-        _node_frames(dh), np.cos(dh[:, 3]), np.sin(dh[:, 3]),
+        _node_frames(dh), np.cos(dh[:, 3]), np.sin(dh[:, 3]), rng is not None,
     )
 
 
@@ -729,6 +737,15 @@ def _roots(el: _Elimination, H: np.ndarray):
     sure = np.abs(vals.imag) <= REAL_SURE * mag
     cand &= finite[:, None] & (vals.imag >= 0)  # one seed per near-real conjugate pair
     z = vals.real
+    if el.perturbed:
+        # Two real solutions of the arm close to each other (a pose near a fold) can be
+        # a complex pair of the perturbed arm: the perturbation moved the fold past the
+        # pose. Each member seeds one twin, at re +- im (where a double root split
+        # along the real axis would put them); Newton on the arm itself decides.
+        twin = finite[:, None] & (np.abs(vals.imag) > IMAG_TOL * mag)
+        twin &= np.abs(vals.imag) <= TWIN_TOL * mag
+        z = np.where(twin, vals.real + vals.imag, z)
+        cand |= twin
     # th3: x3 = z, or x3 = 1/z for the reversed polynomial
     psi3 = np.where(flipped[:, None], 2 * np.arctan2(1.0, z), 2 * np.arctan(z))
     # near-equal real roots: their eigenvectors mix (the back substitution is unsure);
