@@ -20,6 +20,10 @@ from .transport import Transport
 
 #: Seconds between two calls of the progress callback.
 PROGRESS_INTERVAL = 0.1
+#: Once every pose is sent and at most this many answers are awaited, the loop waits for
+#: each answer as it comes (``Transport.pump``'s ``eager``) instead of polling: the end
+#: of the run is then not delayed by a poll's sleep.
+EAGER_CALLS = 16
 
 
 class Runner:
@@ -109,7 +113,8 @@ class Runner:
                 wait = 1.0 if due is None else due - now
                 if state.run_deadline is not None:
                     wait = min(wait, state.run_deadline - now)
-                transport.pump(wait)
+                last_few = state.sent >= state.total and state.sent - state.resolved <= EAGER_CALLS
+                transport.pump(wait, eager=last_few)
                 protocol.take(state)
                 now = time.monotonic()
                 if transport.has_process and transport.ended:

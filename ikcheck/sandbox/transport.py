@@ -44,6 +44,10 @@ READ_BYTES = 1 << 16
 POLL_SLEEP = 0.002
 #: ...until this many reads in a row found nothing; then it blocks in select() again.
 IDLE_POLLS = 4
+#: Reads of the result channel in one ``pump`` at most, while each fills READ_BYTES (a
+#: worker far ahead of the parent: a fast IK); the rest is taken by the next pump, which
+#: then does not sleep.
+RESULT_READS = 8
 #: Pipe buffer asked for (Linux F_SETPIPE_SZ): room for many results between two reads.
 PIPE_BYTES = 1 << 20
 #: Seconds to wait for the exit status of a worker whose result channel closed.
@@ -401,6 +405,7 @@ class Transport:
         self._pending = bytearray()  # bytes for the worker's input not written yet
         self._selector = selectors.DefaultSelector()
         self._idle_polls = IDLE_POLLS  # empty polls in a row (see pump)
+        self._results_left = False  # the last pump left bytes in the result pipe
         self._stdout, self._stderr = _Sink(), _Sink()
 
     def prestart(self, start: dict) -> None:
@@ -430,6 +435,7 @@ class Transport:
         """Watch ``process``, just started, with empty buffers."""
         self.process = process
         self.ended = False
+        self._results_left = False
         self.results = bytearray()
         self._pending = bytearray()
         os.set_blocking(process.fds["cmd"], False)
@@ -479,17 +485,23 @@ class Transport:
         elif watched and not self._pending:
             self._selector.unregister(fd)
 
-    def pump(self, wait: float) -> None:
+    def pump(self, wait: float, eager: bool = False) -> None:
         """Wait up to ``wait`` s for output, results or the worker's end; take what came.
 
         While results stream in, ikcheck sleeps POLL_SLEEP and then takes everything that
         arrived instead of waking up for each result: waking a sleeping reader costs the
         writer (the worker) a few microseconds per write, more than ikcheck's own work.
+        It does not sleep when the last pump left results in the pipe (its reads stop
+        after RESULT_READS full ones: the worker is ahead, nothing to wait for), nor when
+        ``eager`` (the caller awaits the run's last few answers: a sleep would only delay
+        the end, and the few wake-ups cost the worker next to nothing).
         After IDLE_POLLS empty polls it waits in select() again, and right away while the
         tested code prints (a full output pipe would stall it until the next poll).
         """
         wait = max(0.0, wait)
-        if self._idle_polls < IDLE_POLLS and wait > 0:
+        if self._results_left:
+            wait = 0.0
+        elif self._idle_polls < IDLE_POLLS and wait > 0 and not eager:
             time.sleep(min(wait, POLL_SLEEP))
             wait = 0.0
         got = printed = False
@@ -501,6 +513,9 @@ class Transport:
                 self._selector.unregister(key.fileobj)
                 self.ended = True
                 continue
+            if role == "res":
+                got = self._read_results(key.fileobj) or got
+                continue
             try:
                 data = os.read(key.fileobj, READ_BYTES)
             except BlockingIOError:
@@ -509,18 +524,36 @@ class Transport:
                 data = b""
             if not data:
                 self._selector.unregister(key.fileobj)
-                if role == "res":
-                    self.ended = True
                 continue
-            got = True
-            if role == "res":
-                self.results += data
-            else:
-                printed = True
-                (self._stdout if role == "out" else self._stderr).feed(data)
+            got = printed = True
+            (self._stdout if role == "out" else self._stderr).feed(data)
         self._idle_polls = IDLE_POLLS if printed else 0 if got else self._idle_polls + 1
         if self.process is not None and self.process.pidfd < 0 and self.process.poll() is not None:
             self.ended = True
+
+    def _read_results(self, fd: int) -> bool:
+        """Read the result channel into ``results``: up to RESULT_READS reads while each
+        fills READ_BYTES (``_results_left`` tells whether the last one did, so bytes
+        remain); True when something came. End of file unregisters it and sets ``ended``."""
+        got = False
+        self._results_left = False
+        for _ in range(RESULT_READS):
+            try:
+                data = os.read(fd, READ_BYTES)
+            except BlockingIOError:
+                return got
+            except OSError:
+                data = b""
+            if not data:
+                self._selector.unregister(fd)
+                self.ended = True
+                return got
+            got = True
+            self.results += data
+            if len(data) < READ_BYTES:
+                return got
+        self._results_left = True
+        return got
 
     def read_to_end(self, role: str, until: float) -> bytes | None:
         """Everything the worker's pipe ``role`` delivers until it closes (the pipe is then
