@@ -23,11 +23,24 @@ import signal
 FREEZE_ROUNDS = 4
 
 
+def _read_small(path: str) -> bytes:
+    """The bytes of the small file ``path`` (a /proc entry), by plain ``os`` calls: a
+    tree scan reads every process's stat, several times a run, and ``open()``'s file
+    objects cost three times as much. Raises OSError."""
+    fd = os.open(path, os.O_RDONLY | os.O_CLOEXEC)
+    try:
+        parts = [os.read(fd, 4096)]
+        while len(parts[-1]) == 4096:
+            parts.append(os.read(fd, 4096))
+    finally:
+        os.close(fd)
+    return b"".join(parts)
+
+
 def proc_stat(pid: int) -> tuple[int, int, int] | None:
     """(ppid, process group, session) of ``pid`` from /proc, None when gone or unreadable."""
     try:
-        with open(f"/proc/{int(pid)}/stat", "rb") as f:
-            stat = f.read()
+        stat = _read_small(f"/proc/{int(pid)}/stat")
     except (OSError, ValueError):
         return None
     # "pid (comm) state ppid pgrp session ...": comm may hold spaces and parentheses.
