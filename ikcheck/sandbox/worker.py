@@ -627,8 +627,6 @@ def serve(np, func, nargs: int, robot: dict, n: int, cmd_fd: int, res_fd: int, g
     ok_head = OK_FRAME_HEAD.pack
     ok_size = OK_HEAD.size
     ndarray, float64 = np.ndarray, np.dtype(np.float64)
-    msg_head = MSG_HEAD.pack
-    head = FRAME_HEAD.pack
     out_flush = sys.stdout.flush
     while True:
         msg = read_frame(cmd_fd)
@@ -645,24 +643,34 @@ def serve(np, func, nargs: int, robot: dict, n: int, cmd_fd: int, res_fd: int, g
         if kind == M_CHUNK_Q0:
             offset = CHUNK_HEAD.size + count * POSE_BYTES
             starts = np.frombuffer(body, np.float64, count * n, offset).reshape(count, n)
-        for i in range(count):
-            T = poses[i].copy()
-            given = fresh_robot() if nargs >= 2 else None
-            q0 = starts[i].copy() if nargs == 3 and starts is not None else None
-            t0 = perf()
-            try:
-                if nargs == 3:
-                    result = func(T, given, q0)
-                else:
-                    result = func(T, given) if nargs == 2 else func(T)
-                seconds = perf() - t0
-            except BaseException as exc:  # the tested code may raise anything
-                seconds = perf() - t0
-                text = describe_exception(exc)
-                del exc
-                payload = msg_head(gen, first + i, seconds) + text.encode("utf-8", "replace")
-                write_all(res_fd, head(len(payload), R_CRASH) + payload)
-                continue
+        # One loop per call form, so a call pays for no test of the form (the calls are
+        # ikcheck's critical path: every step here is per call).
+        for i in range(first, first + count):
+            T = poses[i - first].copy()
+            if nargs == 1:
+                t0 = perf()
+                try:
+                    result = func(T)
+                    seconds = perf() - t0
+                except BaseException as exc:  # the tested code may raise anything
+                    seconds = perf() - t0
+                    text = describe_exception(exc)
+                    del exc
+                    _send_message(res_fd, R_CRASH, gen, i, seconds, text)
+                    continue
+            else:
+                given = fresh_robot()
+                q0 = None if nargs == 2 or starts is None else starts[i - first].copy()
+                t0 = perf()
+                try:
+                    result = func(T, given) if nargs == 2 else func(T, given, q0)
+                    seconds = perf() - t0
+                except BaseException as exc:
+                    seconds = perf() - t0
+                    text = describe_exception(exc)
+                    del exc
+                    _send_message(res_fd, R_CRASH, gen, i, seconds, text)
+                    continue
             if (
                 type(result) is ndarray
                 and result.dtype is float64
@@ -675,25 +683,29 @@ def serve(np, func, nargs: int, robot: dict, n: int, cmd_fd: int, res_fd: int, g
                 try:
                     checked = check_solutions(np, result, n, finite=False)
                 except BaseException as exc:  # a hostile __array__, __len__, ...
-                    checked = "could not read the output: " + describe_exception(exc).split("\n")[0]
+                    why = describe_exception(exc).split("\n")[0]
+                    checked = "could not read the output: " + why
+                if isinstance(checked, str):
+                    del result
+                    _send_message(res_fd, R_INVALID, gen, i, seconds, short(checked))
+                    continue
             del result
-            if isinstance(checked, str):
-                text = short(checked).encode("utf-8", "replace")
-                payload = msg_head(gen, first + i, seconds) + text
-                write_all(res_fd, head(len(payload), R_INVALID) + payload)
-            else:
-                raw = checked.tobytes()
-                data = (
-                    ok_head(ok_size + len(raw), R_OK, gen, first + i, seconds, checked.shape[0])
-                    + raw
-                )
-                done = write(res_fd, data)
-                if done != len(data):
-                    write_all(res_fd, data[done:])
+            raw = checked.tobytes()
+            data = ok_head(ok_size + len(raw), R_OK, gen, i, seconds, checked.shape[0]) + raw
+            done = write(res_fd, data)
+            if done != len(data):
+                write_all(res_fd, data[done:])
         try:
             out_flush()
         except Exception:
             pass
+
+
+def _send_message(res_fd: int, kind: int, gen: int, index: int, seconds: float, text: str) -> None:
+    """Send an R_CRASH or R_INVALID frame: call ``index`` of generation ``gen``, its time,
+    why (``text``)."""
+    payload = MSG_HEAD.pack(gen, index, seconds) + text.encode("utf-8", "replace")
+    write_all(res_fd, FRAME_HEAD.pack(len(payload), kind) + payload)
 
 
 def _ready(init: dict, preloaded, guard, report, res_fd: int, gen: int, info: dict):
