@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import selectors
 import shutil
 import signal
@@ -185,10 +186,19 @@ class WorkerProcess:
             pass
 
     def wait(self, seconds: float) -> int | None:
-        """Its exit code, waiting up to ``seconds`` for it to end; None if it still runs."""
+        """Its exit code, waiting up to ``seconds`` for it to end; None if it still runs.
+
+        With a pidfd it wakes when the process ends (a stop at the end of every run waits
+        here for the killed worker), else it polls every millisecond."""
         end = time.monotonic() + seconds
-        while self.poll() is None and time.monotonic() < end:
-            time.sleep(0.001)
+        while self.poll() is None:
+            left = end - time.monotonic()
+            if left <= 0:
+                break
+            if self.pidfd < 0:
+                time.sleep(min(left, 0.001))
+            elif select.select([self.pidfd], [], [], left)[0] and self.poll() is None:
+                time.sleep(min(left, 0.001))  # readable yet not seen ended: never spin
         return self.code
 
     def drain(self, sinks: dict) -> None:
