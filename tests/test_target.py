@@ -562,6 +562,30 @@ def test_garbage_outputs_are_invalid_and_say_why(robot):
         assert word in o.message, (word, o.message)
 
 
+@pytest.mark.parametrize("function", ["ik", "ik_robot"])
+def test_odd_outputs_are_each_judged_as_the_contract_says(robot, function):
+    """Every kind of output the worker's result checks meet (tests/hostile/
+    returns_odd_outputs.py): dtypes, shapes, layouts, subclasses, odd __array__ / __len__ /
+    __iter__, nested lists, NaN slots, inf, too many rows; as f(T) and as f(T, robot)."""
+    sys.path.insert(0, str(HOSTILE))
+    try:
+        from returns_odd_outputs import CASES
+    finally:
+        sys.path.remove(str(HOSTILE))
+    spec = f"{HOSTILE / 'returns_odd_outputs'}.py:{function}"
+    run = run_target(spec, robot, indexed_poses(len(CASES)), timeout=CALL_LIMIT)
+    for i, (o, (output, status, expected)) in enumerate(zip(run.outcomes, CASES)):
+        assert o.status == status, (i, o)
+        if status == "ok":
+            assert o.solutions.dtype == np.float64 and o.solutions.shape == expected, (i, o)
+            if isinstance(output, np.ndarray) and o.nan_rows == 0:
+                np.testing.assert_array_equal(o.solutions, np.asarray(output, float).reshape(expected))
+        elif expected is not None:
+            assert expected in o.message, (i, o.message)
+    nan_rows = [o.nan_rows for o in run.outcomes if o.nan_rows]
+    assert nan_rows == [1, 2, 1]  # the NaN slot, the all-NaN answer, the NaN row of lists
+
+
 @pytest.mark.parametrize("kind", ["python", "command"])
 def test_no_network_where_linux_allows(kind, robot, monkeypatch):
     server = socket.socket()

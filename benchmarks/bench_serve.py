@@ -1,0 +1,166 @@
+"""CPU per call of the worker's call loop (``worker.serve``) for near-instant tested IKs.
+
+    python benchmarks/bench_serve.py [--calls 40000] [--repeat 5] [--steps]
+
+A child process runs ``worker.serve`` (generation 1, as a call process does) with a tested
+function that costs next to nothing; this process sends it ``--calls`` poses in chunks of
+``python_protocol.CHUNK`` and drains the answers. Printed per IK style: the child's CPU
+time per call (user + system, from ``os.wait4``; the median of ``--repeat`` runs) and the
+part of it inside the tested function (the worker's own timer), so "loop" is what ikcheck's
+worker spends per call around the call: the pose copy, the robot copy for ``f(T, robot)``,
+the clock reads, the result's checks and conversion, the frame and its write.
+
+``--steps`` also times each step alone (``timeit``, best of 5): the floor of each item.
+Set ``PYTHONPATH`` to another checkout to time that one (alternate the two: the machine is
+shared, and CPU time varies by tens of percent between minutes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import fcntl
+import os
+import statistics
+import time
+import timeit
+
+import numpy as np
+
+import ikcheck
+from ikcheck.sandbox import worker as w
+from ikcheck.sandbox.python_protocol import CHUNK, _chunk_frame
+
+N_JOINTS = 6
+ANSWER = np.random.default_rng(0).standard_normal((4, N_JOINTS))  # 4 solutions (k, n)
+ROWS = ANSWER.tolist()
+
+#: style -> (tested function, its call form: 1 for f(T), 2 for f(T, robot)).
+STYLES = {
+    "array, f(T)": (lambda T: ANSWER, 1),
+    "lists, f(T)": (lambda T: ROWS, 1),
+    "array, f(T, robot)": (lambda T, robot: ANSWER, 2),
+    "lists, f(T, robot)": (lambda T, robot: ROWS, 2),
+    "empty list, f(T)": (lambda T: [], 1),
+    "int array, f(T)": (lambda T: ANSWER.astype(int), 1),
+}
+
+
+def one_run(func, nargs: int, robot: dict, calls: int) -> tuple[float, float]:
+    """(CPU s per call of the serving child, s per call inside ``func``) for ``calls`` poses."""
+    cmd_r, cmd_w = os.pipe()
+    res_r, res_w = os.pipe()
+    pid = os.fork()
+    if pid == 0:
+        os.close(cmd_w)
+        os.close(res_r)
+        w.serve(np, func, nargs, robot, N_JOINTS, cmd_r, res_w, 1)
+        os._exit(0)
+    os.close(cmd_r)
+    os.close(res_w)
+    poses = np.tile(np.eye(4), (calls, 1, 1))
+    data = b"".join(_chunk_frame(1, i, poses[i : i + CHUNK]) for i in range(0, calls, CHUNK))
+    os.set_blocking(cmd_w, False)
+    os.set_blocking(res_r, False)
+    got, view = bytearray(), memoryview(data)
+    while view:
+        try:
+            view = view[os.write(cmd_w, view) :]
+        except BlockingIOError:
+            pass
+        try:
+            got += os.read(res_r, 1 << 16)
+        except BlockingIOError:
+            time.sleep(0.001)
+    os.close(cmd_w)  # the child ends at end of file (EXIT_EOF)
+    os.set_blocking(res_r, True)
+    while part := os.read(res_r, 1 << 16):
+        got += part
+    os.close(res_r)
+    _, _, usage = os.wait4(pid, 0)
+    inside, pos = 0.0, 0
+    while pos < len(got):
+        size, _ = w.FRAME_HEAD.unpack_from(got, pos)
+        inside += w.MSG_HEAD.unpack_from(got, pos + w.FRAME_HEAD.size)[2]  # seconds
+        pos += w.FRAME_HEAD.size + size
+    return (usage.ru_utime + usage.ru_stime) / calls, inside / calls
+
+
+def steps(robot: dict) -> None:
+    """Each step of a call alone, best of 5 (us)."""
+    r, wfd = os.pipe()
+    os.set_blocking(r, False)
+    poses = np.tile(np.eye(4), (CHUNK, 1, 1))
+    frame = w.OK_FRAME_HEAD.pack(w.OK_HEAD.size + ANSWER.nbytes, w.R_OK, 1, 5, 1e-5, 4)
+    names = {
+        "np": np,
+        "poses": poses,
+        "perf": time.perf_counter,
+        "fresh": w.fresh_copier(robot),
+        "A": ANSWER,
+        "L": ROWS,
+        "f64": np.dtype(np.float64),
+        "w": w,
+        "head": w.OK_FRAME_HEAD.pack,
+        "data": frame + ANSWER.tobytes(),
+        "wfd": wfd,
+        "r": r,
+    }
+    table = {
+        "pose copy (T = poses[i].copy())": "poses[5].copy()",
+        "one clock read (perf_counter)": "perf()",
+        "robot copy (f(T, robot))": "fresh()",
+        "array fast-path checks": (
+            "type(A) is np.ndarray and A.dtype is f64 and A.ndim == 2 and A.shape[1] == 6"
+            " and A.shape[0] <= 4096"
+        ),
+        "check_solutions of lists": "w.check_solutions(np, L, 6, finite=False)",
+        "  of which np.asarray(lists)": "np.asarray(L)",
+        "tobytes + frame head + join": "head(212, 13, 1, 5, 1e-5, 4) + A.tobytes()",
+    }
+    for label, stmt in table.items():
+        best = min(timeit.repeat(stmt, globals={"os": os, **names}, number=20000, repeat=5))
+        print(f"  {label:38s} {best / 20000 * 1e6:6.3f} us")
+    # the write of one answer frame to a pipe with room (drained between repeats)
+    fcntl.fcntl(wfd, getattr(fcntl, "F_SETPIPE_SZ", 1031), 1 << 20)
+    number = (1 << 19) // len(names["data"])
+    best = min(
+        timeit.repeat(
+            "os.write(wfd, data)", setup="drain()", number=number, repeat=5,
+            globals={"os": os, "drain": lambda: _drain(r), **names},
+        )
+    )  # fmt: skip
+    print(f"  {'write of one answer (212 B)':38s} {best / number * 1e6:6.3f} us")
+    os.close(r)
+    os.close(wfd)
+
+
+def _drain(fd: int) -> None:
+    try:
+        while os.read(fd, 1 << 20):
+            pass
+    except BlockingIOError:
+        pass
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--calls", type=int, default=40000)
+    parser.add_argument("--repeat", type=int, default=5)
+    parser.add_argument("--steps", action="store_true", help="Also time each step alone.")
+    args = parser.parse_args()
+    robot = ikcheck.load_robot("puma560").to_dict()
+    print(f"{ikcheck.__file__}; {args.calls} calls, median of {args.repeat}; load average"
+          f" {os.getloadavg()[0]:.2f}")
+    print(f"{'style':22s} {'cpu/call':>9s} {'inside':>7s} {'loop':>7s}  (us)")
+    for style, (func, nargs) in STYLES.items():
+        runs = [one_run(func, nargs, robot, args.calls) for _ in range(args.repeat)]
+        cpu = statistics.median(c for c, _ in runs) * 1e6
+        inside = statistics.median(i for _, i in runs) * 1e6
+        print(f"{style:22s} {cpu:9.2f} {inside:7.2f} {cpu - inside:7.2f}")
+    if args.steps:
+        print("steps alone (best of 5):")
+        steps(robot)
+
+
+if __name__ == "__main__":
+    main()
