@@ -579,7 +579,8 @@ def test_odd_outputs_are_each_judged_as_the_contract_says(robot, function):
         if status == "ok":
             assert o.solutions.dtype == np.float64 and o.solutions.shape == expected, (i, o)
             if isinstance(output, np.ndarray) and o.nan_rows == 0:
-                np.testing.assert_array_equal(o.solutions, np.asarray(output, float).reshape(expected))
+                want = np.asarray(output, float).reshape(expected)
+                np.testing.assert_array_equal(o.solutions, want)
         elif expected is not None:
             assert expected in o.message, (i, o.message)
     nan_rows = [o.nan_rows for o in run.outcomes if o.nan_rows]
