@@ -49,7 +49,7 @@ def test_every_command_is_in_the_commands_table():
     text = (ROOT / "docs" / "commands.md").read_text(encoding="utf-8")
     table = text[: text.index("\n\n", text.index("| command |"))]
     listed = set(re.findall(r"^\| `ikcheck (\w+)", table, re.M))
-    assert listed == set(main.commands)
+    assert listed == set(main.list_commands(None))
 
 
 @pytest.mark.parametrize("kind", [k for k in IkClass if k is not IkClass.UNSUPPORTED])

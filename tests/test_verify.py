@@ -655,3 +655,16 @@ def test_each_buggy_sample_fails_under_the_counters_of_its_mistake(puma, name, c
     if name == "buggy_elbow_sign":
         failing = [q["signs"] for q in report["quadrants"] if q["failures"]]
         assert failing and all(s[2] == "-" for s in failing)
+
+
+def test_the_reports_percentile_is_numpys():
+    """``call_time_us``'s p95 without ``np.percentile`` (whose first call imports numpy.ma):
+    the same float on every size, ties, a constant array and spread values."""
+    from ikcheck.verification.report import _percentile
+
+    rng = np.random.default_rng(7)
+    for n in [*range(1, 120), 7325]:
+        for values in (rng.exponential(10.0, n), np.round(rng.exponential(10.0, n)),
+                       np.full(n, 3.25), rng.exponential(1e-3, n)):  # fmt: skip
+            for q in (5, 50, 95, 99):
+                assert _percentile(values, q) == float(np.percentile(values, q)), (n, q)

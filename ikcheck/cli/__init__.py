@@ -1,19 +1,45 @@
-"""The ``ikcheck`` command: a thin click group; each command lives in its own module."""
+"""The ``ikcheck`` command: a thin click group; each command lives in its own module.
+
+A command's module is imported only when that command runs (or a listing such as
+``ikcheck --help`` needs its help): ``ikcheck verify`` does not pay for the imports of
+``grade``, ``solve`` or ``compare`` (tenths of a second where no bytecode is cached).
+"""
 
 from __future__ import annotations
+
+import importlib
 
 import click
 
 from .. import __version__
-from .compare import compare_command
-from .dh import dh_command
-from .fk import fk_command, robots_command
-from .grade import grade_command
-from .solve import solve_command
-from .verify import verify_command
+
+#: Each command's name -> "module:attribute" of its click command, in this package.
+COMMANDS = {
+    "robots": "fk:robots_command",
+    "fk": "fk:fk_command",
+    "solve": "solve:solve_command",
+    "verify": "verify:verify_command",
+    "grade": "grade:grade_command",
+    "compare": "compare:compare_command",
+    "dh": "dh:dh_command",
+}
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _Commands(click.Group):
+    """A group whose commands are imported on first use (``COMMANDS``)."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        where = COMMANDS.get(cmd_name)
+        if where is None:
+            return None
+        module, _, attr = where.partition(":")
+        return getattr(importlib.import_module(f".{module}", __name__), attr)
+
+
+@click.group(cls=_Commands, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="ikcheck")
 def main() -> None:
     """Inverse kinematics of 6-joint arms: every solution, and checks of other IKs.
@@ -32,12 +58,3 @@ def main() -> None:
     JSON is always in metres and radians; a tested IK gets and returns them too.
     Exit status: 0 success, 1 verification failed, 2 bad usage or input.
     """
-
-
-main.add_command(robots_command)
-main.add_command(fk_command)
-main.add_command(solve_command)
-main.add_command(verify_command)
-main.add_command(grade_command)
-main.add_command(compare_command)
-main.add_command(dh_command)

@@ -104,6 +104,21 @@ def _median(a: np.ndarray) -> float:
     return float(np.mean(middle))
 
 
+def _percentile(a: np.ndarray, q: float) -> float:
+    """``np.percentile(a, q)`` (its default, linear method) of a non-empty 1-D float array
+    without NaN, the same value: the two neighbours of the virtual index ``(n - 1) q / 100``
+    in the sorted values, blended as numpy's ``_lerp`` does (from the upper one when the
+    weight is 0.5 or more). Without ``np.percentile``, whose first call imports
+    ``numpy.ma`` (~15 ms of a verify run's report)."""
+    s = np.sort(a)
+    virtual = (s.size - 1) * (q / 100)
+    below = math.floor(virtual)
+    lo, hi = float(s[below]), float(s[min(below + 1, s.size - 1)])
+    weight = virtual - below
+    diff = hi - lo
+    return hi - diff * (1 - weight) if weight >= 0.5 else lo + diff * weight
+
+
 def _stats(e_t: np.ndarray, e_r: np.ndarray) -> dict:
     """max/median of translation (m) and rotation (rad) errors; None when empty or not finite."""
     out = {}
@@ -406,7 +421,7 @@ def call_time_us(outcomes) -> dict:
     return {
         "calls": int(us.size),
         "median": _median(us),
-        "p95": float(np.percentile(us, 95)),
+        "p95": _percentile(us, 95),
         "max": float(us.max()),
     }
 
