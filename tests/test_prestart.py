@@ -195,3 +195,171 @@ def test_an_early_worker_never_claimed_is_gone_at_exit(tmp_path):
     assert done.returncode == 2 and done.stderr.startswith("Error:")
     assert "Traceback" not in done.stderr
     assert not list(tmp_path.glob("ikcheck-target-*"))
+
+
+# ---- the load sent ahead (prestart.load_early) ----------------------------------------
+def init_of(spec: str, robot) -> bytes:
+    """The INIT a session of ``spec`` on ``robot`` sends (unconfined)."""
+    from ikcheck.sandbox import worker
+    from ikcheck.sandbox.specs import robot_dict_of, spec_from_string
+
+    return worker.init_body(spec_from_string(spec), *robot_dict_of(robot), None)
+
+
+def test_an_early_init_loads_the_worker_the_run_then_uses():
+    from test_target import indexed_poses
+
+    robot = ikcheck.load_robot("puma560")
+    poses = indexed_poses(4)
+    transport = early()
+    process = transport._early[0]
+    before = time.monotonic()
+    assert transport.send_init(DEFAULT, init_of(SAMPLE, robot))
+    after = time.monotonic()
+    assert not transport.send_init(DEFAULT, init_of(SAMPLE, robot))  # once only
+    with TargetSession(SAMPLE, robot, prestarted=transport, load_timeout=7.0) as session:
+        assert session._runner.transport.process is process
+        # its load time counts from the INIT sent ahead, not from the session's start
+        assert before + 7.0 <= session._runner.protocol.load_deadline <= after + 7.0
+        run = session.run(poses)
+    got = [(o.status, o.solutions.tobytes()) for o in run.outcomes]
+    assert got == [(s, q) for s, _, q in outcomes_of(SAMPLE, poses)]
+    assert process.poll() is not None
+
+
+@pytest.mark.parametrize("other", ["target", "robot"])
+def test_an_early_loaded_worker_is_killed_when_the_run_wants_another_init(other):
+    """A worker loading something else than its run's INIT is never used: a fresh one runs
+    (the same outcomes as without any early worker)."""
+    from test_target import indexed_poses
+
+    puma = ikcheck.load_robot("puma560")
+    spec = f"{HOSTILE / 'raises'}.py:ik"
+    transport = early()
+    process = transport._early[0]
+    sent = init_of(SAMPLE, puma) if other == "target" else init_of(spec, ikcheck.load_robot("ur5"))
+    assert transport.send_init(DEFAULT, sent)
+    poses = indexed_poses(4)
+    with TargetSession(spec, puma, prestarted=transport) as session:
+        assert session._runner.transport.process is not process
+        assert process.poll() is not None
+        run = session.run(poses)
+    got = [(o.status, o.message) for o in run.outcomes]
+    assert got == [(s, m) for s, m, _ in outcomes_of(spec, poses)]
+
+
+def test_no_early_init_for_a_worker_started_with_other_settings():
+    transport = early(worker_start(False, True, 1024))
+    assert not transport.send_init(DEFAULT, init_of(SAMPLE, ikcheck.load_robot("puma560")))
+    transport.close()
+
+
+def test_a_load_timeout_is_the_same_with_an_early_init(tmp_path):
+    robot = ikcheck.load_robot("puma560")
+    (tmp_path / "slow.py").write_text("import time\ntime.sleep(30)\n")
+    spec = f"{tmp_path / 'slow'}.py:ik"
+    messages = []
+    for ahead in (False, True):
+        transport = early()
+        if ahead:
+            assert transport.send_init(DEFAULT, init_of(spec, robot))
+        with TargetSession(spec, robot, prestarted=transport, load_timeout=1.0) as session:
+            with pytest.raises(TargetLoadError) as info:
+                session.wait_loaded()
+        assert info.value.timed_out
+        messages.append(str(info.value))
+    assert messages[0] == messages[1]
+
+
+@pytest.fixture
+def pending_worker():
+    """A worker pending in ``prestart`` (as ``python -m ikcheck verify --ik`` starts it)."""
+    prestart.start(confine=False, no_network=True, memory_mb=2048)
+    yield prestart._pending
+    prestart.discard()
+
+
+@pytest.mark.parametrize(
+    "names, spec",
+    [
+        ({"confine": True}, SAMPLE),  # a confined worker gets its plan with its INIT
+        ({"samples": 0}, SAMPLE),  # an option out of range
+        ({}, "no_such_file.py:ik"),  # a target naming nothing
+    ],
+)
+def test_load_early_sends_nothing_unless_the_run_is_sure_to_use_it(pending_worker, names, spec):
+    assert not prestart.load_early(ikcheck.load_robot("puma560"), spec, names)
+    assert pending_worker._early_init is None
+
+
+def test_load_early_sends_nothing_for_a_robot_without_a_reference_ik(pending_worker, robot_file):
+    from test_cli_verify import FIVE_JOINTS
+
+    robot = ikcheck.load_robot(robot_file(FIVE_JOINTS))
+    assert not prestart.load_early(robot, SAMPLE, {})
+    assert pending_worker._early_init is None
+
+
+def test_the_command_line_sends_the_load_after_its_checks_and_before_verify(
+    invoke, monkeypatch, pending_worker
+):
+    """Order of events in ``ikcheck verify --ik``: the robot loaded, the worker sent its INIT,
+    then ``verify`` runs and its session takes that very worker."""
+    import ikcheck.cli.common as common
+    import ikcheck.verification.run as run
+
+    events = []
+
+    def wrap(owner, name, event):
+        original = getattr(owner, name)
+
+        def wrapper(*args, **kwargs):
+            result = original(*args, **kwargs)
+            events.append(event(result) if callable(event) else event)
+            return result
+
+        monkeypatch.setattr(owner, name, wrapper)
+
+    wrap(common, "load_robot", "robot loaded")
+    wrap(Transport, "send_init", lambda sent: f"INIT sent: {sent}")
+    wrap(Transport, "take_prestarted", lambda got: f"early worker used: {got is not None}")
+    original_verify = run.verify
+    monkeypatch.setattr(
+        run, "verify", lambda *a, **k: events.append("verify") or original_verify(*a, **k)
+    )
+    result = invoke("verify", "puma560", "--ik", SAMPLE, "--samples", "1", "--no-cache")
+    assert result.exit_code == 0, result.output
+    assert events == ["robot loaded", "INIT sent: True", "verify", "early worker used: True"]
+
+
+MARKER = """
+import pathlib
+
+pathlib.Path({path!r}).write_text("imported")
+
+
+def ik(T):
+    return []
+"""
+
+
+@pytest.mark.parametrize("case", ["passes", "no robot", "no reference IK", "help"])
+def test_a_command_failing_its_checks_never_runs_the_tested_module(tmp_path, robot_file, case):
+    """``python -m ikcheck verify --ik`` loads the IK ahead only once the command has passed
+    its checks: a command refused (exit 2) or asking for --help never imports it."""
+    from test_cli_verify import FIVE_JOINTS
+
+    marker = tmp_path / "imported"
+    target = tmp_path / "marker_ik.py"
+    target.write_text(MARKER.format(path=str(marker)))
+    robot = {
+        "passes": "puma560",
+        "no robot": "no_such_robot",
+        "no reference IK": str(robot_file(FIVE_JOINTS)),
+        "help": "puma560",
+    }[case]
+    args = ["verify", robot, "--ik", f"{target}:ik", "--samples", "1", "--no-cache"]
+    done = _command([*args, "--help"] if case == "help" else args, tmp_path)
+    assert done.returncode == {"passes": 1, "help": 0}.get(case, 2), done.stderr
+    assert marker.exists() == (case == "passes")
+    assert not list(tmp_path.glob("ikcheck-target-*"))

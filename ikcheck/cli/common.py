@@ -9,16 +9,18 @@ import shlex
 import sys
 import time
 from collections.abc import Iterable
+from typing import TYPE_CHECKING
 
 import click
 import numpy as np
-from rich.console import Console
-from rich.text import Text
 
 from ..errors import IkcheckError
 from ..model.robot import Robot, load_robot
 from ..texts import printable
 from ..verification.options import SHARED
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 
 class UsageError(click.ClickException):
@@ -130,6 +132,8 @@ def outside_limits(robot: Robot, q: np.ndarray) -> list[str]:
 
 def consoles(json_path: str | None) -> tuple[Console, Console]:
     """(tables, messages). With ``--json -`` the tables go to stderr, stdout is JSON only."""
+    from rich.console import Console  # (here: ``verify`` loads its IK before rich imports)
+
     err = Console(stderr=True)
     out = err if json_path == "-" else Console()
     return out, err
@@ -373,6 +377,8 @@ class LineProgress:
         self.last = now
         done, total = state["completed"], state["total"]
         count = f"{done} of {total} ({100 * done / total:.0f}%)" if total else f"{done}"
+        from rich.text import Text
+
         what = Text.from_markup(state["description"]).plain
         self.err.print(Text(f"{what}: {count}, {now - self.started:.0f} s"), soft_wrap=True)
 

@@ -6,11 +6,9 @@ import json
 import time
 
 import click
-from rich.text import Text
 
 from ..errors import IkcheckError
-from ..grading.gradescope import VISIBILITIES
-from ..model.poses import poses_to_yaml
+from ..grading import VISIBILITIES
 from .common import (
     UsageError,
     check_options,
@@ -26,7 +24,6 @@ from .common import (
     write_text,
     xacro_option,
 )
-from .verify_tables import case_renderables, verify_renderables
 
 #: The options a reproduce line of the HTML page repeats, in its order.
 REPRODUCED = (
@@ -99,6 +96,8 @@ the JSON only with --timings). Exit status: 0 passed, 1 failed,
 
 def _save_failures(path: str, robot, report) -> int:
     """Write every failing pose as a pose file that ``ikcheck solve --poses`` reads."""
+    from ..model.poses import poses_to_yaml
+
     text = poses_to_yaml(robot, report.failing_poses, report.failing_notes)
     if not len(report.failing_poses):
         text += "# no failing case\n[]\n"
@@ -288,10 +287,21 @@ def verify_command(
         )
     model = robot_argument(robot)
     from ..sandbox import prestart
+
+    names = {
+        "confine": confine,
+        "forbid": [m.strip() for m in forbid.split(",") if m.strip()],
+        "confine_context": "run",
+        "case": case,
+        **options,
+    }
+    if ik is not None:  # the worker __main__ started, if any, loads the IK from here on
+        prestart.load_early(model, ik, names)
     from ..sandbox.target import Command
     from ..verification.case_cache import default_dir
     from ..verification.report import deterministic
     from ..verification.run import verify
+    from .verify_tables import case_renderables, verify_renderables
 
     target = Command(ik_cmd) if ik_cmd is not None else ik
     out, err = consoles(json_path)
@@ -313,12 +323,8 @@ def verify_command(
                 target,
                 progress=advance,
                 prestarted=prestart.claim(),  # the worker __main__ started, if any
-                confine=confine,
-                forbid=[m.strip() for m in forbid.split(",") if m.strip()],
-                confine_context="run",
-                case=case,
                 cache_dir=None if no_cache else (cache_dir or default_dir()),
-                **options,
+                **names,
             )
     except IkcheckError as exc:
         platform.write_error(str(exc), rubric)  # the student sees why on Gradescope
@@ -331,6 +337,8 @@ def verify_command(
         from .grade import confinement_lines
 
         for line in confinement_lines([{"submission": "", **report}]):
+            from rich.text import Text
+
             err.print(Text(line))
     payload = dict(report) if timings else deterministic(report)
     write_json(json_path, payload)

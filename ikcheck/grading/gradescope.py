@@ -12,13 +12,12 @@ folder that writes this file.
 
 from __future__ import annotations
 
+from . import VISIBILITIES
 from .rubric import Rubric
 from .score import COUNTS, group_counts, score_report
 
 __all__ = ["VISIBILITIES", "error_results", "gradescope_results"]
 
-#: Gradescope's visibility values (of the whole result and of each test).
-VISIBILITIES = ("hidden", "after_due_date", "after_published", "visible")
 #: Test names and the verify check whose first failing case the test shows.
 _TESTS = {
     "configurations": ("Every in-limit configuration returned", "3. all in-limit configs"),

@@ -15,31 +15,12 @@ from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..errors import IkcheckError
 from . import confine as _confine
 from . import worker as _w
 from .proctree import CallProcess
 from .run_state import RunState
+from .specs import TargetLoadError  # noqa: F401  (the protocols' modules import it from here)
 from .transport import Transport
-
-
-class TargetLoadError(IkcheckError):
-    """The tested implementation cannot be loaded: no file, no module, syntax or import
-    error, no such function, not callable, load timeout, a command that cannot start.
-
-    ``confinement``: the worker's confinement report when it was confined (else None);
-    ``timed_out``: the load time limit decided it, not the code (a slow start on a loaded
-    machine can end the same way)."""
-
-    confinement: dict | None = None
-    timed_out: bool = False
-
-    @classmethod
-    def load_timeout(cls, message: str) -> TargetLoadError:
-        """The error for a load that outlasted its time limit (``timed_out`` set)."""
-        exc = cls(message)
-        exc.timed_out = True
-        return exc
 
 
 @dataclass(frozen=True)

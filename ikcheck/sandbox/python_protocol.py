@@ -174,19 +174,23 @@ class PythonProtocol(TargetProtocol):
     # -- starting ---------------------------------------------------------------------
     def start(self) -> None:
         load, limits = self.load, self.limits
-        init = {k: v for k, v in load.items() if k not in ("func", "fallback")}
-        init.update(robot=self.robot_dict, n=self.n, confine=limits.confinement)
+        init = _w.init_body(load, self.robot_dict, self.n, limits.confinement)
         preloaded = load["func"] if load["kind"] == "fork" else None
         transport = self.transport
         start = worker_start(limits.confinement is not None, limits.no_network, limits.memory_mb)
-        early = transport.take_prestarted(start) if preloaded is None else None
+        early = transport.take_prestarted(start, init) if preloaded is None else None
         if early is None:
-            early = start_python_worker(transport.workdir, transport.env, start, preloaded)
-        transport.attach(early)
-        # the load time counts from here, for a worker started ahead (prestart.py) too: the
-        # time it waited for this INIT was ikcheck's, not its own
+            process = start_python_worker(transport.workdir, transport.env, start, preloaded)
+            early = process, None
+        process, sent_at = early
+        transport.attach(process)
+        # the load time counts from its INIT, for a worker started ahead (prestart.py) too:
+        # the time it waited for it was ikcheck's, not its own
+        if sent_at is not None:  # sent ahead (prestart.load_early): the same bytes
+            self.load_deadline = sent_at + limits.load_timeout
+            return
         self.load_deadline = time.monotonic() + limits.load_timeout
-        transport.queue(_w.frame(_w.M_INIT, json.dumps(init).encode()))
+        transport.queue(_w.frame(_w.M_INIT, init))
         transport.write_pending()
 
     def await_loaded(self, state: RunState, first: bool) -> None:

@@ -44,13 +44,8 @@ outcome types). This module resolves what to run and holds the public entry poin
 
 from __future__ import annotations
 
-import json
-import os
-import shlex
-import sys
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -62,6 +57,7 @@ from .python_protocol import AHEAD_CHUNKS, CHUNK, DEATH_REPORT_WAIT, PythonProto
 from .results import STATUSES, CallOutcome, OutputSummary, TargetRun
 from .run_state import GiveUp
 from .runner import PROGRESS_INTERVAL, Runner
+from .specs import Command, robot_dict_of, spec_from_callable, spec_from_string
 from .transport import (
     EXIT_WAIT,
     HEAD_BYTES,
@@ -108,92 +104,6 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class Command:
-    """An --ik-cmd program: a shell-like command line (split with shlex) or an argv list."""
-
-    command: str | Sequence[str]
-
-    @property
-    def argv(self) -> list[str]:
-        """The program and its arguments."""
-        if isinstance(self.command, str):
-            return shlex.split(self.command)
-        return [str(a) for a in self.command]
-
-    def __str__(self) -> str:
-        return self.command if isinstance(self.command, str) else shlex.join(self.argv)
-
-
-# ---- specs -----------------------------------------------------------------------------
-def _is_dotted(name: str) -> bool:
-    return bool(name) and all(part.isidentifier() for part in name.split("."))
-
-
-def _spec_from_string(text: str) -> dict:
-    """The worker's load instructions for ``file.py:func`` or ``pkg.module:func``."""
-    spec = text.strip()
-    if not spec:
-        raise TargetLoadError(
-            "empty IK target: expected path/to/file.py:function or package.module:function"
-        )
-    head, sep, attr = spec.rpartition(":")
-    if not sep or not _is_dotted(attr):
-        head, attr = spec, "ik"  # no function given (or a Windows drive letter)
-    if head.endswith(".py") or "/" in head or os.sep in head:
-        path = os.path.abspath(os.path.expanduser(head))
-        if not os.path.exists(path):
-            raise TargetLoadError(f"cannot load {spec!r}: {head}: no such file")
-        if not os.path.isfile(path):
-            raise TargetLoadError(f"cannot load {spec!r}: {head} is not a file")
-        return {
-            "kind": "file",
-            "path": path,
-            "attr": attr,
-            "sys_path": [os.path.dirname(path)],
-            "label": spec,
-        }
-    if not _is_dotted(head):
-        raise TargetLoadError(
-            f"cannot load {spec!r}: not a .py file nor a module name "
-            "(expected path/to/file.py:function or package.module:function)"
-        )
-    return {
-        "kind": "module",
-        "module": head,
-        "attr": attr,
-        "sys_path": [os.getcwd()],
-        "label": spec,
-    }
-
-
-def _spec_from_callable(func: Callable) -> dict:
-    """Load instructions for a Python callable: import it by name when a fresh interpreter
-    can, else run it in a fork (``kind == "fork"``)."""
-    label = getattr(func, "__qualname__", None) or repr(func)
-    module_name = getattr(func, "__module__", None)
-    qualname = getattr(func, "__qualname__", "")
-    module = sys.modules.get(module_name or "")
-    importable = module is not None and module_name != "__main__" and _is_dotted(qualname)
-    if importable:
-        obj = module
-        for part in qualname.split("."):
-            obj = getattr(obj, part, None)
-        importable = obj is func
-    if not importable:
-        return {"kind": "fork", "func": func, "label": label}
-    cwd = os.getcwd()
-    path = [os.path.abspath(p) if p else cwd for p in sys.path if isinstance(p, str)]
-    return {
-        "kind": "module",
-        "module": module_name,
-        "attr": qualname,
-        "sys_path": path,
-        "label": f"{module_name}:{qualname}",
-        "fallback": func,
-    }
-
-
 def _as_poses(poses) -> np.ndarray:
     P = np.asarray(poses, dtype=np.float64)
     if P.shape == (4, 4):
@@ -203,13 +113,10 @@ def _as_poses(poses) -> np.ndarray:
     return np.ascontiguousarray(P)
 
 
-def _session_args(spec, robot, timeout: float, load_timeout: float):
+def session_args(spec, robot, timeout: float, load_timeout: float):
     """(protocol class, load instructions, robot dict, n) of a ``TargetSession``; raises
     ``IkcheckError`` for bad timeouts, ``TargetLoadError`` for a spec naming nothing."""
-    if isinstance(robot, dict):
-        robot_dict, n = json.loads(json.dumps(robot)), len(robot["joints"])
-    else:
-        robot_dict, n = robot.to_dict(), robot.n
+    robot_dict, n = robot_dict_of(robot)
     if not (timeout > 0 and load_timeout > 0):
         raise IkcheckError(
             f"timeouts must be positive, got timeout={timeout}, load_timeout={load_timeout}"
@@ -217,9 +124,9 @@ def _session_args(spec, robot, timeout: float, load_timeout: float):
     if isinstance(spec, Command):
         return CommandProtocol, spec, robot_dict, n
     if isinstance(spec, str):
-        return PythonProtocol, _spec_from_string(spec), robot_dict, n
+        return PythonProtocol, spec_from_string(spec), robot_dict, n
     if callable(spec):
-        return PythonProtocol, _spec_from_callable(spec), robot_dict, n
+        return PythonProtocol, spec_from_callable(spec), robot_dict, n
     raise TargetLoadError(
         f"cannot load {spec!r}: expected 'file.py:function', "
         "'package.module:function', a callable or a Command"
@@ -263,7 +170,7 @@ class TargetSession:
         hide: Sequence[str] = (),
     ):
         try:
-            protocol_cls, load, robot_dict, n = _session_args(spec, robot, timeout, load_timeout)
+            protocol_cls, load, robot_dict, n = session_args(spec, robot, timeout, load_timeout)
         except BaseException:
             if prestarted is not None:
                 prestarted.close()

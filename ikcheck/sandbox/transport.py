@@ -395,6 +395,7 @@ class Transport:
         self.env = worker_env(self.workdir, home=home)
         self.process: WorkerProcess | None = None
         self._early: tuple[WorkerProcess, dict] | None = None  # see prestart
+        self._early_init: tuple[bytes, float] | None = None  # see send_init
         self.ready = False
         self.ended = False
         self.results = bytearray()
@@ -409,17 +410,40 @@ class Transport:
         and imports numpy meanwhile, and waits for its M_INIT."""
         self._early = (start_python_worker(self.workdir, self.env, start), start)
 
-    def take_prestarted(self, start: dict) -> WorkerProcess | None:
-        """The worker ``prestart`` started, if it was started with ``start``; else None (and
-        a worker started with other settings is killed)."""
+    def send_init(self, start: dict, body: bytes) -> bool:
+        """Send the worker ``prestart`` started its ``M_INIT`` ``body`` now, if it was
+        started with ``start``: it loads the tested code from now on, before a run claims
+        it (``take_prestarted``, which compares that run's INIT with this one). False when
+        nothing was sent: no such worker, another ``start``, an INIT already sent, or a
+        worker gone (then killed and forgotten, so the run starts a fresh one)."""
+        if self._early is None or self._early[1] != start or self._early_init is not None:
+            return False
+        process = self._early[0]
+        sent_at = time.monotonic()  # its load time counts from here, as in a run's start
+        try:
+            _w.write_all(process.fds["cmd"], _w.frame(_w.M_INIT, body))
+        except OSError:  # it died: a fresh worker for the run
+            self._early = None
+            process.kill()
+            return False
+        self._early_init = (body, sent_at)
+        return True
+
+    def take_prestarted(
+        self, start: dict, init: bytes
+    ) -> tuple[WorkerProcess, float | None] | None:
+        """The worker ``prestart`` started, if it was started with ``start`` and was sent no
+        INIT or this very ``init`` (``send_init``): (it, when that INIT was sent or None);
+        else None, and a worker started or loading for something else is killed."""
         early, self._early = self._early, None
+        sent, self._early_init = self._early_init, None
         if early is None:
             return None
         process, settings = early
-        if settings != start:
+        if settings != start or (sent is not None and sent[0] != init):
             process.kill()
             return None
-        return process
+        return process, None if sent is None else sent[1]
 
     @property
     def has_process(self) -> bool:
@@ -557,6 +581,6 @@ class Transport:
         self.stop(calls)
         if self._early is not None:
             self._early[0].kill()
-            self._early = None
+            self._early = self._early_init = None
         self._selector.close()
         shutil.rmtree(self.workdir, ignore_errors=True)

@@ -120,6 +120,16 @@ def frame(kind: int, body: bytes) -> bytes:
     return FRAME_HEAD.pack(len(body), kind) + body
 
 
+def init_body(load: dict, robot_dict: dict, n: int, confinement: dict | None) -> bytes:
+    """The body of the M_INIT of a worker loading ``load`` (``specs.spec_from_string``'s
+    instructions; what only the parent holds is left out) for a robot of ``n`` joints given
+    to the tested code as ``robot_dict``, with the confinement plan ``confinement`` (None:
+    unconfined): JSON bytes."""
+    init = {k: v for k, v in load.items() if k not in ("func", "fallback")}
+    init.update(robot=robot_dict, n=n, confine=confinement)
+    return json.dumps(init).encode()
+
+
 def write_all(fd: int, data: bytes) -> None:
     """Write every byte of ``data`` to ``fd`` (blocking)."""
     view = memoryview(data)

@@ -5,23 +5,15 @@ from __future__ import annotations
 import time
 
 from ..errors import IkcheckError
-from ..solver.geometry import unsupported_reason
 from .case_cache import CaseCache, Entry, case_key, default_dir
 from .checks import _cases_slice, _StreamingChecks
 from .options import SOLUTIONS, VerifyOptions
+from .preflight import check_verifiable, checked_options
 from .report import VerifyReport, build_report, call_time_us
 from .sampling import build_cases
-from .starts import parse_start, start_configurations
+from .starts import start_configurations
 
 __all__ = ["SOLUTIONS", "VerifyOptions", "check_verifiable", "verify"]
-
-
-def check_verifiable(robot, verb: str = "verify") -> None:
-    """Refuse a robot the reference solver does not cover (the one place of this check):
-    ``IkcheckError`` "NAME: cannot VERB IK for this robot: why; what is supported"."""
-    why = unsupported_reason(robot)
-    if why:
-        raise IkcheckError(f"{robot.name}: cannot {verb} IK for this robot: {why}")
 
 
 # ---------------------------------------------------------------- the entry point
@@ -82,10 +74,7 @@ def verify(
     a target that cannot be loaded.
     """
     try:
-        opts = VerifyOptions.of(options, **names)
-        opts.check()
-        start = parse_start(opts.start)
-        check_verifiable(robot)
+        opts, start = checked_options(robot, options, **names)
         if reference is not None and (cases is None or len(reference.q) != len(cases)):
             raise IkcheckError("reference needs the cases it solves (one row per case)")
     except BaseException:

@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import IkcheckError
-from .sampling import sampling_ranges
 
 __all__ = ["Start", "parse_start", "start_configurations"]
 
@@ -67,6 +66,8 @@ def parse_start(text) -> Start:
 
 def _uniform(robot, rng, shape) -> np.ndarray:
     """Uniform joint vectors (shape + (n,)) where the sampling draws them (the limits)."""
+    from .sampling import sampling_ranges  # (not at the top: parse_start is for preflight)
+
     lo, hi = sampling_ranges(robot)
     return lo + (hi - lo) * rng.random((*shape, robot.n))
 
