@@ -12,7 +12,9 @@ from the ``bench`` extra), so that every ratio is of one run. Batches of 100,000
 5,000 random poses (joint limits) of ``general6r`` and of a random D-H arm.
 
 Prints, per robot and batch, the median over ``--rounds`` of µs per pose for each tree
-and peer, and each tree's ratio to EAIK.
+and peer, and each tree's ratio to EAIK: the median of the rounds' ratios, each of one
+interpreter in which ikcheck and EAIK were timed in turn (so a change of load between
+interpreters does not enter a ratio).
 """
 
 from __future__ import annotations
@@ -58,9 +60,6 @@ except Exception:
 def cpu(fn):
     t = time.process_time(); fn(); return time.process_time() - t
 
-def best(fn, k):
-    return min(cpu(fn) for _ in range(k))
-
 robots = {"general6r": ikcheck.load_robot("general6r"),
           "random arm": robot_from_dict(json.loads(sys.argv[3]))}
 out = {}
@@ -91,10 +90,15 @@ for name, robot in robots.items():
     for n, k in ((100_000, 2), (5_000, 5)):
         T = T_all[:n]
         key = f"{name} {n // 1000}k"
-        out[key] = best(lambda: ikcheck.solve(robot, T), k) / n * 1e6
-        if "EAIK" in calls:
-            P = [np.ascontiguousarray(t) for t in T]
-            out[key + " EAIK"] = best(lambda: calls["EAIK"](P), k) / n * 1e6
+        P = [np.ascontiguousarray(t) for t in T]
+        own, eaik = [], []
+        for _ in range(k):  # interleaved, so that a change of load hits ikcheck and EAIK alike
+            own.append(cpu(lambda: ikcheck.solve(robot, T)))
+            if "EAIK" in calls:
+                eaik.append(cpu(lambda: calls["EAIK"](P)))
+        out[key] = min(own) / n * 1e6
+        if eaik:
+            out[key + " EAIK"] = min(eaik) / n * 1e6
         if "ik-geo" in calls and n == 5_000:  # one call per pose: the 5k batch is enough
             out[key + " ik-geo"] = min(calls["ik-geo"](T) for _ in range(k)) / n * 1e6
 print(json.dumps(out))
@@ -125,7 +129,13 @@ def main() -> None:
         b, f = med["before"][key], med["after"][key]
         e = statistics.median([med[t].get(key + " EAIK", float("nan")) for t in med])
         g = statistics.median([med[t].get(key + " ik-geo", float("nan")) for t in med])
-        print(f"| {key} | {b:.2f} | {f:.2f} | {e:.2f} | {g:.2f} | {b / e:.2f} | {f / e:.2f} |")
+        rb, rf = (_ratio_to_eaik(runs[t], key) for t in ("before", "after"))
+        print(f"| {key} | {b:.2f} | {f:.2f} | {e:.2f} | {g:.2f} | {rb:.2f} | {rf:.2f} |")
+
+
+def _ratio_to_eaik(rounds: list[dict], key: str) -> float:
+    """Median over rounds of ikcheck's time over EAIK's, each ratio of one interpreter."""
+    return statistics.median(r[key] / r.get(key + " EAIK", float("nan")) for r in rounds)
 
 
 if __name__ == "__main__":
