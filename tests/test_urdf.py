@@ -332,7 +332,7 @@ def test_axis_in_any_direction_and_not_unit(robot_file):
 
 #: Kinova's Gen3 lite as its vendor writes it (pi as 3.1416): axes 2 and 3 7.3e-6 rad
 #: from parallel, so their common normal, which any D-H table must use, is 38 km away.
-KINOVA = URDF / "kinova_gen3_lite.urdf"
+KINOVA = URDF / "refused" / "kinova_gen3_lite.urdf"  # refused: not with the loadable fixtures
 NEAR_PARALLEL = (
     "the axes of joint 'joint_2' and 'joint_3' are 7.3e-06 rad from parallel, so their"
     " common normal is 3.81e+04 m away: no D-H table of this chain is accurate (is an"
