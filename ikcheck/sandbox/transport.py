@@ -410,6 +410,10 @@ class Transport:
         and imports numpy meanwhile, and waits for its M_INIT."""
         self._early = (start_python_worker(self.workdir, self.env, start), start)
 
+    def prestarted_alive(self) -> bool:
+        """A worker ``prestart`` started is waiting to be taken and has not ended."""
+        return self._early is not None and self._early[0].poll() is None
+
     def send_init(self, start: dict, body: bytes) -> bool:
         """Send the worker ``prestart`` started its ``M_INIT`` ``body`` now, if it was
         started with ``start``: it loads the tested code from now on, before a run claims

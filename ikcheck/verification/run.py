@@ -29,6 +29,7 @@ def verify(
     reference=None,
     prestarted=None,
     cache_dir=None,
+    spare_worker: bool = False,
     **names,
 ) -> VerifyReport:
     """Verify an IK implementation on ``robot`` (docs/verify.md).
@@ -58,6 +59,13 @@ def verify(
         folder, and reuse them in a later run of the same robot, samples, seed and
         options (``case_cache``; the command line uses ``case_cache.default_dir()``).
         None (the default): no cache. Not used with ``cases``.
+    spare_worker : bool
+        When the run ends, start a worker for the next ``verify`` call of this thread
+        (``sandbox.spare``: an idle interpreter with numpy imported, killed at exit), so
+        that call does not wait for one to start; used only by a run of the same settings
+        (memory, network, unconfined), the report the same either way. Off by default:
+        nothing is left running after ``verify`` returns. A spare left by an earlier call
+        is taken whatever this one's ``spare_worker``.
     **names
         Any field of ``VerifyOptions`` by name, replacing the one of ``options``:
         ``verify(robot, "ik.py", seed=3, strict=True)``.
@@ -73,6 +81,10 @@ def verify(
     Raises ``IkcheckError`` for a robot without a reference IK (``geometry``), bad options or
     a target that cannot be loaded.
     """
+    if prestarted is None:
+        from ..sandbox import spare as spares
+
+        prestarted = spares.take()  # one an earlier verify(..., spare_worker=True) started
     try:
         opts, start = checked_options(robot, options, **names)
         if reference is not None and (cases is None or len(reference.q) != len(cases)):
@@ -83,8 +95,9 @@ def verify(
         raise
     t0 = time.perf_counter()
     cache = CaseCache(cache_dir) if cache_dir is not None and cases is None else None
+    next_worker = _Spare(opts) if spare_worker and not opts.confine else None
     run, cases, ref, starts, checks, timing, checked_at = _run(
-        robot, target, opts, start, progress, cases, reference, prestarted, cache
+        robot, target, opts, start, progress, cases, reference, prestarted, cache, next_worker
     )
     report = build_report(
         robot,
@@ -126,13 +139,15 @@ def _run(
     reference=None,
     prestarted=None,
     cache: CaseCache | None = None,
+    spare=None,
 ):
     """Sample (unless ``cases``), solve, call the tested IK and check, overlapping the three:
     the worker loads the tested code in the background while ikcheck samples and solves,
     and ikcheck checks the answers in hand while the worker computes the next ones.
     ``reference``: the reference solutions of ``cases`` when the caller has them.
     ``prestarted``: see ``verify``; ``cache``: where the cases, reference and judging
-    are looked up first and stored after. Returns (run, cases, reference, starts, checks,
+    are looked up first and stored after; ``spare``: a ``_Spare`` to start once the calls
+    run (or None). Returns (run, cases, reference, starts, checks,
     timing, the perf_counter time when the checks ended)."""
     from ..sandbox.target import GiveUp, TargetSession
 
@@ -190,10 +205,12 @@ def _run(
             cases.T,
             progress=progress,
             total_timeout=opts.total_timeout,
-            on_outcomes=streaming.update,
+            on_outcomes=streaming.update if spare is None else spare.during(streaming.update),
             starts=starts,
             give_up=GiveUp() if opts.give_up else None,
         )
+    if spare is not None:
+        spare.start()  # (if the run gave it no moment: a Command, a run of one call)
     t4 = time.perf_counter()
     checks = streaming.finish(run.outcomes)
     t5 = time.perf_counter()
@@ -212,6 +229,33 @@ def _run(
         "checks_during_calls_seconds": streaming.seconds,
     }
     return run, cases, ref, starts, checks, timing, t5
+
+
+class _Spare:
+    """``verify(..., spare_worker=True)``: the worker for the next call, started once this
+    run's calls are under way (its start then overlaps them, not the next call's wait)."""
+
+    def __init__(self, opts: VerifyOptions) -> None:
+        from ..sandbox.transport import worker_start
+
+        self.settings = worker_start(False, opts.no_network, opts.memory_mb)
+        self.started = False
+
+    def start(self) -> None:
+        if not self.started:
+            from ..sandbox import spare
+
+            self.started = True
+            spare.start(self.settings)
+
+    def during(self, update):
+        """``update`` (the run's ``on_outcomes``), starting the spare at its first call."""
+
+        def on_outcomes(done: int, outcomes: list) -> None:
+            self.start()
+            update(done, outcomes)
+
+        return on_outcomes
 
 
 def _solve(robot, T):
