@@ -45,6 +45,10 @@ the wall times of a 2-core machine shared with other work vary by tens of percen
 modes alternating within each repeat: ``off`` verifies without ``cache_dir`` (the API's
 default); ``cold`` with ``cache_dir`` an empty folder (it samples, solves, judges and
 writes the entry); ``warm`` with a folder filled beforehand (it reads the entry).
+
+``--spare`` passes ``spare_worker=True`` (``verify``'s opt-in worker for the next call,
+started while a run's calls go on): each run then takes the worker the run before it
+started, as a loop of ``verify`` calls does (a checkout without it cannot take the option).
 """
 
 from __future__ import annotations
@@ -167,6 +171,9 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=5, help="Runs per target (median shown).")
     parser.add_argument("--no-hangs", action="store_true", help="Skip the always-hanging IK.")
     parser.add_argument("--cache", default="off", help="off, cold, warm (comma-separated)")
+    parser.add_argument(
+        "--spare", action="store_true", help="verify(..., spare_worker=True) in every run."
+    )
     args = parser.parse_args()
     modes = [m.strip() for m in args.cache.split(",") if m.strip()]
     if not modes or set(modes) - {"off", "cold", "warm"}:
@@ -179,10 +186,12 @@ def main() -> None:
         print(f"{robot.name}: 64 quadrants x {args.samples} samples + hard cases, seed {args.seed}")
         print(
             f"times in s (per call: us); median of {args.repeat} runs;"
-            f" load average {os.getloadavg()[0]:.2f}"
+            f" load average {os.getloadavg()[0]:.2f}{'; spare_worker=True' if args.spare else ''}"
         )
         print(HEADER)
         options = {"samples": args.samples, "seed": args.seed}
+        if args.spare:
+            options["spare_worker"] = True
         if "warm" in modes:
             ikcheck.verify(robot, targets["lookup"], cache_dir=Path(tmp) / "warm", **options)
         for name, target in targets.items():

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import shlex
 import sys
@@ -18,6 +17,7 @@ from ..errors import IkcheckError
 from ..model.robot import Robot, load_robot
 from ..texts import printable
 from ..verification.options import SHARED
+from .json_text import dumps_indented
 
 if TYPE_CHECKING:
     from rich.console import Console
@@ -142,7 +142,7 @@ def consoles(json_path: str | None) -> tuple[Console, Console]:
 def write_json(json_path: str | None, payload) -> None:
     """Write ``payload`` as strict JSON to ``json_path`` ('-' is stdout); no-op for None."""
     if json_path is not None:
-        write_json_text(json_path, [json.dumps(payload, indent=2, allow_nan=False) + "\n"])
+        write_json_text(json_path, [dumps_indented(payload) + "\n"])
 
 
 def write_json_text(json_path: str | None, chunks: Iterable[str]) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import time
 
 import click
@@ -24,6 +23,7 @@ from .common import (
     write_text,
     xacro_option,
 )
+from .json_text import dumps_indented
 
 #: The options a reproduce line of the HTML page repeats, in its order.
 REPRODUCED = (
@@ -110,7 +110,7 @@ def _save_failures(path: str, robot, report) -> int:
 
 
 def _json_text(payload) -> str:
-    return json.dumps(payload, indent=2, allow_nan=False) + "\n"
+    return dumps_indented(payload) + "\n"
 
 
 class _PlatformFiles:

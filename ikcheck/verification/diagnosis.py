@@ -169,17 +169,23 @@ def _wrong_rows(robot, cases, ref, c):
     return out, idx, slot
 
 
+def _config_names(a: np.ndarray) -> list[str]:
+    """The configuration names ``a`` (K,) as a list of str (``tolist`` alone for a str
+    array, a tenth of a verify report's time with ``str`` per name)."""
+    return a.tolist() if a.dtype.kind == "U" else list(map(str, a.tolist()))
+
+
 def _configurations(c, config, wrong_idx, wrong_slot) -> list[dict]:
     """Per configuration name with a failure: required, missing, and how many wrong rows it
     is the nearest configuration of; most failures first."""
     config = np.asarray(config)
-    missing = Counter(map(str, config[np.asarray(c.missing, bool)].tolist()))
+    missing = Counter(_config_names(config[np.asarray(c.missing, bool)]))
     wrong_idx, wrong_slot = np.asarray(wrong_idx, int), np.asarray(wrong_slot, int)
     near = wrong_slot >= 0
-    wrong = Counter(map(str, config[c.owner[wrong_idx[near]], wrong_slot[near]].tolist()))
+    wrong = Counter(_config_names(config[c.owner[wrong_idx[near]], wrong_slot[near]]))
     if not missing and not wrong:
         return []
-    required = Counter(map(str, config[np.asarray(c.required_slots, bool)].tolist()))
+    required = Counter(_config_names(config[np.asarray(c.required_slots, bool)]))
     names = sorted(set(missing) | set(wrong), key=lambda n: (-(missing[n] + wrong[n]), n))
     return [
         {

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable
 
@@ -199,7 +200,8 @@ def _index_of(values: np.ndarray, names) -> np.ndarray:
     """The index in ``names`` of each of ``values`` (N,) str, -1 for none of them: (N,) int
     (one dictionary look-up a case instead of a comparison of every case per name)."""
     where = {name: i for i, name in enumerate(names)}
-    return np.fromiter((where.get(v, -1) for v in np.asarray(values).tolist()), int, len(values))
+    found = map(where.get, np.asarray(values).tolist(), itertools.repeat(-1))
+    return np.fromiter(found, int, len(values))
 
 
 def _per_index(index: np.ndarray, values, count: int) -> np.ndarray:
