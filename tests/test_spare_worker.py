@@ -107,3 +107,11 @@ def test_a_spare_is_killed_at_exit(tmp_path):
     with pytest.raises(ProcessLookupError):
         os.kill(pid, 0)
     assert not list(tmp_path.glob("ikcheck-target-*"))
+
+
+def test_a_call_refused_by_its_checks_leaves_the_spare_to_the_next():
+    assert spare.start(DEFAULT)
+    transport = waiting()
+    with pytest.raises(ikcheck.IkcheckError):
+        ikcheck.verify("puma560", SAMPLE, samples=0)
+    assert waiting() is transport and transport.prestarted_alive()

@@ -81,10 +81,6 @@ def verify(
     Raises ``IkcheckError`` for a robot without a reference IK (``geometry``), bad options or
     a target that cannot be loaded.
     """
-    if prestarted is None:
-        from ..sandbox import spare as spares
-
-        prestarted = spares.take()  # one an earlier verify(..., spare_worker=True) started
     try:
         opts, start = checked_options(robot, options, **names)
         if reference is not None and (cases is None or len(reference.q) != len(cases)):
@@ -93,6 +89,10 @@ def verify(
         if prestarted is not None:
             prestarted.close()
         raise
+    if prestarted is None:
+        from ..sandbox import spare as spares
+
+        prestarted = spares.take()  # one an earlier verify(..., spare_worker=True) started
     t0 = time.perf_counter()
     cache = CaseCache(cache_dir) if cache_dir is not None and cases is None else None
     next_worker = _Spare(opts) if spare_worker and not opts.confine else None
