@@ -54,7 +54,9 @@ configs/general6r.yaml) and three parallel axes (UR) among them. There
 (``GeneralModel.exact`` False) two eliminations run on copies of the arm whose D-H
 parameters are moved by ``PERTURBATION``; each isolated solution of the arm is the
 limit of a real solution of the perturbed arm, close enough to be a Newton seed, and
-the union of both copies' polished solutions is returned. Poses where the copies
+the union of both copies' polished solutions is returned. Near a fold the perturbation
+can make two real twins a complex pair instead: a pair within ``TWIN_TOL`` of the real
+axis seeds both (at re +- im). Poses where the copies
 disagree, or none is found, get the many-start search. A solution family (e.g. the
 UR's or the PUMA's wrist singularity q5 = 0, where only q4 + q6 is fixed) is not
 isolated: it yields whichever members the seeds converge to (merged to within
