@@ -64,7 +64,8 @@ INTERSECT_TOL = 1e-9
 KEEP_TOL = 1e-12
 #: Numbers within this of zero (file units) are written as 0 in tables and files.
 ZERO_TOL = 1e-12
-#: Significant digits written: the rounding moves FK by ~1e-15 m, far below 1e-12.
+#: Significant digits written: the rounding moves FK by up to ~2e-14 (m, rad: 15 digits
+#: of pi are 3e-15 off, and the rows add up), below 1e-12.
 DIGITS = 15
 
 
