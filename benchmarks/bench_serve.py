@@ -1,6 +1,6 @@
 """CPU per call of the worker's call loop (``worker.serve``) for near-instant tested IKs.
 
-    python benchmarks/bench_serve.py [--calls 40000] [--repeat 5] [--steps]
+    python benchmarks/bench_serve.py [--calls 40000] [--repeat 5] [--steps] [--close N]
 
 A child process runs ``worker.serve`` (generation 1, as a call process does) with a tested
 function that costs next to nothing; this process sends it ``--calls`` poses in chunks of
@@ -11,6 +11,9 @@ worker spends per call around the call: the pose copy, the robot copy for ``f(T,
 the clock reads, the result's checks and conversion, the frame and its write.
 
 ``--steps`` also times each step alone (``timeit``, best of 5): the floor of each item.
+``--close N`` also times, N times, the stop of a worker after a short run
+(``TargetSession.close``, which every verify pays once, after its last call): the medians
+of its wall and CPU time.
 Set ``PYTHONPATH`` to another checkout to time that one (alternate the two: the machine is
 shared, and CPU time varies by tens of percent between minutes).
 """
@@ -142,11 +145,36 @@ def _drain(fd: int) -> None:
         pass
 
 
+def close_times(robot_name: str, count: int) -> tuple[float, float]:
+    """Medians of the wall and CPU seconds of ``TargetSession.close`` after a 100-pose run
+    of an instant file IK, ``count`` times."""
+    import tempfile
+
+    from ikcheck.sandbox.target import TargetSession
+
+    robot = ikcheck.load_robot(robot_name)
+    poses = np.tile(np.eye(4), (100, 1, 1))
+    walls, cpus = [], []
+    with tempfile.TemporaryDirectory() as folder:
+        path = os.path.join(folder, "instant_ik.py")
+        with open(path, "w") as f:
+            f.write("import numpy as np\n\ndef ik(T):\n    return np.zeros((1, 6))\n")
+        for _ in range(count):
+            session = TargetSession(f"{path}:ik", robot)
+            session.run(poses)
+            wall, cpu = time.perf_counter(), time.process_time()
+            session.close()
+            walls.append(time.perf_counter() - wall)
+            cpus.append(time.process_time() - cpu)
+    return statistics.median(walls), statistics.median(cpus)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--calls", type=int, default=40000)
     parser.add_argument("--repeat", type=int, default=5)
     parser.add_argument("--steps", action="store_true", help="Also time each step alone.")
+    parser.add_argument("--close", type=int, default=0, help="Also time N worker stops.")
     args = parser.parse_args()
     robot = ikcheck.load_robot("puma560").to_dict()
     print(f"{ikcheck.__file__}; {args.calls} calls, median of {args.repeat}; load average"
@@ -160,6 +188,10 @@ def main() -> None:
     if args.steps:
         print("steps alone (best of 5):")
         steps(robot)
+    if args.close:
+        wall, cpu = close_times("puma560", args.close)
+        print(f"worker stop after a run (median of {args.close}): wall {wall * 1e3:.2f} ms,"
+              f" CPU {cpu * 1e3:.2f} ms")
 
 
 if __name__ == "__main__":
