@@ -22,7 +22,9 @@ from .transport import Transport
 PROGRESS_INTERVAL = 0.1
 #: Once every pose is sent and at most this many answers are awaited, the loop waits for
 #: each answer as it comes (``Transport.pump``'s ``eager``) instead of polling: the end
-#: of the run is then not delayed by a poll's sleep.
+#: of the run is then not delayed by a poll's sleep. Only where the worker times the calls
+#: (``TargetProtocol.streams``): where ikcheck's reading is the timing (--ik-cmd), reading
+#: sooner would change the last calls' times.
 EAGER_CALLS = 16
 
 
@@ -114,7 +116,7 @@ class Runner:
                 if state.run_deadline is not None:
                     wait = min(wait, state.run_deadline - now)
                 last_few = state.sent >= state.total and state.sent - state.resolved <= EAGER_CALLS
-                transport.pump(wait, eager=last_few)
+                transport.pump(wait, eager=last_few and protocol.streams)
                 protocol.take(state)
                 now = time.monotonic()
                 if transport.has_process and transport.ended:
