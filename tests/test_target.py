@@ -278,6 +278,29 @@ def test_the_load_wait_says_how_much_of_it_imported_the_tested_code(robot, tmp_p
     assert 0 < run.seconds_import < run.seconds_load
 
 
+def test_the_worker_runs_as_a_script_would(robot, tmp_path):
+    """``worker.BOOT`` runs worker.py (from its .pyc where there is one) as ``python
+    worker.py ARGS`` would: the tested code sees the same ``sys.argv`` and ``__main__``, and
+    neither the working folder (``-c`` puts ``''`` first) nor ikcheck's own folder on
+    ``sys.path``."""
+    out = tmp_path / "seen.json"
+    probe = tmp_path / "probe.py"
+    probe.write_text(
+        "import json, os, sys, __main__\n"
+        f"json.dump({{'argv': sys.argv, 'path': sys.path, 'cwd': os.getcwd(),\n"
+        "           'main': getattr(__main__, '__file__', None)},\n"
+        f"          open({str(out)!r}, 'w'))\n"
+        "def ik(T):\n    return []\n"
+    )
+    run = run_target(f"{probe}:ik", robot, indexed_poses(1), timeout=CALL_LIMIT)
+    assert run.counts["ok"] == 1
+    seen = json.loads(out.read_text())
+    assert seen["main"] == seen["argv"][0] == transport.WORKER_PY
+    assert [a.isdigit() for a in seen["argv"][1:3]] == [True, True]
+    assert "" not in seen["path"] and seen["cwd"] not in seen["path"]
+    assert os.path.dirname(transport.WORKER_PY) not in seen["path"]
+
+
 def test_fresh_copier_shares_no_container(robot):
     template = robot.to_dict()
     template["extra"] = [{"x": [1.0, [2.0]]}, None, "s"]

@@ -461,8 +461,8 @@ def run_request(control) -> None:
         "confine_context": "grading",
     }
     shared = {}
-    if request.get("cases"):  # sampled and solved once by the grader, the same for all
-        shared["cases"], shared["reference"] = pickle.loads(request["cases"])
+    if request.get("cases"):  # sampled, solved, judged once by the grader: the same for all
+        shared["cases"], shared["reference"], shared["judging"] = pickle.loads(request["cases"])
     try:
         report = verify(
             request["robot"], request["target"], **request["verify"], **confine, **shared
@@ -553,16 +553,21 @@ class NotStarted(Exception):
 
 
 def shared_cases(robot: Robot, options: GradeOptions) -> bytes:
-    """The cases of ``options`` (samples, seed) and their reference solutions, pickled:
-    the same for every submission, so the grader samples and solves once and hands them to
-    every grading worker (``request["cases"]``) instead of each doing it again. A pose's
-    reference solutions do not depend on the process or the batch (``solver.reference``),
-    so the reports are the same to the last byte."""
+    """The cases of ``options`` (samples, seed), their reference solutions and their
+    judging (``verification.run.case_judging``), pickled: the same for every submission,
+    so the grader samples, solves and judges once and hands them to every grading worker
+    (``request["cases"]``) instead of each doing it again. A pose's reference solutions
+    do not depend on the process or the batch (``solver.reference``), nor the judging on
+    anything but them and the options, so the reports are the same to the last byte."""
     from ..solver.reference import solve
+    from ..verification.run import case_judging
     from ..verification.sampling import build_cases
 
     cases = build_cases(robot, options.samples, options.seed, solve=solve)
-    return pickle.dumps((cases, solve(robot, cases.T)), protocol=pickle.HIGHEST_PROTOCOL)
+    reference = solve(robot, cases.T)
+    judging = case_judging(robot, cases, reference, **options.verify_kwargs())
+    shared = (cases, reference, judging)
+    return pickle.dumps(shared, protocol=pickle.HIGHEST_PROTOCOL)
 
 
 @dataclass

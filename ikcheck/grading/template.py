@@ -211,6 +211,32 @@ def main() -> None:
     serve(fresh)
 
 
+def warm() -> None:
+    """Do once, before any fork, what every grading worker would otherwise do again on
+    its own, from nothing of a submission (docs/benchmarks.md, "grade's CPU per
+    submission"):
+
+    - ``numpy.random`` imported (verify draws its start configurations from it; a child
+      reseeds its global state from the OS, `become_worker`, as a fresh import would);
+    - a confinement plan for the template's own folder, thrown away: its modules
+      (``glob``, ``sysconfig``), the compiled ``fnmatch`` patterns and the interpreter's
+      paths are then loaded in every child, which still makes its own plan from the
+      file system as it is then (the same plan as without this);
+    - ``gc.freeze()``: the objects of the imports are moved out of the collector's
+      reach, so a child's collections neither walk them nor write their headers (each
+      such write copies a page the child shares with the template).
+    """
+    import gc
+
+    import numpy.random  # noqa: F401
+
+    from ..sandbox.confine import make_plan
+
+    make_plan(code_paths=[os.getcwd()], write_dir=os.getcwd(), network_off=True)
+    gc.collect()
+    gc.freeze()
+
+
 def serve(fresh: FreshState) -> None:
     """Import what a grading worker needs, then fork workers on command (never returns)."""
     from ..sandbox import target  # noqa: F401 - what each worker needs, imported once
@@ -220,6 +246,7 @@ def serve(fresh: FreshState) -> None:
     from ..verification.run import verify  # noqa: F401
     from . import run  # noqa: F401
 
+    warm()
     die_with_parent()
     set_undumpable()
     try:

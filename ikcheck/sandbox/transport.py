@@ -263,7 +263,7 @@ def start_python_worker(workdir: str, env: dict, start: dict, preloaded=None) ->
         else:
             args = [WORKER_PY, str(cmd_r), str(res_w), json.dumps(start)]
             popen = subprocess.Popen(
-                [sys.executable, "-u", "-X", "faulthandler", *args],
+                [sys.executable, "-u", "-X", "faulthandler", "-c", _w.BOOT, *args],
                 stdin=subprocess.DEVNULL,
                 stdout=out_w,
                 stderr=err_w,
@@ -291,9 +291,10 @@ def start_launcher(argv: list[str], config: str, workdir: str, env: dict) -> Wor
     out_r, out_w = open_pipe()
     err_r, err_w = open_pipe()
     st_r, st_w = os.pipe()
+    launcher = [sys.executable, "-S", "-c", _w.BOOT, WORKER_PY, "--exec", str(st_w), config]
     try:
         popen = subprocess.Popen(
-            [sys.executable, "-S", WORKER_PY, "--exec", str(st_w), config, "--", *argv],
+            [*launcher, "--", *argv],
             stdin=in_r,
             stdout=out_w,
             stderr=err_w,

@@ -1,15 +1,15 @@
 """The child side of ``ikcheck.target``: the process that runs a tested IK implementation.
 
 ikcheck never runs the tested code in its own process. ``target.run_target`` starts this
-file as a fresh interpreter (``python -u -X faulthandler worker.py CMD_FD RES_FD
-START_JSON``) in its own session and temporary working directory, with stdin on
-``/dev/null`` and stdout/stderr on pipes that the parent drains and summarises. Two
-further pipes carry the protocol, so nothing the tested code prints can stall or corrupt
-it. Before loading the tested code it arranges to die with ikcheck (PR_SET_PDEATHSIG),
-adopts orphans (PR_SET_CHILD_SUBREAPER, so ikcheck can find and kill detached children),
-moves into an empty network namespace where Linux allows, and sets resource limits
-(``set_limits``): all of it, and importing numpy, as soon as it starts, with what
-START_JSON says (``child_main``); the rest waits for ``M_INIT``.
+file as a fresh interpreter (``python -u -X faulthandler -c BOOT worker.py CMD_FD RES_FD
+START_JSON``; `BOOT` runs this file as a script) in its own session and temporary working
+directory, with stdin on ``/dev/null`` and stdout/stderr on pipes that the parent drains
+and summarises. Two further pipes carry the protocol, so nothing the tested code prints
+can stall or corrupt it. Before loading the tested code it arranges to die with ikcheck
+(PR_SET_PDEATHSIG), adopts orphans (PR_SET_CHILD_SUBREAPER, so ikcheck can find and kill
+detached children), moves into an empty network namespace where Linux allows, and sets
+resource limits (``set_limits``): all of it, and importing numpy, as soon as it starts,
+with what START_JSON says (``child_main``); the rest waits for ``M_INIT``.
 
 Protocol (all integers little-endian). Every message is a frame ``<I body length> <B type>
 body``.
@@ -73,6 +73,19 @@ if (
     # Run as a script, Python put ikcheck/ itself first on sys.path: the tested code must
     # not import ikcheck's internals (robot.py, ...) as top-level modules by accident.
     del sys.path[0]
+
+#: How ikcheck starts this file: ``python [flags] -c BOOT /path/worker.py ARGS...``. A
+#: file run as a script is compiled at every start (~6 ms of CPU); run through its loader
+#: it comes from its ``__pycache__`` where one is there (an installed package). It runs in
+#: ``__main__`` as a script would: the same ``sys.argv`` (the file, then ARGS), ``__file__``,
+#: and ``sys.path`` (without the ``''`` that ``-c`` puts first: the working folder).
+BOOT = (
+    "import sys\n"
+    "from importlib.machinery import SourceFileLoader as L\n"
+    "if sys.path and sys.path[0] == '': del sys.path[0]\n"
+    "sys.argv = sys.argv[1:]; __file__ = sys.argv[0]\n"
+    "exec(L('__main__', __file__).get_code('__main__'))"
+)
 
 # ---- framing -------------------------------------------------------------------------
 FRAME_HEAD = struct.Struct("<IB")

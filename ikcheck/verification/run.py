@@ -35,6 +35,7 @@ def verify(
     progress=None,
     cases=None,
     reference=None,
+    judging=None,
     prestarted=None,
     cache_dir=None,
     **names,
@@ -58,6 +59,9 @@ def verify(
     reference : Solutions, optional
         With ``cases``: ``solver.reference.solve(robot, cases.T)``, when the caller has it
         (grade and compare solve once for all the IKs they verify on the same cases).
+    judging : SimpleNamespace, optional
+        With ``cases`` and ``reference``: `case_judging` of them with these options, when
+        the caller has it (grade judges once for all its submissions).
     prestarted : sandbox.transport.Transport, optional
         A worker started ahead (``sandbox.prestart``: the command line starts it before
         its own imports), for the run's ``TargetSession``; closed by the run.
@@ -88,6 +92,8 @@ def verify(
         check_verifiable(robot)
         if reference is not None and (cases is None or len(reference.q) != len(cases)):
             raise IkcheckError("reference needs the cases it solves (one row per case)")
+        if judging is not None and reference is None:
+            raise IkcheckError("judging needs the cases and reference it judges")
     except BaseException:
         if prestarted is not None:
             prestarted.close()
@@ -95,7 +101,7 @@ def verify(
     t0 = time.perf_counter()
     cache = CaseCache(cache_dir) if cache_dir is not None and cases is None else None
     run, cases, ref, starts, checks, timing, checked_at = _run(
-        robot, target, opts, start, progress, cases, reference, prestarted, cache
+        robot, target, opts, start, progress, cases, reference, prestarted, cache, judging
     )
     report = build_report(
         robot,
@@ -137,17 +143,19 @@ def _run(
     reference=None,
     prestarted=None,
     cache: CaseCache | None = None,
+    judging=None,
 ):
     """Sample (unless ``cases``), solve, call the tested IK and check, overlapping the three:
     the worker loads the tested code in the background while ikcheck samples and solves,
     and ikcheck checks the answers in hand while the worker computes the next ones.
     ``reference``: the reference solutions of ``cases`` when the caller has them.
     ``prestarted``: see ``verify``; ``cache``: where the cases, reference and judging
-    are looked up first and stored after. Returns (run, cases, reference, starts, checks,
+    are looked up first and stored after; ``judging``: that of ``cases`` when the caller
+    has it (`case_judging`). Returns (run, cases, reference, starts, checks,
     timing, the perf_counter time when the checks ended)."""
     from ..sandbox.target import GiveUp, TargetSession
 
-    near_radius = start.radius if opts.solutions == "one" and start.mode == "near" else 0.0
+    near_radius = _near_radius(opts, start)
     t0 = time.perf_counter()
     with TargetSession(
         target,
@@ -162,7 +170,7 @@ def _run(
         prestarted=prestarted,
         hide=hidden_dirs(cache),
     ) as session:  # (the worker loads the tested code from here on)
-        key = entry = judging = None
+        key = entry = None
         if cache is not None:
             key = case_key(
                 robot, opts.samples, opts.seed, opts.tol_translation, opts.tol_rotation,
@@ -223,6 +231,29 @@ def _run(
         "checks_during_calls_seconds": streaming.seconds,
     }
     return run, cases, ref, starts, checks, timing, t5
+
+
+def _near_radius(opts: VerifyOptions, start) -> float:
+    """How far (rad) the start configurations lie from the originals, where the checks
+    use it (``--solutions one --start near``), else 0."""
+    return start.radius if opts.solutions == "one" and start.mode == "near" else 0.0
+
+
+def case_judging(robot, cases, reference, options: VerifyOptions | None = None, **names):
+    """How verify's checks judge ``cases`` (their reference solutions ``reference``)
+    before any call, with ``options`` (or names, as `verify`'s): the same for every IK
+    verified on them, so a caller verifying several (grade) computes it once and hands
+    it to each `verify` (``judging=``)."""
+    opts = VerifyOptions.of(options, **names)
+    return _StreamingChecks(
+        robot,
+        cases,
+        reference,
+        opts.tol_translation,
+        opts.tol_rotation,
+        solutions=opts.solutions,
+        near_radius=_near_radius(opts, parse_start(opts.start)),
+    ).judging
 
 
 def _solve(robot, T):
