@@ -15,6 +15,13 @@ The cache is not used, so every run grades every copy; all runs must give the sa
 JSON. With ``--repeat N`` the two settings alternate N times (a shared machine's load
 then hits both alike) and the medians are compared.
 
+The second line says which ikcheck runs (``measured.py``): an installed package reads its
+``.pyc`` files at every interpreter start; a source checkout on a machine that sets
+``PYTHONDONTWRITEBYTECODE=1`` (this one) compiles ikcheck's modules at every start, about
+0.1 s of CPU per interpreter. Users run an installed package; to measure that::
+
+    python -m venv /tmp/v && /tmp/v/bin/pip install . && /tmp/v/bin/python benchmarks/bench_grade.py
+
 ``--confinement``: instead, confined (the default) against ``--no-confine`` grading,
 both at --jobs 2, alternating ``--repeat`` times; prints the median ratios of wall time
 and of CPU time (user + system of the grader and every process the run started: on a loaded machine
@@ -33,6 +40,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+import measured
 
 from ikcheck import load_robot
 from ikcheck.grading.run import GradeOptions, grade
@@ -89,6 +98,7 @@ def main() -> int:
         print(
             f"{args.copies} copies of {SAMPLE.name}, robot {robot.name}, --samples {args.samples}"
         )
+        print(measured.describe())
         for _ in range(args.repeat):
             for jobs in (1, 2):
                 wall, total, objs = run(robot, folder, jobs, args.samples)

@@ -35,6 +35,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import measured
+
 from ikcheck import load_robot
 from ikcheck.grading import run as grading
 from ikcheck.grading.run import GradeOptions, grade
@@ -244,6 +246,7 @@ def main() -> int:
         by_kind.setdefault(kind, []).append(cpu)
     n = len(results)
     print(f"{n} copies of {SAMPLE.name}, --samples {args.samples}, --jobs {args.jobs}")
+    print(measured.describe())
     print(
         f"wall {wall:.2f} s; CPU seconds by kind of process (all, median of one, per submission):"
     )
