@@ -11,15 +11,15 @@ session (process group), in its own empty temporary working directory (also its
 ``TMPDIR`` and ``HOME``, removed afterwards), with ``PYTHONHASHSEED=0`` and one BLAS
 thread, forked from the run's pre-imported template (``template.py``: milliseconds
 instead of an interpreter and ikcheck's imports) or, where there is none, a fresh
-interpreter started ahead, importing while earlier submissions are graded, and then given
-its one submission (``_Spare``); it gets the cases and reference solutions the grader
-computed once for all (``shared_cases``). Inside it, ``verify`` runs the tested
-code in the target worker of ``ikcheck.target`` (per-call time limit, restarts,
-``RLIMIT_AS = memory_mb``, output drained and summarised). From outside, the grading
-process bounds the whole submission's wall time (``submission_timeout``) and then kills
-the worker's whole process tree, found through /proc even where processes moved to other
-sessions; it also kills it when the worker's own error output passes
-`MAX_WORKER_STDERR_BYTES`. On Linux the grading worker also
+interpreter started ahead, importing while earlier submissions are graded, and then
+given its one submission (``_Spare``); it gets the cases, their reference solutions and
+their judging, which the grader computed once for all (``shared_cases``). Inside it,
+``verify`` runs the tested code in the target worker of ``ikcheck.target`` (per-call
+time limit, restarts, ``RLIMIT_AS = memory_mb``, output drained and summarised). From
+outside, the grading process bounds the whole submission's wall time
+(``submission_timeout``) and then kills the worker's whole process tree, found through
+/proc even where processes moved to other sessions; it also kills it when the worker's
+own error output passes `MAX_WORKER_STDERR_BYTES`. On Linux the grading worker also
 
 - is a child subreaper, so processes the tested code detaches stay in its tree and are
   killed (and reaped, `_reap_children`) with it, and dies with the grader
