@@ -232,7 +232,10 @@ def warm() -> None:
 
     from ..sandbox.confine import make_plan
 
-    make_plan(code_paths=[os.getcwd()], write_dir=os.getcwd(), network_off=True)
+    try:
+        make_plan(code_paths=[os.getcwd()], write_dir=os.getcwd(), network_off=True)
+    except Exception:  # only a head start: each child makes (and reports) its own plan
+        pass
     gc.collect()
     gc.freeze()
 
