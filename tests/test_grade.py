@@ -735,22 +735,63 @@ def test_confinement_words_read_right():
 # ------------------------------------------------------------ shared cases, workers started ahead
 
 
-def test_shared_cases_are_those_each_worker_would_sample_and_give_the_same_report():
-    """grade samples and solves once (``shared_cases``); a report on those cases equals the
-    one verify makes when it samples and solves itself, to the last number."""
+@pytest.mark.parametrize(
+    "names",
+    [{}, {"solutions": "one", "start": "near:0.1"}, {"tol_translation": 1e-4}],
+    ids=["all", "one-near", "tolerance"],
+)
+def test_shared_cases_are_those_each_worker_would_sample_and_give_the_same_report(names):
+    """grade samples, solves and judges once (``shared_cases``); a report on those cases,
+    with that judging, equals the one verify makes when it does all three itself, to the
+    last number, whatever options the judging depends on."""
     import pickle
 
     from ikcheck.grading.run import shared_cases
     from ikcheck.verification.report import deterministic
     from ikcheck.verification.run import verify
 
-    options = GradeOptions(samples=1)
-    cases, reference = pickle.loads(shared_cases(PUMA, options))
-    alone = verify(PUMA, f"{CORRECT}:ik", samples=1)
-    shared = verify(PUMA, f"{CORRECT}:ik", samples=1, cases=cases, reference=reference)
+    options = GradeOptions(samples=1, **names)
+    cases, reference, judging = pickle.loads(shared_cases(PUMA, options))
+    alone = verify(PUMA, f"{CORRECT}:ik", samples=1, **names)
+    shared = verify(
+        PUMA, f"{CORRECT}:ik", samples=1, cases=cases, reference=reference, judging=judging,
+        **names,
+    )  # fmt: skip
     assert json.dumps(deterministic(shared)) == json.dumps(deterministic(alone))
     with pytest.raises(IkcheckError, match="reference needs the cases"):
         verify(PUMA, f"{CORRECT}:ik", samples=1, reference=reference)
+    with pytest.raises(IkcheckError, match="judging needs the cases and reference"):
+        verify(PUMA, f"{CORRECT}:ik", samples=1, cases=cases, judging=judging)
+
+
+def test_a_shared_judging_is_the_one_verify_makes():
+    """The judging grade hands each worker (``case_judging``) is, field by field and bit
+    for bit, what verify's checks compute for those cases and options themselves."""
+    import numpy as np
+
+    from ikcheck.solver.reference import solve
+    from ikcheck.verification.checks import _StreamingChecks
+    from ikcheck.verification.run import case_judging
+    from ikcheck.verification.sampling import build_cases
+
+    cases = build_cases(PUMA, 1, 0, solve=solve)
+    reference = solve(PUMA, cases.T)
+    for names, radius in (({}, 0.0), ({"solutions": "one", "start": "near:0.2"}, 0.2)):
+        given = vars(case_judging(PUMA, cases, reference, **names))
+        opts = VerifyOptions(**names)
+        own = vars(
+            _StreamingChecks(
+                PUMA, cases, reference, opts.tol_translation, opts.tol_rotation,
+                solutions=opts.solutions, near_radius=radius,
+            ).judging
+        )  # fmt: skip
+        assert given.keys() == own.keys()
+        for key, value in own.items():
+            if value is None:
+                assert given[key] is None, key
+            else:
+                a, b = np.asarray(given[key]), np.asarray(value)
+                assert (a.dtype, a.shape, a.tobytes()) == (b.dtype, b.shape, b.tobytes()), key
 
 
 def test_workers_started_ahead_are_all_gone_after_the_run(tmp_path, monkeypatch):
