@@ -11,7 +11,7 @@ from .options import SOLUTIONS, VerifyOptions
 from .preflight import check_verifiable, checked_options
 from .report import VerifyReport, build_report, call_time_us
 from .sampling import build_cases
-from .starts import start_configurations
+from .starts import parse_start, start_configurations
 
 __all__ = ["SOLUTIONS", "VerifyOptions", "check_verifiable", "verify"]
 
@@ -27,6 +27,7 @@ def verify(
     progress=None,
     cases=None,
     reference=None,
+    judging=None,
     prestarted=None,
     cache_dir=None,
     spare_worker: bool = False,
@@ -51,6 +52,9 @@ def verify(
     reference : Solutions, optional
         With ``cases``: ``solver.reference.solve(robot, cases.T)``, when the caller has it
         (grade and compare solve once for all the IKs they verify on the same cases).
+    judging : SimpleNamespace, optional
+        With ``cases`` and ``reference``: `case_judging` of them with these options, when
+        the caller has it (grade judges once for all its submissions).
     prestarted : sandbox.transport.Transport, optional
         A worker started ahead (``sandbox.prestart``: the command line starts it before
         its own imports), for the run's ``TargetSession``; closed by the run.
@@ -85,6 +89,8 @@ def verify(
         opts, start = checked_options(robot, options, **names)
         if reference is not None and (cases is None or len(reference.q) != len(cases)):
             raise IkcheckError("reference needs the cases it solves (one row per case)")
+        if judging is not None and reference is None:
+            raise IkcheckError("judging needs the cases and reference it judges")
     except BaseException:
         if prestarted is not None:
             prestarted.close()
@@ -97,8 +103,9 @@ def verify(
     cache = CaseCache(cache_dir) if cache_dir is not None and cases is None else None
     next_worker = _Spare(opts) if spare_worker and not opts.confine else None
     run, cases, ref, starts, checks, timing, checked_at = _run(
-        robot, target, opts, start, progress, cases, reference, prestarted, cache, next_worker
-    )
+        robot, target, opts, start, progress, cases, reference, prestarted, cache,
+        judging=judging, spare=next_worker,
+    )  # fmt: skip
     report = build_report(
         robot,
         cases,
@@ -139,6 +146,7 @@ def _run(
     reference=None,
     prestarted=None,
     cache: CaseCache | None = None,
+    judging=None,
     spare=None,
 ):
     """Sample (unless ``cases``), solve, call the tested IK and check, overlapping the three:
@@ -146,12 +154,13 @@ def _run(
     and ikcheck checks the answers in hand while the worker computes the next ones.
     ``reference``: the reference solutions of ``cases`` when the caller has them.
     ``prestarted``: see ``verify``; ``cache``: where the cases, reference and judging
-    are looked up first and stored after; ``spare``: a ``_Spare`` to start once the calls
-    run (or None). Returns (run, cases, reference, starts, checks,
+    are looked up first and stored after; ``judging``: that of ``cases`` when the caller
+    has it (`case_judging`); ``spare``: a ``_Spare`` to start once the calls run (or
+    None). Returns (run, cases, reference, starts, checks,
     timing, the perf_counter time when the checks ended)."""
     from ..sandbox.target import GiveUp, TargetSession
 
-    near_radius = start.radius if opts.solutions == "one" and start.mode == "near" else 0.0
+    near_radius = _near_radius(opts, start)
     t0 = time.perf_counter()
     with TargetSession(
         target,
@@ -166,7 +175,7 @@ def _run(
         prestarted=prestarted,
         hide=hidden_dirs(cache),
     ) as session:  # (the worker loads the tested code from here on)
-        key = entry = judging = None
+        key = entry = None
         if cache is not None:
             key = case_key(
                 robot, opts.samples, opts.seed, opts.tol_translation, opts.tol_rotation,
@@ -229,6 +238,29 @@ def _run(
         "checks_during_calls_seconds": streaming.seconds,
     }
     return run, cases, ref, starts, checks, timing, t5
+
+
+def _near_radius(opts: VerifyOptions, start) -> float:
+    """How far (rad) the start configurations lie from the originals, where the checks
+    use it (``--solutions one --start near``), else 0."""
+    return start.radius if opts.solutions == "one" and start.mode == "near" else 0.0
+
+
+def case_judging(robot, cases, reference, options: VerifyOptions | None = None, **names):
+    """How verify's checks judge ``cases`` (their reference solutions ``reference``)
+    before any call, with ``options`` (or names, as `verify`'s): the same for every IK
+    verified on them, so a caller verifying several (grade) computes it once and hands
+    it to each `verify` (``judging=``)."""
+    opts = VerifyOptions.of(options, **names)
+    return _StreamingChecks(
+        robot,
+        cases,
+        reference,
+        opts.tol_translation,
+        opts.tol_rotation,
+        solutions=opts.solutions,
+        near_radius=_near_radius(opts, parse_start(opts.start)),
+    ).judging
 
 
 class _Spare:
