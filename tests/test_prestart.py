@@ -254,6 +254,17 @@ def test_no_early_init_for_a_worker_started_with_other_settings():
     transport.close()
 
 
+def test_an_init_the_pipe_cannot_take_at_once_is_not_sent_early():
+    """``send_init`` never blocks (the load timeout is not running yet): an INIT larger than
+    the pipe takes kills that worker, and the run starts its own."""
+    transport = early()
+    process = transport._early[0]
+    assert not transport.send_init(DEFAULT, b"x" * (8 << 20))
+    assert process.poll() is not None and transport._early is None
+    with TargetSession(SAMPLE, ikcheck.load_robot("puma560"), prestarted=transport) as session:
+        session.wait_loaded()
+
+
 def test_a_load_timeout_is_the_same_with_an_early_init(tmp_path):
     robot = ikcheck.load_robot("puma560")
     (tmp_path / "slow.py").write_text("import time\ntime.sleep(30)\n")

@@ -434,15 +434,21 @@ class Transport:
         """Send the worker ``prestart`` started its ``M_INIT`` ``body`` now, if it was
         started with ``start``: it loads the tested code from now on, before a run claims
         it (``take_prestarted``, which compares that run's INIT with this one). False when
-        nothing was sent: no such worker, another ``start``, an INIT already sent, or a
-        worker gone (then killed and forgotten, so the run starts a fresh one)."""
+        nothing was sent: no such worker, another ``start``, an INIT already sent, or one
+        the empty pipe does not take at once, or a worker gone (then killed and forgotten,
+        so the run starts a fresh one). Never blocks: the load timeout only starts with the
+        run, so a worker that does not read must not hold ikcheck here."""
         if self._early is None or self._early[1] != start or self._early_init is not None:
             return False
         process = self._early[0]
+        data = _w.frame(_w.M_INIT, body)
         sent_at = time.monotonic()  # its load time counts from here, as in a run's start
         try:
-            _w.write_all(process.fds["cmd"], _w.frame(_w.M_INIT, body))
-        except OSError:  # it died: a fresh worker for the run
+            os.set_blocking(process.fds["cmd"], False)
+            done = os.write(process.fds["cmd"], data)
+        except OSError:  # it died, or the pipe is full: a fresh worker for the run
+            done = -1
+        if done != len(data):  # (a part of an INIT: that worker is of no use)
             self._early = None
             process.kill()
             return False
