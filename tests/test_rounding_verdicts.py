@@ -91,6 +91,21 @@ def test_strict_fails_the_unclamped_ik_with_notes_naming_its_boundary_cases():
     assert strict["totals"]["original_missing"] + strict["totals"]["missing_configurations"] > 0
 
 
+@pytest.mark.parametrize("seed", (0, 1, 7001))
+def test_a_reach_test_per_shoulder_fails_at_every_seed(seed):
+    """An IK whose shoulders each test the reach from their own rounding (``puma_per_shoulder``,
+    roboticstoolbox's ``ikine_a`` style) returns, at a few per cent of the exact boundary
+    cases, one shoulder's merged elbow and not the other's: no pose's solution set, a
+    failure; the exact boundary cases are ``BOUNDARY_FACTOR`` times ``samples`` so that the
+    default run finds it at every seed. Nothing else fails."""
+    report = ikcheck.verify("puma560", f"{HERE / 'puma_per_shoulder'}.py:ik", seed=seed)
+    assert not report["passed"]
+    assert set(_failing(report)) <= {"missing_configurations", "original_missing"}
+    assert {f["kind"] for f in report["failures"]} == {"boundary"}
+    for failure in report["failures"]:  # one shoulder's rows: the other found no elbow
+        assert failure["solutions"] and len({s[0] for s in failure["solutions"]}) == 1
+
+
 def test_notes_never_hide_a_real_failure(tmp_path):
     """The buggy inner-boundary IK answers nothing 1e-6 m inside the boundary: measurably
     inside, so those cases fail, they are not notes."""

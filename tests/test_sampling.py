@@ -10,7 +10,9 @@ import pytest
 from ikcheck.model.kinematics import fk, fk_frames
 from ikcheck.model.robot import load_robot, robot_from_dict
 from ikcheck.solver.reference import solve
+from ikcheck.verification import sampling
 from ikcheck.verification.sampling import (
+    BOUNDARY_FACTOR,
     BOUNDARY_NEAR,
     KINDS,
     LIMIT_NEAR,
@@ -156,7 +158,7 @@ def test_boundary_cases_are_stretched_or_folded_arms(puma, puma_cases):
     c = puma_cases
     exact = c.q[c.kind == "boundary"]
     near = c.q[c.kind == "boundary 1e-6"]
-    assert len(exact) == 4 and len(near) == 4
+    assert len(exact) == BOUNDARY_FACTOR * 4 and len(near) == 4
     assert (np.abs(arm_singular_measure(puma, exact)) < 1e-12).all()
     assert (np.abs(arm_singular_measure(puma, near)) > 1e-9).all()
     # Nudging q3 back by the offset lands on a boundary again.
@@ -167,6 +169,24 @@ def test_boundary_cases_are_stretched_or_folded_arms(puma, puma_cases):
     # The reference merges the two elbow branches at the boundary: fewer configurations.
     sol = solve(puma, fk(puma, exact))
     assert sol.boundary.all()
+
+
+@pytest.mark.parametrize("robot_name", ["puma560", "stanford", "ur5"])
+def test_the_extra_boundary_cases_leave_every_other_case_as_it_was(robot_name, monkeypatch):
+    """The exact boundary cases beyond the first ``samples`` come from a stream of their own:
+    without them (a factor of 1) the seed gives the same cases, bit for bit, as with them
+    less those cases; so only the boundary kind changed when the factor came in."""
+    robot = load_robot(robot_name)
+    full = build_cases(robot, 3, seed=11)
+    monkeypatch.setattr(sampling, "BOUNDARY_FACTOR", 1)
+    one = build_cases(robot, 3, seed=11)
+    extra = np.flatnonzero(full.kind == "boundary")[3:]
+    assert len(extra) == (BOUNDARY_FACTOR - 1) * 3
+    keep = np.ones(len(full), dtype=bool)
+    keep[extra] = False
+    assert np.array_equal(full.T[keep], one.T) and (full.kind[keep] == one.kind).all()
+    assert np.array_equal(full.q[keep], one.q, equal_nan=True)
+    assert (np.abs(arm_singular_measure(robot, full.q[extra])) < 1e-12).all()
 
 
 def test_limit_cases_are_at_and_just_inside_each_limit(puma, puma_cases):

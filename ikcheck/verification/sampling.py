@@ -12,7 +12,8 @@ of samples each, and add deliberate hard cases:
 * the shoulder singularity (wrist centre W on axis 1), exactly and 1e-9 m off,
   where the arm has one;
 * the workspace boundary (arm stretched or folded: the arm's position
-  Jacobian loses rank), exactly and 1e-6 rad from it;
+  Jacobian loses rank), exactly (``BOUNDARY_FACTOR`` times as many cases as the
+  other groups) and 1e-6 rad from it;
 * joints at their limits and 1e-6 inside;
 * poses that no joint vector reaches even ignoring limits: W beyond the arm's
   reach, W on axis 1 where a shoulder offset keeps it off the axis, and
@@ -23,7 +24,10 @@ of samples each, and add deliberate hard cases:
 
 Everything comes from one ``np.random.default_rng(seed)`` drawn in a fixed
 order, and the searches for singular configurations are deterministic, so the
-same seed gives the same cases bit for bit. Everything is SI (m, rad).
+same seed gives the same cases bit for bit. The exact boundary cases beyond the
+first ``samples`` come from a second stream, a child of the same seed
+(``_extra_rng``), so that every other case is the one the seed gave before they
+were added. Everything is SI (m, rad).
 """
 
 from __future__ import annotations
@@ -92,6 +96,15 @@ UNREACHABLE_MARGIN = 1e-3
 #: with repetition, the joints they do not fix drawn afresh for each case).
 SHOULDER_STARTS = 64
 BOUNDARY_STARTS = 32
+#: The exact boundary cases are this many times ``samples``. There rounding decides whether
+#: the pose is reached, and an IK that decides it branch by branch (each shoulder its own
+#: reach test, from its own intermediate quantities: roboticstoolbox's ``ikine_a``) may
+#: return one shoulder's merged elbow and not the other's, a failure (docs/verify.md), at
+#: a few per cent of these cases (6-11 % for ``ikine_a``). With p = 0.06 per case, 100
+#: cases miss it with probability 0.94^100 = 2e-3 (p = 0.085: 1.4e-4), 10 cases with 0.54:
+#: the verdict must not depend on the seed. Each case is one call, and only these cases
+#: can hide it: a wrist fold has one configuration on it, the other hard kinds none.
+BOUNDARY_FACTOR = 10
 
 #: Case kinds, in the order the cases are built and reported.
 KINDS = (
@@ -571,10 +584,20 @@ def _double_root_cases(robot, samples: int, rng, starts, fill) -> list[tuple[str
     return [(KINDS[5], exact), (KINDS[6], near)]
 
 
-def _boundary_cases(robot, samples: int, rng) -> list[tuple[str, np.ndarray]]:
+def _extra_rng(seed: int) -> np.random.Generator:
+    """The second stream of a seed's cases (the exact boundary cases beyond the first
+    ``samples``): a child of ``np.random.SeedSequence(seed)``, independent of the main one,
+    which therefore draws what it drew before these cases were added."""
+    return np.random.default_rng(np.random.SeedSequence(seed).spawn(1)[0])
+
+
+def _boundary_cases(robot, samples: int, rng, extra_rng) -> list[tuple[str, np.ndarray]]:
     """The arm stretched or folded, or W on the shoulder cylinder (q2, q3 from root searches
     along q3, then along q2: a Stanford arm's cylinder is at q2 = 0 whatever its slide),
-    exactly and 1e-6 off along the joint searched."""
+    exactly (``BOUNDARY_FACTOR * samples`` cases) and ``samples`` 1e-6 off along the joint
+    searched. ``rng`` draws the first ``samples`` exact cases and the near ones, as it did
+    before the factor; ``extra_rng`` the further exact ones (their q2, q3 from the same
+    roots, the other joints drawn afresh)."""
     lo, hi = sampling_ranges(robot)
     grid = 8  # starts per seed along the searched joint: finds stretched and folded alike
     seeds = _uniform(rng, lo, hi, min(2 * samples, BOUNDARY_STARTS))
@@ -599,7 +622,10 @@ def _boundary_cases(robot, samples: int, rng) -> list[tuple[str, np.ndarray]]:
     rows = np.arange(len(near))
     near[rows, j] += BOUNDARY_NEAR * _alternate(len(near))
     near = near[(near[rows, j] >= lo[j]) & (near[rows, j] <= hi[j])]
-    return [(KINDS[7], exact), (KINDS[8], near)]
+    more = (BOUNDARY_FACTOR - 1) * samples
+    extra = _uniform(extra_rng, lo, hi, more)
+    extra[:, 1:3] = pool[_pick(extra_rng, np.ones(len(pool), dtype=bool), more), 1:3]
+    return [(KINDS[7], np.concatenate([exact, extra])), (KINDS[8], near)]
 
 
 def _limit_cases(robot, rng) -> list[tuple[str, np.ndarray]]:
@@ -710,7 +736,8 @@ def build_cases(robot, samples: int = 10, seed: int = 0, *, solve=None) -> Cases
         A 6-joint arm with a spherical wrist (``spherical_wrist(robot).ok``).
     samples : int
         Joint vectors per allowed sign quadrant, and the size of each hard-case
-        group (special values: 2 * samples + 1; limits: 2 per limited joint).
+        group (special values: 2 * samples + 1; the exact boundary:
+        ``BOUNDARY_FACTOR * samples``; limits: 2 per limited joint).
     seed : int
         Seed of ``np.random.default_rng``; the same seed gives the same cases.
     solve : callable, optional
@@ -734,7 +761,7 @@ def build_cases(robot, samples: int = 10, seed: int = 0, *, solve=None) -> Cases
     groups.append((KINDS[1], _special_cases(robot, samples, rng)))
     groups += _wrist_cases(robot, samples, rng)
     groups += _shoulder_cases(robot, samples, rng)
-    groups += _boundary_cases(robot, samples, rng)
+    groups += _boundary_cases(robot, samples, rng, _extra_rng(seed))
     groups += _limit_cases(robot, rng)
     groups += _wrist_cases(robot, samples, rng, wrist_fold_q5(robot), KINDS[11:13], (0.0, 1e-6))
     q = np.concatenate([g for _, g in groups], axis=0)

@@ -1,14 +1,17 @@
 #!/usr/bin/env python3
 """Run ikcheck verify on every independent IK of this folder, over many seeds.
 
-    python tests/independent_iks/check_seeds.py [--seeds N] [--bugs] [--only NAME ...]
-                                                [--strict] [--boundary-bugs]
+    python tests/independent_iks/check_seeds.py [--seeds N] [--first-seed S] [--bugs]
+                                                [--only NAME ...] [--strict] [--boundary-bugs]
 
 Python targets go through the public API ``ikcheck.verify(robot, "file.py:ik",
 seed=s)``; the --ik-cmd program and the roboticstoolbox wrapper (which needs
 another interpreter, /work/rtb-venv) go through the CLI ``verify --json -``.
 Prints one row per IK: the seeds passed, and for each failing kind the number
-of seeds at which it failed.  --bugs also runs every bug variant (make_ik(bug))
+of seeds at which it failed. The IKs of ``BRANCHWISE`` decide the reach branch by
+branch (at a pose exactly on the workspace boundary one shoulder may find its
+merged elbow and the other not, which no pose's solution set is): they must FAIL
+at every seed, and are marked so.  --bugs also runs every bug variant (make_ik(bug))
 at seed 0 and prints which counters it trips and which kinds fail. --strict also runs
 every IK with strict=True and checks that its strict failures are exactly its noted
 cases (the notes counted, nothing else). --boundary-bugs also runs the defects of
@@ -41,7 +44,12 @@ IKS = {
     "stanford": ("stanford", "py", "stanford.py"),
     "puma_cmd": ("puma560", "cmd", "puma_cmd.py"),
     "rtb_puma_ikine_a": ("puma560", "rtb", "rtb_puma_ikine_a.py"),
+    "puma_per_shoulder": ("puma560", "py", "puma_per_shoulder.py"),
 }
+#: The IKs above that must fail at every seed (see the docstring); the others must pass.
+BRANCHWISE = {"rtb_puma_ikine_a", "puma_per_shoulder"}
+#: The IKs above without make_ik(bug).
+NO_BUGS = {"puma_per_shoulder"}
 
 
 def _env():
@@ -121,7 +129,8 @@ def run_one(job):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=50, help="seeds 0 .. N-1 (default 50)")
+    ap.add_argument("--seeds", type=int, default=50, help="how many seeds (default 50)")
+    ap.add_argument("--first-seed", type=int, default=0, help="the first seed (default 0)")
     ap.add_argument("--bugs", action="store_true", help="also run every bug variant at seed 0")
     ap.add_argument("--only", nargs="*", help="IK names to run (default all)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
@@ -135,12 +144,14 @@ def main():
     if not os.path.exists(RTB_PYTHON) and "rtb_puma_ikine_a" in names and not a.only:
         print(f"(skipping rtb_puma_ikine_a: no {RTB_PYTHON})")
         names.remove("rtb_puma_ikine_a")
-    jobs = [(n, s, None) for n in names for s in range(a.seeds)]
+    seeds = range(a.first_seed, a.first_seed + a.seeds)
+    jobs = [(n, s, None) for n in names for s in seeds]
     if a.bugs:
-        jobs += [(n, 0, b) for n in names for b in BUGS]
+        jobs += [(n, 0, b) for n in names if n not in NO_BUGS for b in BUGS]
     if a.boundary_bugs:
-        jobs += [("boundary", s, b) for b in BOUNDARY_BUGS for s in range(a.seeds)]
-    strict_jobs = [(n, s) for n in names if IKS[n][1] == "py" for s in range(a.seeds)]
+        jobs += [("boundary", s, b) for b in BOUNDARY_BUGS for s in seeds]
+    strict_jobs = [(n, s) for n in names if IKS[n][1] == "py" and n not in BRANCHWISE
+                   for s in seeds]
     with ProcessPoolExecutor(a.jobs) as ex:
         results = list(ex.map(run_one, jobs))
         stricts = list(ex.map(run_strict, strict_jobs)) if a.strict else []
@@ -148,7 +159,8 @@ def main():
         with open(a.json, "w") as f:
             json.dump(results, f, indent=1)
 
-    print(f"{'IK':<18} {'robot':<9} passed  failing kinds (seeds failing of {a.seeds})")
+    print(f"{'IK':<18} {'robot':<9} passed  failing kinds (seeds failing of {a.seeds}, "
+          f"seeds {seeds.start}..{seeds.stop - 1})")
     for n in names:
         rs = [r for r in results if r["name"] == n and r["bug"] is None]
         ok = sum(r["passed"] for r in rs)
@@ -157,9 +169,10 @@ def main():
             for k in r["failed_kinds"]:
                 kinds[k] = kinds.get(k, 0) + 1
         desc = ", ".join(f"{k}: {v}" for k, v in sorted(kinds.items())) or "-"
-        print(f"{n:<18} {IKS[n][0]:<9} {ok:>3}/{len(rs):<3} {desc}")
+        must = "  (must fail at every seed)" if n in BRANCHWISE else ""
+        print(f"{n:<18} {IKS[n][0]:<9} {ok:>3}/{len(rs):<3} {desc}{must}")
     print()
-    print("per seed (P pass, F fail; seed 0 first):")
+    print(f"per seed (P pass, F fail; seed {seeds.start} first):")
     for n in names:
         rs = sorted((r for r in results if r["name"] == n and r["bug"] is None),
                     key=lambda r: r["seed"])
