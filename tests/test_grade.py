@@ -522,7 +522,7 @@ def test_json_to_stdout_alone_and_skipped_folder_named(invoke, tmp_path):
         "grade", "puma560", str(tmp_path), *FAST, "--cache-dir", str(cache), "--csv", "-"
     )
     assert result.stdout.splitlines()[0] == ",".join(CSV_COLUMNS)
-    assert result.stdout.splitlines()[1].startswith("alice,true,100.0,98,")
+    assert result.stdout.splitlines()[1].startswith("alice,true,100.0,107,")
     assert len(list(cache.glob("*.json"))) == 1
     assert not (tmp_path / ".ikcheck-cache").exists()
 

@@ -246,3 +246,9 @@ def test_a_prismatic_joint_is_signed_by_its_value_and_slides_without_bound():
     assert (q3 >= 0.2).all() and (q3 <= 0.9).all()
     # Ignoring its limits the slide reaches any distance: no pose is beyond reach.
     assert not (c.kind == "beyond reach").any()
+
+
+def test_the_samples_help_names_the_boundary_factor():
+    from ikcheck.verification.options import OPTIONS
+
+    assert f"gets {BOUNDARY_FACTOR} x as many" in OPTIONS["samples"].help

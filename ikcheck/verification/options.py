@@ -75,7 +75,8 @@ OPTIONS: dict[str, Option] = {
             10,
             whole=True,
             minimum=1,
-            help="Joint vectors per sign quadrant (and per hard-case group).",
+            help="Joint vectors per sign quadrant, and per hard-case group (the exact"
+            " workspace boundary gets 10 x as many: rounding decides there).",
         ),
         Option(
             "seed",
