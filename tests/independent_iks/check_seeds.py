@@ -124,7 +124,9 @@ def run_one(job):
     items = kinds.items() if isinstance(kinds, dict) else [(k.get("kind"), k) for k in kinds]
     failed = sorted(k for k, v in items if isinstance(v, dict) and v.get("failures"))
     return {"name": name, "seed": seed, "bug": bug, "passed": bool(rep["passed"]),
-            "totals": {c: rep["totals"].get(c, 0) for c in COUNTERS}, "failed_kinds": failed}
+            "totals": {c: rep["totals"].get(c, 0) for c in COUNTERS}, "failed_kinds": failed,
+            "failing_cases": {k: v["failures"] for k, v in items
+                              if isinstance(v, dict) and v.get("failures")}}
 
 
 def main():
