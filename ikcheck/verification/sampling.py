@@ -102,8 +102,9 @@ BOUNDARY_STARTS = 32
 #: return one shoulder's merged elbow and not the other's, a failure (docs/verify.md), at
 #: a few per cent of these cases (3-11 % for ``ikine_a``, mean 6.8 %). With p = 0.068 per
 #: case, 100 cases miss it with probability 0.932^100 = 9e-4 (p = 0.085: 1.4e-4), 10 cases
-#: with 0.49: the verdict must not depend on the seed. Each case is one call, and only these cases
-#: can hide it: a wrist fold has one configuration on it, the other hard kinds none.
+#: with 0.49: the verdict must not depend on the seed. Each case is one call, and only
+#: these cases can hide it: a wrist fold has one configuration on it, the other hard kinds
+#: none.
 BOUNDARY_FACTOR = 10
 
 #: Case kinds, in the order the cases are built and reported.
