@@ -11,15 +11,15 @@ session (process group), in its own empty temporary working directory (also its
 ``TMPDIR`` and ``HOME``, removed afterwards), with ``PYTHONHASHSEED=0`` and one BLAS
 thread, forked from the run's pre-imported template (``template.py``: milliseconds
 instead of an interpreter and ikcheck's imports) or, where there is none, a fresh
-interpreter started ahead, importing while earlier submissions are graded, and then given
-its one submission (``_Spare``); it gets the cases and reference solutions the grader
-computed once for all (``shared_cases``). Inside it, ``verify`` runs the tested
-code in the target worker of ``ikcheck.target`` (per-call time limit, restarts,
-``RLIMIT_AS = memory_mb``, output drained and summarised). From outside, the grading
-process bounds the whole submission's wall time (``submission_timeout``) and then kills
-the worker's whole process tree, found through /proc even where processes moved to other
-sessions; it also kills it when the worker's own error output passes
-`MAX_WORKER_STDERR_BYTES`. On Linux the grading worker also
+interpreter started ahead, importing while earlier submissions are graded, and then
+given its one submission (``_Spare``); it gets the cases, their reference solutions and
+their judging, which the grader computed once for all (``shared_cases``). Inside it,
+``verify`` runs the tested code in the target worker of ``ikcheck.target`` (per-call
+time limit, restarts, ``RLIMIT_AS = memory_mb``, output drained and summarised). From
+outside, the grading process bounds the whole submission's wall time
+(``submission_timeout``) and then kills the worker's whole process tree, found through
+/proc even where processes moved to other sessions; it also kills it when the worker's
+own error output passes `MAX_WORKER_STDERR_BYTES`. On Linux the grading worker also
 
 - is a child subreaper, so processes the tested code detaches stay in its tree and are
   killed (and reaped, `_reap_children`) with it, and dies with the grader
@@ -461,8 +461,8 @@ def run_request(control) -> None:
         "confine_context": "grading",
     }
     shared = {}
-    if request.get("cases"):  # sampled and solved once by the grader, the same for all
-        shared["cases"], shared["reference"] = pickle.loads(request["cases"])
+    if request.get("cases"):  # sampled, solved, judged once by the grader: the same for all
+        shared["cases"], shared["reference"], shared["judging"] = pickle.loads(request["cases"])
     try:
         report = verify(
             request["robot"], request["target"], **request["verify"], **confine, **shared
@@ -553,16 +553,21 @@ class NotStarted(Exception):
 
 
 def shared_cases(robot: Robot, options: GradeOptions) -> bytes:
-    """The cases of ``options`` (samples, seed) and their reference solutions, pickled:
-    the same for every submission, so the grader samples and solves once and hands them to
-    every grading worker (``request["cases"]``) instead of each doing it again. A pose's
-    reference solutions do not depend on the process or the batch (``solver.reference``),
-    so the reports are the same to the last byte."""
+    """The cases of ``options`` (samples, seed), their reference solutions and their
+    judging (``verification.run.case_judging``), pickled: the same for every submission,
+    so the grader samples, solves and judges once and hands them to every grading worker
+    (``request["cases"]``) instead of each doing it again. A pose's reference solutions
+    do not depend on the process or the batch (``solver.reference``), nor the judging on
+    anything but them and the options, so the reports are the same to the last byte."""
     from ..solver.reference import solve
+    from ..verification.run import case_judging
     from ..verification.sampling import build_cases
 
     cases = build_cases(robot, options.samples, options.seed, solve=solve)
-    return pickle.dumps((cases, solve(robot, cases.T)), protocol=pickle.HIGHEST_PROTOCOL)
+    reference = solve(robot, cases.T)
+    judging = case_judging(robot, cases, reference, **options.verify_kwargs())
+    shared = (cases, reference, judging)
+    return pickle.dumps(shared, protocol=pickle.HIGHEST_PROTOCOL)
 
 
 @dataclass
