@@ -91,6 +91,22 @@ def test_start_near_requires_the_original_back():
     assert random["passed"] and random["information"]["original_missing"] > 0
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_solver_stopping_along_the_fold_has_the_original_back(seed):
+    """At the stretched arm a numerical solver stops anywhere within sqrt(jtol) along the
+    fold, its wrist making up for the arm's turn by up to ~turn / |sin q5| in q4 and q6:
+    still the original's configuration (on main before the fix, 1-6 boundary cases of each
+    seed failed with original_missing)."""
+    report = ikcheck.verify(
+        "puma560", f"{TARGETS}:fold_drift", solutions="one", start="near:0.1", seed=seed
+    )
+    boundary = [f for f in report["failures"] if f["kind"] == "boundary"]
+    assert boundary == [], [(f["case"], f["problems"]) for f in boundary]
+    assert report["totals"]["wrong_solutions"] == 0
+    # the target did stop along the fold: its rows there miss the pose by ~FOLD_DRIFT^2
+    assert 1e-8 < report["max_translation_error"] < 1e-6
+
+
 def test_starts_are_in_the_limits_reproducible_and_do_not_change_the_cases():
     robot = ikcheck.load_robot("puma560")
     q = np.zeros((50, 6))

@@ -11,9 +11,11 @@ The three checks, all batched over cases (N poses) and returned solutions (M):
    shoulder singularity (W within 1e-7 m of axis 1), any with the same q2, q3
    that reaches the pose; at the workspace boundary (q3 within 1e-7 of the
    stretched/folded arm, where the elbow branches are a double root), any within
-   ``sqrt`` of the joint tolerance that reaches the pose. Near (within 1e-2 of)
-   the wrist singularity q4 and q6 are matched within what the pose tolerance
-   allows along the family (``WRIST_NEAR_BAND``), again only if the pose is reached.
+   ``sqrt`` of the joint tolerance that reaches the pose (a spherical wrist's joints
+   also within the arm's turn they make up for: ``_widen_wrist_at_the_fold``). Near
+   (within 1e-2 of) the wrist singularity q4 and q6 are matched within what the pose
+   tolerance allows along the family (``WRIST_NEAR_BAND``), again only if the pose is
+   reached.
 2. **Pose -> joints -> pose.** Every returned solution goes through the reference
    FK and must reach its pose within the tolerances (else a wrong solution);
    the poses that no joint vector reaches must get no solution.
@@ -257,6 +259,34 @@ def _family_tolerances(robot, jtol, wrist, shoulder, boundary) -> np.ndarray:
         tol[shoulder, 0] = np.inf
         tol[shoulder, 3:] = np.inf
     return tol
+
+
+def _widen_wrist_at_the_fold(robot, jtol, tol, boundary, wrist, wrist_offset) -> None:
+    """Widen, in place, the wrist joints' tolerance ``tol`` (N, n) of the boundary family.
+
+    At the fold the arm's joints are fixed only to ``s = sqrt(jtol)`` (a numerical solver
+    stops anywhere in that band: the pose moves by ~s^2 along it), and a solution that
+    reaches the pose makes up for the arm's turn with its wrist. The arm's revolute joints
+    turn frame 3 by ``w <= sum of their s``; a spherical wrist takes that up with q5 by up
+    to ``w`` and with q4, q6 by up to ``w / |sin(q5 - q5s)|`` (the inverse of its Jacobian,
+    ``wrist_offset`` = |q5 - q5s|), capped at ``WRIST_FLIP_GAP`` so that the other wrist
+    branch is never taken for the original. ``boundary``, ``wrist`` (N,) bool: the case is
+    judged by that family (in the wrist family q4, q6 are free already, q5 gets the
+    margin too). Only for spherical wrists (the UR family's wrist joints are
+    parallel to the arm's, so its turn moves q4 one for one, within ``s``)."""
+    if robot_geometry(robot).kind is not IkClass.SPHERICAL_WRIST:
+        return
+    arm = np.flatnonzero(np.asarray(robot.revolute[:3], bool))
+    turn = float(np.sqrt(jtol[arm]).sum())
+    s = np.sqrt(jtol)
+    tol[boundary, 4] = np.maximum(tol[boundary, 4], s[4] + turn)
+    lean = boundary & ~wrist
+    # a wrist without a singularity (a skew wrist's offset is inf): as at q5 - q5s = pi/2
+    offset = np.minimum(np.asarray(wrist_offset)[lean], np.pi / 2)
+    with np.errstate(divide="ignore"):
+        widened = np.minimum(s[3] + turn / np.sin(offset), WRIST_FLIP_GAP)
+    for j in (3, 5):
+        tol[lean, j] = np.maximum(tol[lean, j], widened)
 
 
 def family_joints(robot) -> tuple[tuple[int, ...], bool]:
@@ -1008,6 +1038,7 @@ def _judging(robot, cases, ref, jtol, solutions: str, near_radius: float) -> Sim
         widened = np.minimum(jtol[3] / np.sin(cases.wrist_offset[near_wrist]), WRIST_FLIP_GAP)
     for j in family_joints(robot)[0]:
         tol[near_wrist, j] = np.maximum(tol[near_wrist, j], widened)
+    _widen_wrist_at_the_fold(robot, jtol, tol, boundary, wrist, cases.wrist_offset)
     double_root = boundary | (ref_offset <= DOUBLE_ROOT_BAND).any(axis=1)
     required = ref_valid & np.asarray(ref.within_limits, bool)
     required &= _clear_of_limits(robot, ref_q)  # at a limit: optional

@@ -62,3 +62,59 @@ def busy_50us(T):
     while time.perf_counter() < end:
         pass
     return NONE
+
+
+def _fk(robot, q):
+    """The TCP pose of joint vector ``q`` (6,) from the robot dict's standard D-H table."""
+    T = np.asarray(robot["base"], float)
+    for j, qj in zip(robot["joints"], q):
+        ct, st = np.cos(j["theta"] + qj), np.sin(j["theta"] + qj)
+        ca, sa = np.cos(j["alpha"]), np.sin(j["alpha"])
+        T = T @ np.array(
+            [[ct, -st * ca, st * sa, j["a"] * ct], [st, ct * ca, -ct * sa, j["a"] * st],
+             [0, sa, ca, j["d"]], [0, 0, 0, 1]]
+        )
+    return T @ np.asarray(robot["tool"], float)
+
+
+def _pose_error(A, B):
+    """(6,) position difference and small-angle rotation difference of two poses."""
+    dR = A[:3, :3] @ B[:3, :3].T
+    w = 0.5 * np.array([dR[2, 1] - dR[1, 2], dR[0, 2] - dR[2, 0], dR[1, 0] - dR[0, 1]])
+    return np.concatenate([A[:3, 3] - B[:3, 3], w])
+
+
+#: How far ``fold_drift`` leaves q3 off the elbow's double root (rad): within sqrt of the
+#: joint tolerance (1e-3), as a numerical solver stopping on a small pose error leaves it.
+FOLD_DRIFT = 8e-4
+
+
+def fold_drift(T, robot, q0):
+    """A numerical solver's answer at the stretched or folded arm: the configuration nearest
+    to the start, but with q3 ``FOLD_DRIFT`` along the fold and the other joints solved by
+    Gauss-Newton for the rest of the pose. The position then misses by ~FOLD_DRIFT^2 x the
+    arm's length (~3e-7 m, within the tolerance), the orientation not at all: the wrist
+    makes up for the arm's turn, by ~FOLD_DRIFT / |sin q5| in q4 and q6. Elsewhere (both
+    elbows apart) the closed-form row, as ``nearest``."""
+    row = nearest(T, robot, q0)
+    if not len(row):
+        return row
+    q = row[0].copy()
+    flange = _flange(T, robot)
+    shoulder = 1 if ik_one(flange, 1, 1, 1) is not None and np.allclose(
+        ik_one(flange, 1, 1, 1)[0], q[0]) else -1
+    up, down = ik_one(flange, shoulder, 1, 1), ik_one(flange, shoulder, -1, 1)
+    if up is None or down is None or abs(up[2] - down[2]) > 1e-6:
+        return row  # not at the fold
+    q[2] += FOLD_DRIFT
+    free = [0, 1, 3, 4, 5]
+    T = np.asarray(T, float)
+    for _ in range(8):
+        e = _pose_error(_fk(robot, q), T)
+        J = np.empty((6, 5))
+        for k, j in enumerate(free):
+            dq = q.copy()
+            dq[j] += 1e-7
+            J[:, k] = (_pose_error(_fk(robot, dq), T) - e) / 1e-7
+        q[free] -= np.linalg.lstsq(J, e, rcond=None)[0]
+    return q[None]
