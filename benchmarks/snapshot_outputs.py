@@ -72,7 +72,10 @@ def outputs() -> dict[str, str]:
             text = _ikcheck(["verify", "puma560", *ik, "--seed", str(seed), "--json", "-"])
             out[f"verify_{name}_{seed}.json"] = _without_timing(text)
     with tempfile.TemporaryDirectory() as cache:
-        text = _ikcheck(["grade", "puma560", "samples", "--cache-dir", cache, "--json", "-"])
+        text = _ikcheck(
+            ["grade", "puma560", "samples", "--helper", "samples/puma560_ik.py",
+             "--cache-dir", cache, "--json", "-"]
+        )
     out["grade_samples.json"] = _without_timing(text)
     return out
 
