@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import ikcheck
-from ikcheck.sandbox import python_protocol, transport
+from ikcheck.sandbox import call_clock, python_protocol, transport
 from ikcheck.sandbox.command_protocol import CommandProtocol
 from ikcheck.sandbox.target import (
     HEAD_BYTES,
@@ -766,6 +766,7 @@ def test_command_that_never_flushes_times_out_with_a_hint(robot, monkeypatch):
         return deadline
 
     monkeypatch.setattr(CommandProtocol, "call_deadline", spy)
+    monkeypatch.setattr(call_clock, "HAVE_SCHEDSTAT", False)  # the deadlines as set, no delay
     run = run_cmd("buffered", robot, count=3, timeout=0.3, load_timeout=3.0)
     assert run.counts["timeout"] == 3
     assert sorted(allowed) == [0, 1, 2]

@@ -198,7 +198,7 @@ class CommandProtocol(TargetProtocol):
         started = self.program_started_at
         start = max(state.next_sent_at(default=started), state.last_resolved_at)
         extra = self.first_answer_allowance if state.last_resolved_at <= started else 0.0
-        return start + self.limits.timeout + extra
+        return self._call_due(start, self.limits.timeout + extra)
 
     def take(self, state: RunState) -> None:
         transport = self.transport
@@ -233,14 +233,8 @@ class CommandProtocol(TargetProtocol):
         state.resolve(status, sol, message, now - asked, now, nan_rows)
 
     def on_timeout(self, state: RunState, now: float) -> None:
-        state.resolve(
-            "timeout",
-            None,
-            f"no answer within {self.limits.timeout:g} s (time limit per call; "
-            "does the program flush its output after each answer line?)",
-            self.limits.timeout,
-            now,
-        )
+        hint = "; does the program flush its output after each answer line?"
+        state.resolve("timeout", None, self._timeout_text(now, hint), self.limits.timeout, now)
         self.transport.stop()
 
     def on_death(self, state: RunState, now: float) -> None:

@@ -11,12 +11,14 @@ function in ``worker.py``, framed binary messages, a zygote that forks call proc
 from __future__ import annotations
 
 import json
+import time
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 from . import confine as _confine
 from . import worker as _w
+from .call_clock import CallClock
 from .proctree import CallProcess
 from .run_state import RunState
 from .specs import TargetLoadError  # noqa: F401  (the protocols' modules import it from here)
@@ -60,7 +62,8 @@ class TargetProtocol(ABC):
     tested code gets) and ``n`` (its joint count); ``isolation`` (which protections were
     in force, as ``TargetRun.isolation``); ``import_seconds`` (importing the tested code
     at the last load, as the worker measured it; 0 where unknown); ``load_deadline``
-    (monotonic time by which the process being started must have loaded).
+    (monotonic time by which the process being started must have loaded); ``clock`` (the
+    per-call limit net of the machine's run delay, ``call_clock.CallClock``).
     """
 
     #: Whether the run hands outcomes to ``on_outcomes`` during the run: only where the
@@ -77,6 +80,25 @@ class TargetProtocol(ABC):
             self.isolation["confinement"] = _confine.unconfined_report("not reported")
         self.import_seconds = 0.0
         self.load_deadline = 0.0
+        self.clock = CallClock()
+
+    def _call_due(self, start: float, limit: float) -> float:
+        """When the call that began at ``start`` is over ``limit`` seconds of its own time."""
+        return self.clock.due(start, limit, time.monotonic(), self._answering_pid)
+
+    def _answering_pid(self) -> int | None:
+        """The process running the calls (ikcheck's pid numbering), None if unknown."""
+        process = self.transport.process
+        return None if process is None else process.pid
+
+    def _timeout_text(self, now: float, hint: str = "") -> str:
+        """What a call over its limit is told (``hint`` added); its wall time too when the
+        machine's run delay was allowed for."""
+        text = f"no answer within {self.limits.timeout:g} s (time limit per call{hint}"
+        wall = self.clock.stretched_wall(now)
+        if wall:
+            text += f"; {wall:.3g} s of wall time, the rest waiting for a busy CPU"
+        return text + ")"
 
     @staticmethod
     @abstractmethod

@@ -433,7 +433,11 @@ class PythonProtocol(TargetProtocol):
         if not state.calls_out:
             return None
         sent = state.next_sent_at(default=state.last_resolved_at)
-        return max(sent, state.last_resolved_at) + self.limits.timeout
+        return self._call_due(max(sent, state.last_resolved_at), self.limits.timeout)
+
+    def _answering_pid(self) -> int | None:
+        call = self.call_pids.get(self.generation)
+        return call.pid if self.has_zygote and call is not None else super()._answering_pid()
 
     def on_timeout(self, state: RunState, now: float) -> None:
         if self.reloading:  # the next call process did not load in time: restart all
@@ -444,9 +448,7 @@ class PythonProtocol(TargetProtocol):
             self.transport.stop(self.call_processes())
             return
         timeout = self.limits.timeout
-        state.resolve(
-            "timeout", None, f"no answer within {timeout:g} s (time limit per call)", timeout, now
-        )
+        state.resolve("timeout", None, self._timeout_text(now), timeout, now)
         call = self.call_pids.get(self.generation)
         if self.has_zygote and call is not None:
             call.kill()
