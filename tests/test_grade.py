@@ -599,18 +599,30 @@ def test_interrupted_run_keeps_finished_results(tmp_path):
         "--jobs",
         "1",
     ]
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    cache = folder / ".ikcheck-cache"
-    deadline = time.monotonic() + NO_HANG
-    while not (cache.is_dir() and any(cache.glob("*.json"))) and time.monotonic() < deadline:
-        time.sleep(0.05)
-    while not descendants(proc.pid) and time.monotonic() < deadline:
-        time.sleep(0.05)  # b_hangs's worker starts just after a_first is cached
-    time.sleep(0.5)  # b_hangs is running now (it hangs for --submission-timeout, 300 s)
-    workers = descendants(proc.pid)
-    assert workers
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=NO_HANG)
+    # SIGINT as a terminal sends it, whatever this process inherited: a suite started in
+    # the background (`nohup ... &`) ignores SIGINT, and so would grade.
+    proc = subprocess.Popen(
+        args,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    try:
+        cache = folder / ".ikcheck-cache"
+        deadline = time.monotonic() + NO_HANG
+        while not (cache.is_dir() and any(cache.glob("*.json"))) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        while not descendants(proc.pid) and time.monotonic() < deadline:
+            time.sleep(0.05)  # b_hangs's worker starts just after a_first is cached
+        time.sleep(0.5)  # b_hangs is running now (it hangs for --submission-timeout, 300 s)
+        workers = descendants(proc.pid)
+        assert workers
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=NO_HANG)
+    finally:
+        if proc.poll() is None:  # never leave it running (its pipes) for a later test
+            kill_tree(proc.pid)
+            proc.communicate()
     assert proc.returncode == 130, err.decode()
     assert b"interrupted" in err
     assert _all_gone(workers)
