@@ -27,9 +27,10 @@ PINNED = Path(__file__).parent / "busy" / "pinned_ik.py"
 
 @pytest.fixture
 def fake_delays(monkeypatch):
+    """``table[now]``: the run delay (ns) the answering process has at a look at ``now``."""
     table: dict[float, int] = {}
     now = {"t": 0.0}
-    monkeypatch.setattr(call_clock, "run_delays", lambda pid: {1: table.get(now["t"], 0)})
+    monkeypatch.setattr(call_clock, "run_delay", lambda pid: table.get(now["t"], 0))
     return table, now
 
 
@@ -76,9 +77,22 @@ def test_without_schedstat_the_limit_is_wall_time():
     assert clock.due(0.0, 1.0, 1.0, lambda: 1) == 1.0
 
 
-def test_a_vanished_process_counts_no_delay():
-    assert call_clock.run_delays(2**22 + 12345) == {}
-    assert call_clock.delay_since({1: 5}, {}) == 0.0
+def test_a_vanished_process_counts_no_delay(monkeypatch):
+    assert call_clock.run_delay(2**22 + 12345) is None
+    assert call_clock.run_delay(os.getpid()) is not None or not call_clock.HAVE_SCHEDSTAT
+    delays = iter([0, None])
+    monkeypatch.setattr(call_clock, "run_delay", lambda pid: next(delays))
+    clock = CallClock(enabled=True)
+    clock.due(0.0, 1.0, 0.25, lambda: 4242)
+    assert clock.due(0.0, 1.0, 1.0, lambda: 4242) == 1.0  # no reading: wall time
+
+
+def test_threads_of_the_tested_code_lend_the_call_no_delay(busy_cpu, monkeypatch):
+    """Only the calling thread's delay counts: spinning threads of the IK's own, always
+    waiting for the CPU, do not stretch a sleeping call."""
+    run = run_pinned(busy_cpu, "spin_and_sleep:30", monkeypatch)
+    assert run.outcomes[0].status == "timeout"
+    assert "wall time" not in run.outcomes[0].message
 
 
 @pytest.fixture

@@ -5,8 +5,10 @@ processes a call that needs 0.6 s of CPU takes 1.8 s, so a wall-time limit would
 correct IK on a loaded machine and pass it on an idle one. Linux counts, per thread, the
 time it was ready to run and waiting for a CPU (the second field of
 ``/proc/PID/task/TID/schedstat``, "run delay"). A call's own time is its wall time less
-that delay: time computing, sleeping or blocked on anything but the CPU all count, so a
-call that sleeps or hangs still times out after the limit.
+the delay of the thread making it (the main thread of the process answering: other
+threads the tested code starts cannot lend it theirs): time computing, sleeping or
+blocked on anything but the CPU all count, so a call that sleeps or hangs still times out
+after the limit.
 
 Reading costs a pass over the process's threads, so a call is looked at only once it has
 run ``FIRST_LOOK`` of its limit (fast calls never are). That first part counts in full
@@ -29,38 +31,17 @@ MAX_STRETCH = 5.0
 HAVE_SCHEDSTAT = os.path.exists("/proc/self/schedstat")
 
 
-def run_delays(pid: int) -> dict[int, int]:
-    """Run delay (ns) of each thread of process ``pid``, {} if it cannot be read."""
-    base = f"/proc/{pid}/task"
+def run_delay(pid: int) -> int | None:
+    """Run delay (ns) of the main thread of process ``pid``, None if it cannot be read."""
     try:
-        tids = os.listdir(base)
+        fd = os.open(f"/proc/{pid}/task/{pid}/schedstat", os.O_RDONLY)
     except OSError:
-        return {}
-    delays = {}
-    for tid in tids:
-        try:
-            fd = os.open(f"{base}/{tid}/schedstat", os.O_RDONLY)
-        except OSError:
-            continue
-        try:
-            fields = os.read(fd, 128).split()
-        finally:
-            os.close(fd)
-        if len(fields) >= 2 and fields[1].isdigit():
-            delays[int(tid)] = int(fields[1])
-    return delays
-
-
-def delay_since(before: dict[int, int], after: dict[int, int]) -> float:
-    """Seconds the most delayed thread waited for a CPU between two ``run_delays``.
-
-    A thread born in between counts from zero; the largest delay is taken, not the sum,
-    since threads wait side by side.
-    """
-    most = 0
-    for tid, ns in after.items():
-        most = max(most, ns - before.get(tid, 0))
-    return most / 1e9
+        return None
+    try:
+        fields = os.read(fd, 128).split()
+    finally:
+        os.close(fd)
+    return int(fields[1]) if len(fields) >= 2 and fields[1].isdigit() else None
 
 
 class CallClock:
@@ -78,7 +59,8 @@ class CallClock:
         self._start: float | None = None
         self._waited = 0.0  # run delay allowed for so far, s
         self._next = 0.0
-        self._seen: dict[int, int] | None = None
+        self._seen: int | None = None  # the run delay (ns) at the last look
+        self._looked = False
         self._seen_at = 0.0
         self._net = 0.0  # the call's own seconds up to _seen_at
         self._over = False
@@ -86,19 +68,23 @@ class CallClock:
     def due(self, start: float, limit: float, now: float, pid: Callable[[], int | None]) -> float:
         if start != self._start:
             self._start, self._seen, self._net, self._waited = start, None, 0.0, 0.0
+            self._looked = False
             self._over = not self.enabled
             self._next = start + (limit * FIRST_LOOK if self.enabled else limit)
         if now < self._next or self._over:
             return self._next
         process = pid()
-        delays = run_delays(process) if process is not None else {}
-        if self._seen is None:  # the first look: everything so far counts
+        delay = run_delay(process) if process is not None else None
+        if not self._looked:  # the first look: everything so far counts
+            self._looked = True
             self._net = now - start
         else:
-            waited = min(now - self._seen_at, delay_since(self._seen, delays))
+            waited = 0.0
+            if delay is not None and self._seen is not None:
+                waited = min(now - self._seen_at, max(0, delay - self._seen) / 1e9)
             self._net += (now - self._seen_at) - waited
             self._waited += waited
-        self._seen, self._seen_at = delays, now
+        self._seen, self._seen_at = delay, now
         self._next = min(now + max(0.0, limit - self._net), start + MAX_STRETCH * limit)
         self._over = self._next <= now  # fixed from now on: the call is over its limit
         return self._next

@@ -3,18 +3,27 @@
 At import it pins itself to the CPU named by IKCHECK_TEST_CPU. Each call does what
 IKCHECK_TEST_CALL says: ``work:S`` computes for S seconds of its own CPU time (thread
 time, so however long the machine keeps it waiting), ``sleep:S`` sleeps S seconds; then
-it answers one row of zeros.
+it answers one row of zeros. ``spin_and_sleep:S`` starts four spinning threads first.
 """
 
 import os
+import threading
 import time
 
 os.sched_setaffinity(0, {int(os.environ["IKCHECK_TEST_CPU"])})
 WHAT, SECONDS = os.environ["IKCHECK_TEST_CALL"].split(":")
 
 
+def _spin():
+    while True:
+        pass
+
+
 def ik(T):
-    if WHAT == "sleep":
+    if WHAT == "spin_and_sleep":
+        for _ in range(4):
+            threading.Thread(target=_spin, daemon=True).start()
+    if WHAT in ("sleep", "spin_and_sleep"):
         time.sleep(float(SECONDS))
     else:
         end = time.thread_time() + float(SECONDS)
