@@ -42,6 +42,7 @@ import math
 import numpy as np
 
 from ..errors import IkcheckError
+from . import fk_kernel
 from .chain_program import chain_program
 from .products import matvec
 
@@ -205,10 +206,13 @@ def _frames(program, q: np.ndarray) -> np.ndarray:
 
     A frame after a non-finite joint value is NaN in all 16 entries (the matrix
     products spread the NaN through ``x * 0``, which the program leaves out)."""
-    q = q[:, : program.count]
     out = np.empty((len(q), len(program.frames), 4, 4))
-    fill = _frames_floats if len(q) <= SMALL_FK else _frames_columns
-    if not fill(program, q, out):
+    if fk_kernel.ENABLED:  # the same program in C, the same bits
+        done = fk_kernel.fill(program, q, out)
+    else:
+        q = q[:, : program.count]
+        done = (_frames_floats if len(q) <= SMALL_FK else _frames_columns)(program, q, out)
+    if not done:
         finite = np.isfinite(q)
         for f, i in enumerate(program.frames):
             out[~finite[:, :i].all(axis=1), f] = np.nan

@@ -24,6 +24,8 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "../_buffers.h"
+
 #if !defined(FLT_EVAL_METHOD) || FLT_EVAL_METHOD != 0
 #error "double expressions must be evaluated in double (no x87 extended precision)"
 #endif
@@ -715,49 +717,10 @@ static PyTypeObject ProgramType = {
  * row's result does not depend on its batch. Arrays come as C-contiguous buffers;
  * shapes are checked against each other, indices against their ranges. */
 
-#define G6R_BUFS 10
-
-typedef struct {
-    Py_buffer b[G6R_BUFS];
-    int n;
-} G6rBufs;
-
-static void
-g6r_release(G6rBufs *s)
-{
-    for (int i = 0; i < s->n; i++)
-        PyBuffer_Release(&s->b[i]);
-    s->n = 0;
-}
-
-/* The buffer of obj: kind 'd' float64, 'q' int64, 'i' int32, 'B' uint8 (or bool);
- * *count items. 0, or -1 with an error set. */
-static int
-g6r_get(G6rBufs *s, PyObject *obj, char kind, int writable, void **ptr, Py_ssize_t *count)
-{
-    Py_buffer *b = &s->b[s->n];
-    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-    if (PyObject_GetBuffer(obj, b, flags) < 0)
-        return -1;
-    s->n++;
-    const char *f = b->format ? b->format : "B";
-    if (*f == '<' || *f == '=' || *f == '@')
-        f++;
-    int ok;
-    switch (kind) {
-    case 'd': ok = !strcmp(f, "d"); break;
-    case 'q': ok = b->itemsize == 8 && (!strcmp(f, "q") || !strcmp(f, "l")); break;
-    case 'i': ok = b->itemsize == 4 && (!strcmp(f, "i") || !strcmp(f, "l")); break;
-    default: ok = b->itemsize == 1 && (!strcmp(f, "B") || !strcmp(f, "?")); break;
-    }
-    if (!ok) {
-        PyErr_Format(PyExc_ValueError, "g6r: buffer of kind %c expected, got format %s", kind, f);
-        return -1;
-    }
-    *ptr = b->buf;
-    *count = b->len / b->itemsize;
-    return 0;
-}
+/* one call's buffers (../_buffers.h) */
+typedef Bufs G6rBufs;
+#define g6r_release bufs_release
+#define g6r_get bufs_get
 
 /* The arguments args as buffers, one kind per character of spec (g6r_get's; 'D' a
  * float64 buffer written to): their pointers and item counts. 0, or -1 with an error
@@ -766,7 +729,7 @@ static int
 g6r_args(PyObject *args, const char *spec, G6rBufs *s, void **ptr, Py_ssize_t *count)
 {
     Py_ssize_t k = (Py_ssize_t)strlen(spec);
-    if (k > G6R_BUFS || PyTuple_GET_SIZE(args) != k) {
+    if (k > BUFS_MAX || PyTuple_GET_SIZE(args) != k) {
         PyErr_Format(PyExc_TypeError, "g6r: %zd arguments expected", k);
         return -1;
     }
