@@ -148,8 +148,8 @@ def _solved(robot, T, stages):
         general_rows.stages = chosen
 
 
-#: The numpy stages with the kernel's eigenvalues: the C stages' bits.
-PY_C_EIGVALS = SimpleNamespace(**{**vars(PY), "eigvals": C.eigvals})
+#: The numpy stages with the kernel's eigenvalues and companion matrices: the C stages' bits.
+PY_C_EIGVALS = SimpleNamespace(**{**vars(PY), "eigvals": C.eigvals, "companion": C.companion})
 
 
 def _pose_sets():
@@ -202,6 +202,41 @@ def _matched(a, b):
     """The largest distance from an eigenvalue of a row of ``a`` to the nearest of ``b``'s
     row, relative to 1 + |value|: (N,)."""
     return (np.abs(a[:, :, None] - b[:, None, :]).min(-1) / (1 + np.abs(a))).max(-1)
+
+
+def test_companion_matrices_are_numpys_to_rounding():
+    """The kernel's deflated companion (Gauss-Jordan inverse, plain products) against
+    general._companion's numpy code (LAPACK's inverse, BLAS's products): the same choice
+    of C2 or C0 on every pose, the condition estimates and entries to rounding, exactly
+    singular leading coefficients as inf."""
+    robot = load_robot(ROBOT16)
+    model = general.general_model(robot)
+    T = fk(robot, np.random.default_rng(14).uniform(-np.pi, np.pi, (600, 6)))
+    for el in (model.main, model.retry):
+        C3, *_ = general._pencil(el, general._chain_h(el, T))
+        C3[:, :3, :, 0] = 0.0  # pose 0: C2 and C0 singular; 1: only C2; 2: C2 ill-conditioned
+        C3[0, 1:3, :, 0] = 1.0
+        C3[2, 2, :, 0] = 1e-9
+        ours = C.companion(C3, el.deflate, general.COND_PICK)
+        theirs = _numpy_companion(C3, el.deflate)
+        np.testing.assert_array_equal(ours[1], theirs[1])
+        assert theirs[1].sum() >= 3 and ours[1][1] and ours[1][2]
+        assert np.isinf(ours[2][0]) and np.isinf(theirs[2][0])
+        good = np.isfinite(theirs[2])
+        np.testing.assert_array_equal(np.isfinite(ours[2]), good)
+        assert np.abs(ours[2][good] / theirs[2][good] - 1).max() < 1e-12
+        scale = np.abs(theirs[0][good]).max((1, 2))[:, None, None]
+        assert (np.abs(ours[0][good] - theirs[0][good]) / scale).max() < 1e-12
+
+
+def _numpy_companion(C3, deflate):
+    chosen = general_rows.stages
+    general_rows.stages = lambda: PY
+    try:
+        with np.errstate(invalid="ignore"):  # inf * 0 in the singular rows' products
+            return general._companion(C3, deflate)
+    finally:
+        general_rows.stages = chosen
 
 
 def test_eigenvalues_are_lapacks_to_rounding():

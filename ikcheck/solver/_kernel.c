@@ -1410,6 +1410,158 @@ g6r_eig1(double *A, int n, double *wr, double *wi)
 #undef H
 }
 
+/* The inverse of the 12 x 12 matrix A (row-major; destroyed) into X by Gauss-Jordan
+ * elimination with partial pivoting; 0 where a pivot is exactly 0 (X is then inf, as
+ * general._safe_inv gives an exactly singular matrix). */
+static int
+g6r_inv12(double *A, double *X)
+{
+    for (int i = 0; i < 144; i++)
+        X[i] = (i % 13 == 0) ? 1.0 : 0.0;
+    for (int k = 0; k < 12; k++) {
+        int p = k;
+        double big = fabs(A[k * 12 + k]);
+        for (int i = k + 1; i < 12; i++)
+            if (fabs(A[i * 12 + k]) > big) {
+                big = fabs(A[i * 12 + k]);
+                p = i;
+            }
+        if (!(big > 0.0)) {
+            for (int i = 0; i < 144; i++)
+                X[i] = INFINITY;
+            return 0;
+        }
+        if (p != k)
+            for (int j = 0; j < 12; j++) {
+                double t = A[k * 12 + j];
+                A[k * 12 + j] = A[p * 12 + j];
+                A[p * 12 + j] = t;
+                t = X[k * 12 + j];
+                X[k * 12 + j] = X[p * 12 + j];
+                X[p * 12 + j] = t;
+            }
+        double inv = 1.0 / A[k * 12 + k];
+        for (int j = 0; j < 12; j++) {
+            A[k * 12 + j] *= inv;
+            X[k * 12 + j] *= inv;
+        }
+        for (int i = 0; i < 12; i++) {
+            double f = A[i * 12 + k];
+            if (i == k || f == 0.0)
+                continue;
+            for (int j = 0; j < 12; j++) {
+                A[i * 12 + j] -= f * A[k * 12 + j];
+                X[i * 12 + j] -= f * X[k * 12 + j];
+            }
+        }
+    }
+    return 1;
+}
+
+/* The Frobenius norm of the n doubles of A. */
+static double
+g6r_fro(const double *A, int n)
+{
+    double ss = 0.0;
+    for (int i = 0; i < n; i++)
+        ss += A[i] * A[i];
+    return sqrt(ss);
+}
+
+/* The inverse of C (12 x 12) into X and its Frobenius condition estimate (inf where
+ * singular or not finite), as general._safe_inv and general._cond. */
+static double
+g6r_inv_cond(const double *C, double *X)
+{
+    double A[144];
+    memcpy(A, C, sizeof A);
+    g6r_inv12(A, X);
+    double c = g6r_fro(C, 144) * g6r_fro(X, 144);
+    return isfinite(c) ? c : INFINITY;
+}
+
+/* g6r_companion(C (3, N, 12, 12), deflate (2, 24, 16), cond_pick (1,), K (N, 16, 16),
+ * flipped (N,) uint8, cond (N,)): general._companion with the deflation, per pose: C2
+ * inverted (Gauss-Jordan), C0 instead where C2's condition estimate is above cond_pick
+ * and C0's is lower (the reversed polynomial), then K = Za^T Zb - Zb^T L^-1 (low Za +
+ * C1 Zb) with Zp = [Za; Zb] = deflate[flipped]. Not numpy's bits (LAPACK's inverse, BLAS
+ * products): the same roots to rounding. */
+static PyObject *
+g6r_companion(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    G6rBufs s = {.n = 0};
+    void *p[6];
+    Py_ssize_t n_[6];
+    if (g6r_args(args, "dddDBD", &s, p, n_) < 0)
+        return NULL;
+    const double *C = p[0], *Z = p[1], pick = n_[2] == 1 ? *(const double *)p[2] : 0.0;
+    double *K = p[3], *cond = p[5];
+    uint8_t *flipped = p[4];
+    Py_ssize_t N = n_[5];
+    if (n_[0] != 3 * N * 144 || n_[1] != 2 * 24 * 16 || n_[2] != 1 || n_[3] != N * 256 ||
+        n_[4] != N)
+        return g6r_shape_error(&s, "companion: shapes");
+    double ZZ[2][256]; /* Za^T Zb of each side */
+    for (int side = 0; side < 2; side++)
+        for (int i = 0; i < 16; i++)
+            for (int j = 0; j < 16; j++) {
+                double acc = 0.0;
+                for (int r = 0; r < 12; r++)
+                    acc += Z[side * 384 + r * 16 + i] * Z[side * 384 + (12 + r) * 16 + j];
+                ZZ[side][i * 16 + j] = acc;
+            }
+    for (Py_ssize_t n = 0; n < N; n++) {
+        const double *C0 = C + n * 144, *C1 = C + (N + n) * 144, *C2 = C + (2 * N + n) * 144;
+        double X[144], X0[144], G[192], Y[192];
+        const double *low = C0, *Li = X;
+        double c = g6r_inv_cond(C2, X);
+        int flip = 0;
+        if (c > pick) {
+            double c0 = g6r_inv_cond(C0, X0);
+            if (c0 < c) {
+                flip = 1;
+                c = c0;
+                low = C2;
+                Li = X0;
+            }
+        }
+        flipped[n] = (uint8_t)flip;
+        cond[n] = c;
+        const double *Za = Z + flip * 384, *Zb = Za + 12 * 16;
+        for (int i = 0; i < 12; i++) { /* G = low Za + C1 Zb */
+            double *g = G + i * 16;
+            for (int j = 0; j < 16; j++)
+                g[j] = 0.0;
+            for (int r = 0; r < 12; r++) {
+                double a = low[i * 12 + r], b = C1[i * 12 + r];
+                for (int j = 0; j < 16; j++)
+                    g[j] += a * Za[r * 16 + j] + b * Zb[r * 16 + j];
+            }
+        }
+        for (int i = 0; i < 12; i++) { /* Y = L^-1 G */
+            double *y = Y + i * 16;
+            for (int j = 0; j < 16; j++)
+                y[j] = 0.0;
+            for (int r = 0; r < 12; r++) {
+                double a = Li[i * 12 + r];
+                for (int j = 0; j < 16; j++)
+                    y[j] += a * G[r * 16 + j];
+            }
+        }
+        double *k = K + n * 256;
+        memcpy(k, ZZ[flip], sizeof ZZ[0]);
+        for (int r = 0; r < 12; r++) /* K -= Zb^T Y */
+            for (int i = 0; i < 16; i++) {
+                double a = Zb[r * 16 + i];
+                for (int j = 0; j < 16; j++)
+                    k[i * 16 + j] -= a * Y[r * 16 + j];
+            }
+    }
+    g6r_release(&s);
+    Py_RETURN_NONE;
+}
+
 /* g6r_eigvals(K (N, n, n), wr (N, n), wi (N, n), ok (N,) uint8): g6r_eig1 of each matrix;
  * ok[i] = 0 where it did not converge. */
 static PyObject *
@@ -1443,6 +1595,7 @@ static PyMethodDef kernel_functions[] = {
     {"g6r_th6", g6r_th6, METH_VARARGS, "general_rows._th6_axis in C."},
     {"g6r_frames", g6r_frames, METH_VARARGS, "general_rows._frames in C."},
     {"g6r_step", g6r_step, METH_VARARGS, "general_rows._newton_step in C."},
+    {"g6r_companion", g6r_companion, METH_VARARGS, "general._companion with the deflation in C."},
     {"g6r_eigvals", g6r_eigvals, METH_VARARGS, "Eigenvalues of small real matrices (KERNEL.eigvals)."},
     {NULL, NULL, 0, NULL},
 };

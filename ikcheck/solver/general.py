@@ -635,6 +635,9 @@ def _companion(C: np.ndarray, deflate: np.ndarray | None):
     polynomial, in y = 1/x3). Returns ``(K, flipped (N,) bool, condition estimate
     (N,))``.
     """
+    companion = general_rows.stages().companion
+    if deflate is not None and companion is not None:  # the same in C
+        return companion(C, deflate, COND_PICK)
     N = C.shape[1]
     lead_inv = _safe_inv(C[2])
     cond = _cond(C[2], lead_inv)

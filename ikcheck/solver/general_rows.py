@@ -22,6 +22,10 @@ compares the two, byte for byte.
 Both also carry the companion matrices' eigenvalues (``eigvals``): LAPACK's in
 ``NUMPY``, the kernel's own routine in ``KERNEL`` (~2x faster; the same roots to rounding,
 not the same bits, so the solver's last bits differ between the two, its counts do not).
+``KERNEL`` also builds the deflated companion matrices (``companion``: Gauss-Jordan
+inverse and plain products in C, ~3x faster than LAPACK's inverse and BLAS's products);
+``NUMPY``'s is None (``general._companion``'s numpy code). Root finding as well: the same
+roots to rounding, not the same bits.
 
 Shapes: M candidates (rows), N poses of a block; ``n`` (M,) the pose of each row.
 """
@@ -243,6 +247,7 @@ NUMPY = SimpleNamespace(
     th6_axis=_th6_axis,
     frames=_frames,
     newton_step=_newton_step,
+    companion=None,  # general._companion's own numpy code
 )
 
 
@@ -263,6 +268,16 @@ def _c_eigvals(K: np.ndarray) -> np.ndarray:
         vals[bad] = np.linalg.eigvals(K[bad])
     return vals
 
+
+
+def _c_companion(C, deflate, cond_pick):
+    """``general._companion`` with the deflation, by ``_kernel.c``: (K (N, 16, 16),
+    flipped (N,) bool, condition estimate (N,))."""
+    N = C.shape[1]
+    K, flipped, cond = np.empty((N, 16, 16)), np.empty(N, np.uint8), np.empty(N)
+    pick = np.array([cond_pick], float)
+    kernel._kernel.g6r_companion(*_doubles(C, deflate, pick), K, flipped, cond)
+    return K, flipped.astype(bool), cond
 
 
 def _c_null_vectors(E, n, z, flipped):
@@ -321,6 +336,7 @@ KERNEL = SimpleNamespace(
     th6_axis=_c_th6_axis,
     frames=_c_frames,
     newton_step=_c_newton_step,
+    companion=_c_companion,
 )
 
 
@@ -356,7 +372,7 @@ def chain_code(program) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 #: Whether the built kernel has these stages (an extension built from an older
 #: ``_kernel.c`` does not; the numpy stages then run).
-BUILT = kernel.BUILT and hasattr(kernel._kernel, "g6r_frames")
+BUILT = kernel.BUILT and hasattr(kernel._kernel, "g6r_companion")
 
 
 def stages() -> SimpleNamespace:
