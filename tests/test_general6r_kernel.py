@@ -148,8 +148,11 @@ def _solved(robot, T, stages):
         general_rows.stages = chosen
 
 
-#: The numpy stages with the kernel's eigenvalues and companion matrices: the C stages' bits.
-PY_C_EIGVALS = SimpleNamespace(**{**vars(PY), "eigvals": C.eigvals, "companion": C.companion})
+#: The numpy stages with the kernel's root finding (its polynomial, companion matrices and
+#: eigenvalues): the C stages' bits.
+PY_C_EIGVALS = SimpleNamespace(
+    **{**vars(PY), "eigvals": C.eigvals, "companion": C.companion, "pencil": C.pencil}
+)
 
 
 def _pose_sets():
@@ -202,6 +205,32 @@ def _matched(a, b):
     """The largest distance from an eigenvalue of a row of ``a`` to the nearest of ``b``'s
     row, relative to 1 + |value|: (N,)."""
     return (np.abs(a[:, :, None] - b[:, None, :]).min(-1) / (1 + np.abs(a))).max(-1)
+
+
+def test_the_polynomial_is_numpys_to_rounding():
+    """The kernel's pencil (Householder QR, R^-1, the left null space, E and C, the
+    pseudo-inverse rows) against general._pencil's numpy code (LAPACK's QR and inverse):
+    the same matrices to rounding, on random poses of both eliminations, a Q whose
+    non-constant columns are rank-deficient (rank ratio 0, as numpy's) and one whose
+    first column is already reduced (a reflector of zero length)."""
+    robot = load_robot(ROBOT16)
+    model = general.general_model(robot)
+    T = fk(robot, np.random.default_rng(16).uniform(-np.pi, np.pi, (400, 6)))
+    for el in (model.main, model.retry):
+        H = general._chain_h(el, T)
+        Q = general._rhs_coefficients(el.nodes, H)
+        Q[0, :, 4] = 0.0  # rank 7
+        Q[1, 1:, 1] = 0.0  # column 1 below its first entry already zero
+        ours = C.pencil(Q, el.PW, el.const)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            theirs = general._pencil_of(el, Q)
+        assert ours[2][0] < 1e-15 and theirs[2][0] < 1e-15
+        rows = np.arange(1, 400)
+        np.testing.assert_allclose(ours[2][rows], theirs[2][rows], rtol=1e-9)
+        # the null space's basis is LAPACK's up to rounding: E, C and pinv entry by entry
+        for got, want in ((ours[0], theirs[0]), (ours[1], theirs[1]), (ours[3], theirs[3][0])):
+            got, want = got[..., rows, :, :], want[..., rows, :, :]
+            assert np.abs(got - want).max() < 1e-12 * np.abs(want).max()
 
 
 def test_companion_matrices_are_numpys_to_rounding():

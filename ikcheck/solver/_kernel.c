@@ -1410,6 +1410,139 @@ g6r_eig1(double *A, int n, double *wr, double *wi)
 #undef H
 }
 
+/* g6r_pencil(Q (N, 14, 9), PW (3, 14, 12), const (3, 12), C (3, N, 12, 12),
+ * E (3, N, 6, 12), rank (N,), pinv (N, 4, 14)): general._pencil and the pseudo-inverse
+ * rows of general._roots, per pose: Householder QR of Q's 8 non-constant columns (as
+ * LAPACK's dgeqr2 / dorg2r, unblocked: the complete 14 x 14 U), R^-1 by back
+ * substitution (inf where a diagonal entry is exactly 0, as general._safe_inv), Q's rank
+ * ratio 1 / (|R| |R^-1|) (Frobenius; 0 where not finite), the left null space null^T =
+ * U[:, 8:]^T, E_k = null^T PW_k - (null^T Q0) const_k, C_k = [E_k; E_k times x4], and
+ * rows c2, s2, c1, s1 (0, 1, 2, 5) of R^-1 U[:, :8]^T. Not LAPACK's and BLAS's bits: the
+ * same matrices to rounding. */
+static PyObject *
+g6r_pencil(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    G6rBufs s = {.n = 0};
+    void *p[7];
+    Py_ssize_t n_[7];
+    if (g6r_args(args, "dddDDDD", &s, p, n_) < 0)
+        return NULL;
+    const double *Qs = p[0], *PW = p[1], *cst = p[2];
+    double *C = p[3], *E = p[4], *rank = p[5], *pinv = p[6];
+    Py_ssize_t N = n_[5];
+    if (n_[0] != N * 126 || n_[1] != 3 * 168 || n_[2] != 36 || n_[3] != 3 * N * 144 ||
+        n_[4] != 3 * N * 72 || n_[6] != N * 56)
+        return g6r_shape_error(&s, "pencil: shapes");
+    static const int SEL[4] = {0, 1, 2, 5};
+    for (Py_ssize_t n = 0; n < N; n++) {
+        const double *Q = Qs + n * 126;
+        double A[14][8], V[8][14], tau[8], U[14][14];
+        for (int i = 0; i < 14; i++)
+            for (int j = 0; j < 8; j++)
+                A[i][j] = Q[i * 9 + 1 + j];
+        for (int k = 0; k < 8; k++) { /* the reflector zeroing A[k+1:, k] */
+            double alpha = A[k][k], ss = 0.0;
+            for (int i = k + 1; i < 14; i++)
+                ss += A[i][k] * A[i][k];
+            double xnorm = sqrt(ss);
+            for (int i = 0; i < 14; i++)
+                V[k][i] = 0.0;
+            V[k][k] = 1.0;
+            if (xnorm == 0.0) {
+                tau[k] = 0.0;
+                continue;
+            }
+            double beta = -copysign(hypot(alpha, xnorm), alpha);
+            tau[k] = (beta - alpha) / beta;
+            double scale = 1.0 / (alpha - beta);
+            for (int i = k + 1; i < 14; i++)
+                V[k][i] = A[i][k] * scale;
+            A[k][k] = beta;
+            for (int i = k + 1; i < 14; i++)
+                A[i][k] = 0.0;
+            for (int j = k + 1; j < 8; j++) {
+                double w = 0.0;
+                for (int i = k; i < 14; i++)
+                    w += V[k][i] * A[i][j];
+                w *= tau[k];
+                for (int i = k; i < 14; i++)
+                    A[i][j] -= w * V[k][i];
+            }
+        }
+        for (int i = 0; i < 14; i++) /* U = H_0 ... H_7 */
+            for (int j = 0; j < 14; j++)
+                U[i][j] = i == j ? 1.0 : 0.0;
+        for (int k = 7; k >= 0; k--)
+            for (int j = 0; j < 14; j++) {
+                double w = 0.0;
+                for (int i = k; i < 14; i++)
+                    w += V[k][i] * U[i][j];
+                w *= tau[k];
+                for (int i = k; i < 14; i++)
+                    U[i][j] -= w * V[k][i];
+            }
+        double Ri[8][8];
+        int singular = 0;
+        for (int j = 7; j >= 0 && !singular; j--) { /* R^-1, column by column from the end */
+            if (A[j][j] == 0.0) {
+                singular = 1;
+                break;
+            }
+            for (int i = 0; i < 8; i++)
+                Ri[i][j] = 0.0;
+            Ri[j][j] = 1.0 / A[j][j];
+            for (int i = j - 1; i >= 0; i--) {
+                double acc = 0.0;
+                for (int c = i + 1; c <= j; c++)
+                    acc += A[i][c] * Ri[c][j];
+                Ri[i][j] = -acc / A[i][i];
+            }
+        }
+        double rr = 0.0, ri = 0.0;
+        for (int i = 0; i < 8; i++)
+            for (int j = 0; j < 8; j++) {
+                if (singular)
+                    Ri[i][j] = INFINITY;
+                rr += A[i][j] * A[i][j];
+                ri += Ri[i][j] * Ri[i][j];
+            }
+        double cond = sqrt(rr) * sqrt(ri);
+        rank[n] = isfinite(cond) ? 1.0 / cond : 0.0;
+        double c0[6];
+        for (int r = 0; r < 6; r++) {
+            double acc = 0.0;
+            for (int i = 0; i < 14; i++)
+                acc += U[i][8 + r] * Q[i * 9];
+            c0[r] = acc;
+        }
+        for (int k = 0; k < 3; k++) {
+            double *e = E + (k * N + n) * 72, *c = C + (k * N + n) * 144;
+            for (int r = 0; r < 6; r++)
+                for (int m = 0; m < 12; m++) {
+                    double acc = 0.0;
+                    for (int i = 0; i < 14; i++)
+                        acc += U[i][8 + r] * PW[k * 168 + i * 12 + m];
+                    e[r * 12 + m] = acc - c0[r] * cst[k * 12 + m];
+                }
+            for (int r = 0; r < 6; r++)
+                for (int m = 0; m < 12; m++) {
+                    c[r * 12 + m] = e[r * 12 + m];
+                    c[(6 + r) * 12 + m] = m < 3 ? 0.0 : e[r * 12 + m - 3];
+                }
+        }
+        for (int a = 0; a < 4; a++)
+            for (int i = 0; i < 14; i++) {
+                double acc = 0.0;
+                for (int c = 0; c < 8; c++)
+                    acc += Ri[SEL[a]][c] * U[i][c];
+                pinv[(n * 4 + a) * 14 + i] = acc;
+            }
+    }
+    g6r_release(&s);
+    Py_RETURN_NONE;
+}
+
 /* The inverse of the 12 x 12 matrix A (row-major; destroyed) into X by Gauss-Jordan
  * elimination with partial pivoting; 0 where a pivot is exactly 0 (X is then inf, as
  * general._safe_inv gives an exactly singular matrix). */
@@ -1595,6 +1728,7 @@ static PyMethodDef kernel_functions[] = {
     {"g6r_th6", g6r_th6, METH_VARARGS, "general_rows._th6_axis in C."},
     {"g6r_frames", g6r_frames, METH_VARARGS, "general_rows._frames in C."},
     {"g6r_step", g6r_step, METH_VARARGS, "general_rows._newton_step in C."},
+    {"g6r_pencil", g6r_pencil, METH_VARARGS, "general._pencil in C."},
     {"g6r_companion", g6r_companion, METH_VARARGS, "general._companion with the deflation in C."},
     {"g6r_eigvals", g6r_eigvals, METH_VARARGS, "Eigenvalues of small real matrices (KERNEL.eigvals)."},
     {NULL, NULL, 0, NULL},

@@ -531,7 +531,7 @@ def _probe(el: _Elimination) -> float:
         @ A[:, 4]
         @ _dh_links(np.zeros((1, 4)), q[:, 5:])[:, 0]
     )
-    C, _, rank_ratio, _ = _pencil(el, H)
+    C, _, rank_ratio, _ = _pencil(el, H, kernel=False)  # the model: the same with or without it
     x = rng.uniform(-2, 2, 8)
     Mx = C[0] + C[1] * x[:, None, None] + C[2] * (x**2)[:, None, None]
     s = np.linalg.svd(Mx, compute_uv=False)
@@ -598,16 +598,27 @@ def _chain_h(el: _Elimination, T: np.ndarray) -> np.ndarray:
     return transform_inverse(el.B) @ T @ transform_inverse(el.tool)
 
 
-def _pencil(el: _Elimination, H: np.ndarray):
+def _pencil(el: _Elimination, H: np.ndarray, kernel: bool = True):
     """The 12 x 12 polynomial ``C0 + C1 x3 + C2 x3^2`` for poses ``H`` (N, 4, 4).
 
     Returns ``(C (3, N, 12, 12), E (3, N, 6, 12): its first 6 rows (C's last 6 are
-    them times x4), rank ratio of Q (N,), (U, Rinv, Q0) for the back substitution)``:
-    ``Q[:, :, 1:] = U[:, :, :8] R``, ``Rinv = R^-1`` (N, 8, 8), ``Q0``
-    (N, 14) Q's constant column.
+    them times x4), rank ratio of Q (N,), (pinv, Q0) for the back substitution)``:
+    ``Q[:, :, 1:] = U[:, :, :8] R``, ``pinv`` (N, 4, 14) rows c2, s2, c1, s1 of
+    ``R^-1 U[:, :, :8]^T`` (the pseudo-inverse of Q's 8 non-constant columns), ``Q0``
+    (N, 14) Q's constant column. With the compiled kernel (and ``kernel``), all but Q in C
+    (``general_rows``: the same matrices to rounding).
     """
-    N = H.shape[0]
     Q = _rhs_coefficients(el.nodes, H)  # (N, 14, 9)
+    pencil = general_rows.stages().pencil if kernel else None
+    if pencil is not None:
+        C, E, rank_ratio, pinv = pencil(Q, el.PW, el.const)
+        return C, E, rank_ratio, (pinv, Q[:, :, 0])
+    return _pencil_of(el, Q)
+
+
+def _pencil_of(el: _Elimination, Q: np.ndarray):
+    """``_pencil``'s numpy code from Q (N, 14, 9) on."""
+    N = Q.shape[0]
     # complete QR, not SVD (3.5x cheaper): the last 6 columns of U span the left null
     # space; R's Frobenius condition stands in for the singular value ratio
     U, R = np.linalg.qr(Q[:, :, 1:], mode="complete")  # U (N, 14, 14), R (N, 14, 8)
@@ -623,7 +634,10 @@ def _pencil(el: _Elimination, H: np.ndarray):
     C = np.zeros((3, N, 12, 12))
     C[:, :, :6] = E
     C[:, :, 6:, 3:] = E[..., :9]  # times x4: x4^i x5^j -> x4^(i+1) x5^j
-    return C, E, 1.0 / _cond(R, Rinv), (U, Rinv, Q[:, :, 0])
+    # th1, th2 (general._eliminate): least squares of Q8 m12 = P(th3) m45 - q_const; only
+    # c2, s2, c1, s1 (m12 entries 0, 1, 2, 5) are needed: rows of the pseudo-inverse
+    pinv = Rinv[:, [0, 1, 2, 5], :] @ np.swapaxes(U[:, :, :8], 1, 2)  # (N, 4, 14)
+    return C, E, 1.0 / _cond(R, Rinv), (pinv, Q[:, :, 0])
 
 
 def _companion(C: np.ndarray, deflate: np.ndarray | None):
@@ -730,7 +744,7 @@ def _roots(el: _Elimination, H: np.ndarray):
     pseudo-inverse of Q's 8 non-constant columns, Q0 (N, 14): Q's constant column, h0
     (N, 3): H's first column)``.
     """
-    C, E, rank_ratio, (U, Rinv, Q0) = _pencil(el, H)
+    C, E, rank_ratio, (pinv, Q0) = _pencil(el, H)
     K, flipped, cond = _companion(C, el.deflate)
     finite = np.isfinite(K).all(axis=(1, 2))
     K[~finite] = 0.0
@@ -760,9 +774,6 @@ def _roots(el: _Elimination, H: np.ndarray):
     close = (gaps < ROOT_GAP).any(-1)
     suspect = (rank_ratio < RANK_TOL) | (cond > COND_MAX) | ~finite
     suspect |= (sure & (vals.imag != 0)).any(-1)
-    # th1, th2 below: least squares of Q8 m12 = P(th3) m45 - q_const; only c2, s2, c1,
-    # s1 (m12 entries 0, 1, 2, 5) are needed: rows of the pseudo-inverse R^-1 U8^T
-    pinv = Rinv[:, [0, 1, 2, 5], :] @ np.swapaxes(U[:, :, :8], 1, 2)  # (N, 4, 14)
     # null vectors for the candidates only (typically 4-8 of the 16), in the order of
     # np.nonzero(cand); here, where the block's pencil is still in cache
     n, k = np.nonzero(cand)

@@ -22,9 +22,11 @@ compares the two, byte for byte.
 Both also carry the companion matrices' eigenvalues (``eigvals``): LAPACK's in
 ``NUMPY``, the kernel's own routine in ``KERNEL`` (~2x faster; the same roots to rounding,
 not the same bits, so the solver's last bits differ between the two, its counts do not).
-``KERNEL`` also builds the deflated companion matrices (``companion``: Gauss-Jordan
-inverse and plain products in C, ~3x faster than LAPACK's inverse and BLAS's products);
-``NUMPY``'s is None (``general._companion``'s numpy code). Root finding as well: the same
+``KERNEL`` also builds the polynomial (``pencil``: Householder QR of Q, the left null
+space, the 12 x 12 coefficients) and the deflated companion matrices (``companion``:
+Gauss-Jordan inverse and plain products) in C, several times faster than LAPACK's QR and
+inverses and BLAS's products on these small matrices; ``NUMPY``'s are None
+(``general._pencil``'s and ``general._companion``'s numpy code). Root finding as well: the same
 roots to rounding, not the same bits.
 
 Shapes: M candidates (rows), N poses of a block; ``n`` (M,) the pose of each row.
@@ -248,6 +250,7 @@ NUMPY = SimpleNamespace(
     frames=_frames,
     newton_step=_newton_step,
     companion=None,  # general._companion's own numpy code
+    pencil=None,  # general._pencil's
 )
 
 
@@ -268,6 +271,16 @@ def _c_eigvals(K: np.ndarray) -> np.ndarray:
         vals[bad] = np.linalg.eigvals(K[bad])
     return vals
 
+
+
+def _c_pencil(Q, PW, const):
+    """``general._pencil`` from Q (N, 14, 9) on, by ``_kernel.c``: (C (3, N, 12, 12),
+    E (3, N, 6, 12), rank ratio (N,), pinv (N, 4, 14))."""
+    N = Q.shape[0]
+    C, E = np.empty((3, N, 12, 12)), np.empty((3, N, 6, 12))
+    rank, pinv = np.empty(N), np.empty((N, 4, 14))
+    kernel._kernel.g6r_pencil(*_doubles(Q, PW, const), C, E, rank, pinv)
+    return C, E, rank, pinv
 
 
 def _c_companion(C, deflate, cond_pick):
@@ -337,6 +350,7 @@ KERNEL = SimpleNamespace(
     frames=_c_frames,
     newton_step=_c_newton_step,
     companion=_c_companion,
+    pencil=_c_pencil,
 )
 
 
@@ -372,7 +386,7 @@ def chain_code(program) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 #: Whether the built kernel has these stages (an extension built from an older
 #: ``_kernel.c`` does not; the numpy stages then run).
-BUILT = kernel.BUILT and hasattr(kernel._kernel, "g6r_companion")
+BUILT = kernel.BUILT and hasattr(kernel._kernel, "g6r_pencil")
 
 
 def stages() -> SimpleNamespace:
