@@ -21,7 +21,6 @@ switch of ``solver/kernel.py`` too); without it the numpy program runs.
 from __future__ import annotations
 
 import os
-from functools import lru_cache
 
 import numpy as np
 
@@ -69,7 +68,11 @@ def _libm_is_numpy() -> bool:
 LIBM_TRIG = BUILT and _libm_is_numpy()
 
 
-@lru_cache(maxsize=64)
+#: ``code``'s results by the program's id (the program held, so its id is not reused):
+#: hashing a ``ChainProgram`` by value costs ~2.6 µs, half of a one-vector FK.
+_CODES: dict[int, tuple] = {}
+
+
 def code(program) -> tuple:
     """``program`` (a ``ChainProgram``) as ``_fk.frames`` reads it: (operations int32
     (K, 4): destination, left, operator, right: 0 +, 1 -, 2 * of two registers, 3 +,
@@ -79,6 +82,17 @@ def code(program) -> tuple:
     register count). Registers: c0.., s0.., q0.. (``count`` each), then the operations'
     results, each register reused once its value is dead (so that a tile's registers
     stay in the first-level cache)."""
+    hit = _CODES.get(id(program))
+    if hit is not None and hit[0] is program:
+        return hit[1]
+    if len(_CODES) >= 256:  # bounded: programs of many robots
+        _CODES.clear()
+    _CODES[id(program)] = (program, _encoded(program))
+    return _CODES[id(program)][1]
+
+
+def _encoded(program) -> tuple:
+    """``code`` without the cache."""
     n = program.count
     where = {f"{x}{k}": i * n + k for i, x in enumerate("csq") for k in range(n)}
     consts: dict[bytes, int] = {}  # by bits: 0.0 and -0.0 are two constants
