@@ -10,7 +10,10 @@ part of it inside the tested function (the worker's own timer), so "loop" is wha
 worker spends per call around the call: the pose copy, the robot copy for ``f(T, robot)``,
 the clock reads, the result's checks and conversion, the frame and its write.
 
-``--steps`` also times each step alone (``timeit``, best of 5): the floor of each item.
+``--steps`` also times each step alone (``timeit``, best of 5): the floor of each item,
+and what a shared-memory answer ring would put in the place of the pipe write (the copy of
+the frame into an mmap shared with the parent and the store of its end, which the parent
+would read: no system call per answer), to weigh that design against the write it saves.
 ``--close N`` also times, N times, the stop of a worker after a short run
 (``TargetSession.close``, which every verify pays once, after its last call): the medians
 of its wall and CPU time.
@@ -22,8 +25,10 @@ from __future__ import annotations
 
 import argparse
 import fcntl
+import mmap
 import os
 import statistics
+import struct
 import time
 import timeit
 
@@ -135,6 +140,19 @@ def steps(robot: dict) -> None:
     print(f"  {'write of one answer (212 B)':38s} {best / number * 1e6:6.3f} us")
     os.close(r)
     os.close(wfd)
+    # the ring's steps: the frame copied into a shared mapping, its end stored after it (the
+    # parent reads up to that end), and the test of a "parent asleep" flag (a doorbell)
+    ring = mmap.mmap(-1, 1 << 20)
+    ring_names = {**names, "ring": ring, "end": struct.Struct("<Q").pack_into,
+                  "size": len(names["data"])}  # fmt: skip
+    for label, stmt in {
+        "ring: copy one answer into an mmap": "ring[64 : 64 + size] = data",
+        "ring: store its end (struct pack_into)": "end(ring, 0, 64 + size)",
+        "ring: read a doorbell flag": "ring[8]",
+    }.items():
+        best = min(timeit.repeat(stmt, globals=ring_names, number=20000, repeat=5))
+        print(f"  {label:38s} {best / 20000 * 1e6:6.3f} us")
+    ring.close()
 
 
 def _drain(fd: int) -> None:
