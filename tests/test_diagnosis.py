@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 import ikcheck
-from ikcheck.verification.diagnosis import joint_pattern
+from ikcheck.model.angles import wrap_angle
+from ikcheck.verification.diagnosis import SAME_TOL, joint_pattern, joint_patterns
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "samples"
@@ -105,6 +106,71 @@ def test_joint_pattern_tells_pi_sign_and_other_apart():
     row[1] += 0.3
     row[4] = -ref[4]  # 0 negated is 0: the same
     assert joint_pattern(row, ref, rev) == ["pi", "other", "same", "sign", "same", "same"]
+
+
+def _pattern_one_by_one(row, ref, revolute) -> list[str]:
+    """The rule of ``joint_pattern`` joint by joint, in plain Python floats."""
+    out = []
+    for j, (x, r) in enumerate(zip(row.tolist(), ref.tolist())):
+        def diff(a, b, j=j):
+            d = a - b
+            return float(wrap_angle(np.float64(d))) if revolute[j] else d
+
+        d = diff(x, r)
+        if abs(d) <= SAME_TOL:
+            out.append("same")
+        elif revolute[j] and abs(abs(d) - np.pi) <= SAME_TOL:
+            out.append("pi")
+        elif abs(diff(x, -r)) <= SAME_TOL and not abs(diff(r, -r)) <= SAME_TOL:
+            out.append("sign")
+        else:
+            out.append("other")
+    return out
+
+
+def test_joint_patterns_of_many_rows_are_each_rows_own():
+    """The batched classes (the diagnosis of 30,000 wrong rows at once) are those of each
+    row alone, joint by joint: around every class's edge (pi, a negated value, 0 and pi
+    in the reference, SAME_TOL away), on revolute and prismatic joints, NaN."""
+    rng = np.random.default_rng(11)
+    m, rev = 4000, np.array([True, True, False, True, True, True])
+    ref = rng.uniform(-np.pi, np.pi, (m, 6))
+    ref[rng.random((m, 6)) < 0.1] = 0.0
+    ref[rng.random((m, 6)) < 0.05] = np.pi
+    choice = rng.integers(0, 5, (m, 6))
+    row = np.select(
+        [choice == 0, choice == 1, choice == 2, choice == 3],
+        [ref, ref + np.pi, -ref, ref + 2 * np.pi],
+        ref + rng.uniform(-1, 1, (m, 6)),
+    )
+    row += rng.choice([0.0, 0.5, 0.99, 1.01, 2.0], (m, 6)) * SAME_TOL * rng.choice([-1, 1], (m, 6))
+    row[rng.random((m, 6)) < 0.01] = np.nan
+    codes = joint_patterns(row, ref, rev)
+    words = ("same", "pi", "sign", "other")
+    for i in range(m):
+        want = _pattern_one_by_one(row[i], ref[i], rev)
+        assert [words[k] for k in codes[i]] == want == joint_pattern(row[i], ref[i], rev), i
+    assert {"same", "pi", "sign", "other"} <= {w for k in codes.ravel() for w in [words[k]]}
+
+
+def test_patterns_are_counted_as_row_by_row():
+    """The wrong rows' patterns counted at once: the same counts in the same order as a
+    count row by row, so ``most_common`` breaks ties the same way."""
+    from collections import Counter
+
+    from ikcheck.verification.diagnosis import PATTERN_WORDS, _pattern_counts
+
+    rng = np.random.default_rng(12)
+    names = [f"q{j + 1}" for j in range(6)]
+    for m in (0, 1, 7, 3000):
+        codes = rng.choice(4, (m, 6), p=[0.7, 0.1, 0.1, 0.1])
+        codes[rng.random(m) < 0.3] = 0
+        want: Counter = Counter()
+        for row in codes.tolist():
+            want[", ".join(f"{names[j]} {PATTERN_WORDS[w]}" for j, w in enumerate(row) if w)] += 1
+        got = _pattern_counts(codes, names)
+        assert list(got.items()) == list(want.items())
+        assert got.most_common(5) == want.most_common(5)
 
 
 def test_the_diagnosis_shows_in_the_tables_the_html_and_grade(invoke, tmp_path):

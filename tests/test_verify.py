@@ -668,3 +668,49 @@ def test_the_reports_percentile_is_numpys():
                        np.full(n, 3.25), rng.exponential(1e-3, n)):  # fmt: skip
             for q in (5, 50, 95, 99):
                 assert _percentile(values, q) == float(np.percentile(values, q)), (n, q)
+def test_the_reports_median_is_numpys():
+    """``_median`` (one partition, no ``np.median``) and ``_median_of_sorted``: the same
+    float as ``np.median`` on every size, ties, a constant array, spread values, NaN."""
+    from ikcheck.verification.report import _median, _median_of_sorted
+
+    rng = np.random.default_rng(8)
+    for n in [*range(1, 120), 7325, 60064]:
+        for values in (rng.exponential(10.0, n), np.round(rng.exponential(3.0, n)),
+                       np.full(n, 3.25), rng.exponential(1e-15, n)):  # fmt: skip
+            want = float(np.median(values))
+            assert _median(values) == want and _median_of_sorted(np.sort(values)) == want, n
+        with_nan = rng.exponential(1.0, n)
+        with_nan[rng.integers(n)] = np.nan
+        assert np.isnan(_median(with_nan)) and np.isnan(_median_of_sorted(np.sort(with_nan)))
+
+
+def test_the_error_histograms_bins_are_a_binary_searchs():
+    """``_bins`` (floor of 2 x) puts every value where ``np.searchsorted`` over the edges
+    puts it: on each edge, one ulp on either side, far outside, -inf (an error of 0)."""
+    from ikcheck.verification.report import ERROR_BIN_EDGES_LOG10, _bins
+
+    edges = np.array(ERROR_BIN_EDGES_LOG10)
+    rng = np.random.default_rng(9)
+    x = np.concatenate([
+        edges, np.nextafter(edges, -np.inf), np.nextafter(edges, np.inf),
+        rng.uniform(-20.0, 5.0, 100_000), [-np.inf, -1e300, -17.0, 1e300, 2.0, 400.0],
+        np.log10(rng.exponential(1e-12, 10_000)),
+    ])  # fmt: skip
+    assert np.array_equal(_bins(x), np.searchsorted(edges, x, side="right"))
+
+
+def test_the_reports_index_of_a_name_is_a_dictionarys():
+    """``_index_of`` (a binary search among the names) gives each value the index of its
+    name as a dictionary would (the last of a repeated name), -1 for none."""
+    from ikcheck.verification.report import _index_of
+
+    rng = np.random.default_rng(10)
+    names = ["quadrant", "+-+", "", "b", "+-+", "ab", "a"]
+    pool = np.array([*names, "zz", "-", "a ", "quadrant2", "A"])
+    for values in (pool[rng.integers(len(pool), size=5000)], pool[:0], np.array(["+-+"])):
+        where = {name: i for i, name in enumerate(names)}
+        want = np.array([where.get(v, -1) for v in values.tolist()], dtype=int)
+        assert np.array_equal(_index_of(values, names), want)
+    assert np.array_equal(_index_of(pool, []), np.full(len(pool), -1))
+
+

@@ -31,7 +31,7 @@ import numpy as np
 
 from ..model.angles import wrap_angle
 
-__all__ = ["diagnose", "joint_pattern", "nearest_configurations"]
+__all__ = ["diagnose", "joint_pattern", "joint_patterns", "nearest_configurations"]
 
 #: Two joint values (rad or m) this close are the same for the diagnosis: a formula error
 #: moves a joint by far more, while joints recomputed from a right value stay within
@@ -84,25 +84,30 @@ def _signed_diff(a, b, revolute: np.ndarray) -> np.ndarray:
     return np.where(revolute, wrap_angle(d), d)
 
 
+#: The classes of `joint_pattern`, by their codes in `joint_patterns`.
+PATTERN_WORDS = ("same", "pi", "sign", "other")
+
+
 def joint_pattern(row, ref, revolute: np.ndarray) -> list[str]:
     """How each joint of ``row`` (n,) differs from ``ref`` (n,): ``same``, ``pi``, ``sign``
     or ``other`` (rad or m; revolute compared modulo 2 pi). ``sign``: the negated value
     (not where the reference's value is ~0 or ~pi, which negating leaves as it is)."""
-    ref = np.asarray(ref, float)
-    d = _signed_diff(row, ref, revolute)
-    negated = np.abs(_signed_diff(row, -ref, revolute))
-    trivial = np.abs(_signed_diff(ref, -ref, revolute)) <= SAME_TOL
-    out = []
-    for j in range(len(d)):
-        if abs(d[j]) <= SAME_TOL:
-            out.append("same")
-        elif revolute[j] and abs(abs(d[j]) - np.pi) <= SAME_TOL:
-            out.append("pi")
-        elif negated[j] <= SAME_TOL and not trivial[j]:
-            out.append("sign")
-        else:
-            out.append("other")
-    return out
+    codes = joint_patterns(np.asarray(row, float)[None], np.asarray(ref, float)[None], revolute)
+    return [PATTERN_WORDS[k] for k in codes[0].tolist()]
+
+
+def joint_patterns(rows, refs, revolute: np.ndarray) -> np.ndarray:
+    """`joint_pattern` of each of ``rows`` (M, n) against its ``refs`` (M, n): codes (M, n)
+    int into `PATTERN_WORDS`, the first class that holds in that order. Element-wise
+    arithmetic only, so a row's codes do not depend on the rows beside it."""
+    refs = np.asarray(refs, float)
+    d = np.abs(_signed_diff(rows, refs, revolute))
+    negated = np.abs(_signed_diff(rows, -refs, revolute))
+    trivial = np.abs(_signed_diff(refs, -refs, revolute)) <= SAME_TOL
+    same = d <= SAME_TOL
+    pi = np.asarray(revolute, bool) & (np.abs(d - np.pi) <= SAME_TOL)
+    sign = (negated <= SAME_TOL) & ~trivial
+    return np.select([same, pi, sign], [0, 1, 2], 3)
 
 
 def nearest_configurations(rows, ref_q, ref_valid, revolute) -> np.ndarray:
@@ -138,17 +143,12 @@ def _wrong_rows(robot, cases, ref, c):
     ref_q, ref_valid = np.asarray(ref.q, float)[owner], np.asarray(ref.valid, bool)[owner]
     slot = nearest_configurations(c.solutions[idx], ref_q, ref_valid, robot.revolute)
     names = _names(robot)
-    patterns: Counter = Counter()
-    per_joint = [Counter() for _ in names]
-    for r, k in enumerate(slot):
-        if k < 0:
-            continue
-        p = joint_pattern(c.solutions[idx[r]], ref_q[r, k], robot.revolute)
-        for j, what in enumerate(p):
-            per_joint[j][what] += 1
-        patterns[", ".join(f"{names[j]} {w}" for j, w in enumerate(p) if w != "same")] += 1
-    matched = int(np.count_nonzero(slot >= 0))
-    for j, counts in enumerate(per_joint):
+    near = np.flatnonzero(slot >= 0)
+    codes = joint_patterns(c.solutions[idx[near]], ref_q[near, slot[near]], robot.revolute)
+    patterns = _pattern_counts(codes, names)
+    matched = len(near)
+    for j in range(len(names)):
+        counts = dict(zip(PATTERN_WORDS, np.bincount(codes[:, j], minlength=4).tolist()))
         differs = matched - counts["same"]
         if not differs:
             continue
@@ -167,6 +167,20 @@ def _wrong_rows(robot, cases, ref, c):
         for p, n in patterns.most_common(LISTED)
     ]
     return out, idx, slot
+
+
+def _pattern_counts(codes: np.ndarray, names: list[str]) -> Counter:
+    """Rows of ``codes`` (M, n) (`joint_patterns`) per pattern: "q1 pi, q4 sign" (the
+    joints that are not ``same``), counted in the order of first appearance (which
+    ``most_common`` keeps among equal counts), as counting row by row would."""
+    keys = codes @ (4 ** np.arange(codes.shape[1]))  # one integer per distinct row
+    _, first, count = np.unique(keys, return_index=True, return_counts=True)
+    patterns: Counter = Counter()
+    for k in np.argsort(first, kind="stable"):
+        row = codes[first[k]].tolist()
+        text = ", ".join(f"{names[j]} {PATTERN_WORDS[w]}" for j, w in enumerate(row) if w)
+        patterns[text] = int(count[k])
+    return patterns
 
 
 def _config_names(a: np.ndarray) -> list[str]:
@@ -453,7 +467,8 @@ def diagnose(robot, cases, ref, c, outcomes) -> dict:
         missing_words = _shared_words(names, background)
     reachable = cases.reachable
     answered = (c.status == "ok") & reachable
-    rows = c.solutions[reachable[c.owner]] if len(c.owner) else c.solutions
+    # (np.compress: a boolean index of the (M, n) rows copies a fifth as fast)
+    rows = np.compress(reachable[c.owner], c.solutions, axis=0) if len(c.owner) else c.solutions
     signs = [
         *_sign_patterns(robot, c.solutions[wrong_idx], rows, "wrong rows"),
         *_sign_patterns(

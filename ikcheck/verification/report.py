@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Callable
 
@@ -39,6 +38,8 @@ MAX_SOLUTIONS_LISTED = 16
 #: Bin edges (log10 of m or rad) of ``error_histogram``: rounding (1e-16) to 10, half
 #: decades; an error below the first edge (0 too) or at/above the last has a bin of its own.
 ERROR_BIN_EDGES_LOG10 = tuple(x / 2 for x in range(-32, 3))
+#: The edges are the halves of these integers (``_bins`` counts on it).
+_EDGE_HALVES = range(-32, 3)
 
 #: Keys of the report that differ between two runs of the same command (wall times, the
 #: per-call times): verify's JSON has them only with --timings, grade's never.
@@ -92,17 +93,28 @@ def _vec(a) -> list:
 
 
 def _median(a: np.ndarray) -> float:
-    """``np.median`` of a non-empty 1-D float array, the same value: numpy's partition
-    (the same ``kth``) and the mean of the middle one or two values; NaN when one is NaN.
-    Without ``np.median``'s NaN check, whose first call imports ``numpy.ma`` (~20 ms of
-    every verify run's report)."""
-    n = a.size
-    kth = [n // 2 - 1, n // 2] if n % 2 == 0 else [(n - 1) // 2]
-    part = np.partition(a, [*kth, -1])
-    if np.isnan(part[-1]):
+    """``np.median`` of a non-empty 1-D float array, the same value: the middle one or two
+    order statistics and their mean; NaN when one is NaN. Without ``np.median``'s NaN
+    check, whose first call imports ``numpy.ma`` (~20 ms of every verify run's report);
+    and by one partition at the upper middle (the lower one is then the largest value
+    before it), as numpy's partition at several indices at once costs ten times as much
+    on a report's 60,000 errors."""
+    if np.isnan(a).any():
         return math.nan
-    middle = part[n // 2 - 1 : n // 2 + 1] if n % 2 == 0 else part[n // 2 : n // 2 + 1]
-    return float(np.mean(middle))
+    n = a.size
+    part = np.partition(a, n // 2)
+    upper = part[n // 2]
+    if n % 2:
+        return float(upper)
+    return float(np.mean(np.array([part[: n // 2].max(), upper])))
+
+
+def _median_of_sorted(s: np.ndarray) -> float:
+    """``_median`` of ``s`` (n,), already sorted (NaN last, as ``np.sort`` puts it)."""
+    n = s.size
+    if np.isnan(s[-1]):
+        return math.nan
+    return float(np.mean(s[n // 2 - 1 : n // 2 + 1] if n % 2 == 0 else s[n // 2 : n // 2 + 1]))
 
 
 def _percentile(a: np.ndarray, q: float) -> float:
@@ -111,7 +123,11 @@ def _percentile(a: np.ndarray, q: float) -> float:
     in the sorted values, blended as numpy's ``_lerp`` does (from the upper one when the
     weight is 0.5 or more). Without ``np.percentile``, whose first call imports
     ``numpy.ma`` (~15 ms of a verify run's report)."""
-    s = np.sort(a)
+    return _percentile_of_sorted(np.sort(a), q)
+
+
+def _percentile_of_sorted(s: np.ndarray, q: float) -> float:
+    """``_percentile`` of ``s`` (n,), already sorted."""
     virtual = (s.size - 1) * (q / 100)
     below = math.floor(virtual)
     lo, hi = float(s[below]), float(s[min(below + 1, s.size - 1)])
@@ -144,10 +160,22 @@ def _histogram(e_t: np.ndarray, e_r: np.ndarray) -> dict:
         e = np.asarray(e, dtype=float)
         finite = e[np.isfinite(e)]
         with np.errstate(divide="ignore"):  # an exact 0 goes to the first bin
-            idx = np.searchsorted(edges, np.log10(np.abs(finite)), side="right")
+            idx = _bins(np.log10(np.abs(finite)))
         out[name] = np.bincount(idx, minlength=edges.size + 1).astype(int).tolist()
         out[f"{name}_not_finite"] = int(e.size - finite.size)
     return out
+
+
+def _bins(x: np.ndarray) -> np.ndarray:
+    """The bin of each ``x`` (M,) (log10 of an error, -inf for 0): how many edges of
+    `ERROR_BIN_EDGES_LOG10` are <= it, as ``np.searchsorted(edges, x, side="right")``.
+
+    The edges are h / 2 for the integers h of `_EDGE_HALVES`, so h / 2 <= x is
+    h <= floor(2 x): the count is floor(2 x) - first h + 1, clipped to 0 .. len. Exact
+    (2 x and its floor are), and a tenth of a binary search per value."""
+    h = _EDGE_HALVES
+    count = np.floor(2.0 * x) + (1 - h.start)
+    return np.clip(count, 0, len(h)).astype(np.intp)
 
 
 def _kind_counts(cases: Cases, c: Checks) -> dict:
@@ -198,10 +226,15 @@ def _kind_counts(cases: Cases, c: Checks) -> dict:
 
 def _index_of(values: np.ndarray, names) -> np.ndarray:
     """The index in ``names`` of each of ``values`` (N,) str, -1 for none of them: (N,) int
-    (one dictionary look-up a case instead of a comparison of every case per name)."""
-    where = {name: i for i, name in enumerate(names)}
-    found = map(where.get, np.asarray(values).tolist(), itertools.repeat(-1))
-    return np.fromiter(found, int, len(values))
+    (a binary search of each case among the names, not a comparison per name)."""
+    where = {name: i for i, name in enumerate(names)}  # (a name twice: its last index)
+    values = np.asarray(values)
+    if not where or not len(values):
+        return np.full(len(values), -1)
+    keys = np.array(sorted(where))  # by code point, as numpy compares str
+    at = np.searchsorted(keys, values).clip(0, len(keys) - 1)  # (one binary search a case)
+    index = np.array([where[k] for k in keys.tolist()])
+    return np.where(keys[at] == values, index[at], -1)
 
 
 def _per_index(index: np.ndarray, values, count: int) -> np.ndarray:
@@ -420,10 +453,11 @@ def call_time_us(outcomes) -> dict:
     us = np.array([o.seconds for o in outcomes if o.status == "ok"], dtype=float) * 1e6
     if not us.size:
         return {"calls": 0, "median": None, "p95": None, "max": None}
+    s = np.sort(us)  # (the median and the p95 of one sort)
     return {
         "calls": int(us.size),
-        "median": _median(us),
-        "p95": _percentile(us, 95),
+        "median": _median_of_sorted(s),
+        "p95": _percentile_of_sorted(s, 95),
         "max": float(us.max()),
     }
 
