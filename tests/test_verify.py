@@ -180,18 +180,58 @@ def test_checking_batch_by_batch_during_the_run_gives_the_same_checks(puma, synt
     outcomes = _ok(mixed)
     outcomes[4] = SimpleNamespace(status="crash", solutions=None)
     outcomes[9] = SimpleNamespace(status="timeout", solutions=None)
+    outcomes[N - 1] = SimpleNamespace(status="invalid", solutions=None)
     whole = run_checks(puma, cases, ref, outcomes, 1e-6, 1e-6)
     assert whole.failed.sum() > N // 2 and whole.wrong.any() and whole.missing.any()
     monkeypatch.setattr(verify_module, "CHECK_BATCH", 7)
     streaming = verify_module._StreamingChecks(puma, cases, ref, 1e-6, 1e-6)
     for done in (3, 5, 13, 14, N // 2, N - 3):  # as on_outcomes would hand them
         streaming.update(done, outcomes)
-    assert len(streaming.parts) == 3  # 13 (7 unchecked), N // 2, N - 3 (>= 3 to come) did
+    assert streaming.joined.parts == 3  # 13 (7 unchecked), N // 2, N - 3 (>= 3 to come) did
     parts = streaming.finish(outcomes)
     for f in fields(Checks):
         a, b = getattr(whole, f.name), getattr(parts, f.name)
-        assert a.shape == b.shape, f.name
+        assert a.shape == b.shape and a.dtype == b.dtype, f.name
         assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), f.name
+
+
+def test_joined_checks_are_the_concatenation_of_their_parts(puma, synthetic):
+    """``_JoinedChecks`` fills buffers part by part: the same arrays as concatenating the
+    parts, when a later part has more rows per case than the first (the buffers grow)
+    and a longer string dtype (they are promoted, as ``np.concatenate`` promotes)."""
+    from ikcheck.verification.checks import _JoinedChecks
+
+    cases, ref, answers = synthetic
+    N = len(cases)
+    few = [a[:1] if i < 5 else np.concatenate([a, a]) for i, a in enumerate(answers)]
+    whole = run_checks(puma, cases, ref, _ok(few), 1e-6, 1e-6)
+    per_solution = {"solutions", "owner", "translation_error", "rotation_error", "wrong"}
+
+    def part(a: int, b: int) -> Checks:
+        rows = (whole.owner >= a) & (whole.owner < b)
+        cut = {}
+        for f in fields(Checks):
+            v = getattr(whole, f.name)
+            cut[f.name] = v[rows] if f.name in per_solution else v[a:b]
+        cut["owner"] = cut["owner"] - a
+        if b < N:  # the str width of its own names (the last part keeps the run's width)
+            cut["family"] = np.array([*cut["family"].tolist(), ""])[: b - a]
+        return Checks(**cut)
+
+    for bounds in ([0, 5, N], [0, 1, 2, 40, N], [0, N]):
+        joined = _JoinedChecks(N)
+        parts = [(a, part(a, b)) for a, b in zip(bounds[:-1], bounds[1:])]
+        for a, p in parts:
+            joined.add(a, p)
+        got = joined.checks()
+        for f in fields(Checks):
+            want = np.concatenate([getattr(p, f.name) for _, p in parts])
+            if f.name == "owner":
+                want = np.concatenate([p.owner + a for a, p in parts])
+            b = getattr(got, f.name)
+            assert b.shape == want.shape and b.dtype == want.dtype, (bounds, f.name)
+            assert np.array_equal(b, want, equal_nan=b.dtype.kind == "f"), (bounds, f.name)
+        assert parts[0][1].family.dtype.itemsize < whole.family.dtype.itemsize or len(parts) == 1
 
 
 #: Bundled arms of every class ``_off_fold`` bounds: spherical wrists (revolute and

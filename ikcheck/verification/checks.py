@@ -1254,21 +1254,53 @@ def _cases_slice(obj, s: slice, n_cases: int):
     return replace(obj, **cut) if is_dataclass(obj) else SimpleNamespace(**{**vars(obj), **cut})
 
 
-def _concat_checks(parts: list[tuple[int, Checks]]) -> Checks:
-    """One ``Checks`` from those of consecutive case ranges, each given with its first case.
+class _JoinedChecks:
+    """The ``Checks`` of consecutive case ranges, joined as each range's comes in: every
+    field is per case or per solution, so the whole is each field's concatenation, with
+    ``owner`` (a case index) shifted by the range's first case.
 
-    Every field is per case or per solution, so each is a concatenation; ``owner`` (a case
-    index) is shifted by the range's first case.
+    Each field goes into a buffer as its part comes (during the run, batch by batch)
+    instead of one concatenation after the last call: a run's fields are ~8 MB, and the
+    first touch of that much fresh memory (its page faults) cost 2-5 ms at the end of
+    every run. The result is what ``np.concatenate`` of the parts gives: the same values
+    and shapes, the dtype promoted as it promotes (a longer string dtype of a later part
+    included). ``checks`` gives views of the filled rows.
     """
-    if len(parts) == 1:
-        return parts[0][1]
-    joined = {}
-    for f in fields(Checks):
-        arrays = [getattr(c, f.name) for _, c in parts]
-        if f.name == "owner":
-            arrays = [a + start for a, (start, _) in zip(arrays, parts)]
-        joined[f.name] = np.concatenate(arrays, axis=0)
-    return Checks(**joined)
+
+    def __init__(self, n_cases: int) -> None:
+        self.n_cases = n_cases
+        self.buffers: dict[str, np.ndarray] = {}
+        self.rows: dict[str, int] = {}
+        self.cases = 0  # cases added so far
+        self.parts = 0
+
+    def add(self, first: int, part: Checks) -> None:
+        """Append ``part``, the ``Checks`` of the cases ``first ..`` (the next range)."""
+        cases = len(part.status)
+        for f in fields(Checks):
+            a = getattr(part, f.name)
+            self._append(f.name, a + first if f.name == "owner" else a, cases)
+        self.cases += cases
+        self.parts += 1
+
+    def _append(self, name: str, a: np.ndarray, cases: int) -> None:
+        buf, used = self.buffers.get(name), self.rows.get(name, 0)
+        need = used + len(a)
+        if buf is None:
+            # room for every case at this part's rows per case (exact for per-case fields)
+            room = max(need, -(-len(a) * self.n_cases // max(cases, 1)))
+            buf = np.empty((room, *a.shape[1:]), a.dtype)
+        elif need > len(buf) or np.result_type(buf, a) != buf.dtype:
+            bigger = np.empty((max(need, len(buf) + len(buf) // 2), *buf.shape[1:]),
+                              np.result_type(buf, a))  # fmt: skip
+            bigger[:used] = buf[:used]
+            buf = bigger
+        buf[used:need] = a
+        self.buffers[name], self.rows[name] = buf, need
+
+    def checks(self) -> Checks:
+        """Every part added so far as one ``Checks``."""
+        return Checks(**{f.name: self.buffers[f.name][: self.rows[f.name]] for f in fields(Checks)})
 
 
 class _StreamingChecks:
@@ -1299,7 +1331,7 @@ class _StreamingChecks:
             jtol = joint_tolerance(robot, tol_translation, tol_rotation)
             judging = _judging(robot, cases, ref, jtol, solutions, near_radius)
         self.judging = judging
-        self.parts: list[tuple[int, Checks]] = []
+        self.joined = _JoinedChecks(len(cases))
         self.done = 0  # cases checked
         self.seconds = 0.0  # spent checking during the run
 
@@ -1317,7 +1349,7 @@ class _StreamingChecks:
             *self.mode,
             judging=_cases_slice(self.judging, s, N),
         )
-        self.parts.append((self.done, part))
+        self.joined.add(self.done, part)
         self.done = end
 
     def update(self, done: int, outcomes) -> None:
@@ -1330,6 +1362,6 @@ class _StreamingChecks:
 
     def finish(self, outcomes) -> Checks:
         """The ``Checks`` of every case, ``outcomes`` (N,) the run's."""
-        if self.done < len(outcomes) or not self.parts:
+        if self.done < len(outcomes) or not self.joined.parts:
             self._check(len(outcomes), outcomes)
-        return _concat_checks(self.parts)
+        return self.joined.checks()
