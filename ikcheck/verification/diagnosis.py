@@ -238,11 +238,13 @@ def _shared_words(names: list[str], background: list[str]) -> list[dict]:
 
 def _sign_patterns(robot, values, background, what: str) -> list[dict]:
     """Joints whose sign nearly all of ``values`` (M, n) share while ``background`` (B, n)
-    does not: ``{"joint", "sign": "< 0" | "= 0" | "> 0", "percent", "of", "what"}``.
-    Revolute values are wrapped to (-pi, pi] first; a pattern that chance gives too often
-    (``CHANCE``) is none."""
+    (or a function giving it) does not: ``{"joint", "sign": "< 0" | "= 0" | "> 0",
+    "percent", "of", "what"}``. Revolute values are wrapped to (-pi, pi] first; a pattern
+    that chance gives too often (``CHANCE``) is none."""
     if len(values) < 3:
         return []
+    if callable(background):
+        background = background()
     v = np.where(robot.revolute, wrap_angle(values), values)
     b = np.where(robot.revolute, wrap_angle(background), background)
     out = []
@@ -467,8 +469,10 @@ def diagnose(robot, cases, ref, c, outcomes) -> dict:
         missing_words = _shared_words(names, background)
     reachable = cases.reachable
     answered = (c.status == "ok") & reachable
-    # (np.compress: a boolean index of the (M, n) rows copies a fifth as fast)
-    rows = np.compress(reachable[c.owner], c.solutions, axis=0) if len(c.owner) else c.solutions
+
+    def rows():  # every row of a reachable pose (M, n): MB of copy, made only when needed
+        return np.compress(reachable[c.owner], c.solutions, axis=0) if len(c.owner) else c.solutions
+
     signs = [
         *_sign_patterns(robot, c.solutions[wrong_idx], rows, "wrong rows"),
         *_sign_patterns(

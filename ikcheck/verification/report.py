@@ -141,11 +141,24 @@ def _stats(e_t: np.ndarray, e_r: np.ndarray) -> dict:
     out = {}
     for name, e in (("translation", e_t), ("rotation", e_r)):
         e = np.asarray(e, dtype=float)
-        bad = e.size == 0 or not np.isfinite(e).all()
+        finite = _finite(e)
+        bad = e.size == 0 or finite.size < e.size
         out[f"max_{name}_error"] = None if bad else float(e.max())
-        finite = e[np.isfinite(e)]
         out[f"median_{name}_error"] = _median(finite) if finite.size else None
     return out
+
+
+def _finite(e: np.ndarray) -> np.ndarray:
+    """The finite values of ``e`` (M,): ``e`` itself when all are (no copy: a report's
+    60,000 errors are half a MB of fresh memory a copy, and the end of the run waits for
+    its page faults)."""
+    keep = np.isfinite(e)
+    return e if keep.all() else e[keep]
+
+
+def _where(sel: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """``a[sel]`` for ``sel`` (M,) bool, ``a`` itself when ``sel`` is all True (no copy)."""
+    return a if sel.all() else a[sel]
 
 
 def _histogram(e_t: np.ndarray, e_r: np.ndarray) -> dict:
@@ -158,9 +171,10 @@ def _histogram(e_t: np.ndarray, e_r: np.ndarray) -> dict:
     out: dict = {"log10_edges": list(ERROR_BIN_EDGES_LOG10)}
     for name, e in (("translation", e_t), ("rotation", e_r)):
         e = np.asarray(e, dtype=float)
-        finite = e[np.isfinite(e)]
+        finite = _finite(e)
+        x = np.abs(finite)
         with np.errstate(divide="ignore"):  # an exact 0 goes to the first bin
-            idx = _bins(np.log10(np.abs(finite)))
+            idx = _bins(np.log10(x, out=x))
         out[name] = np.bincount(idx, minlength=edges.size + 1).astype(int).tolist()
         out[f"{name}_not_finite"] = int(e.size - finite.size)
     return out
@@ -174,8 +188,10 @@ def _bins(x: np.ndarray) -> np.ndarray:
     h <= floor(2 x): the count is floor(2 x) - first h + 1, clipped to 0 .. len. Exact
     (2 x and its floor are), and a tenth of a binary search per value."""
     h = _EDGE_HALVES
-    count = np.floor(2.0 * x) + (1 - h.start)
-    return np.clip(count, 0, len(h)).astype(np.intp)
+    count = 2.0 * x  # (one scratch array, worked in place: fresh memory is slow to touch)
+    np.floor(count, out=count)
+    count += 1 - h.start
+    return np.clip(count, 0, len(h), out=count).astype(np.intp)
 
 
 def _kind_counts(cases: Cases, c: Checks) -> dict:
@@ -527,7 +543,8 @@ def build_report(
     one = solutions == "one"
     totals = c.totals(cases, solutions)
     sol_reach = cases.reachable[c.owner] if len(c.owner) else np.zeros(0, bool)
-    stats = _stats(c.translation_error[sol_reach], c.rotation_error[sol_reach])
+    e_t, e_r = _where(sol_reach, c.translation_error), _where(sol_reach, c.rotation_error)
+    stats = _stats(e_t, e_r)
     quadrant = np.where(cases.reachable, _index_of(cases.signs, cases.allowed), -1)
     counts = _per_index(quadrant, None, len(cases.allowed))
     failed = _per_index(quadrant, c.failed, len(cases.allowed))
@@ -595,7 +612,7 @@ def build_report(
         max_rotation_error=stats["max_rotation_error"],
         median_translation_error=stats["median_translation_error"],
         median_rotation_error=stats["median_rotation_error"],
-        error_histogram=_histogram(c.translation_error[sol_reach], c.rotation_error[sol_reach]),
+        error_histogram=_histogram(e_t, e_r),
         quadrants=quadrants,
         coverage={
             "quadrants": 2**robot.n,
