@@ -780,3 +780,40 @@ def test_command_that_cannot_start(robot, tmp_path):
     script.write_text("#!/bin/sh\n")
     with pytest.raises(TargetLoadError, match="cannot start"):
         run_target(Command([str(script)]), robot, indexed_poses(1))
+
+
+def test_a_forged_load_report_is_garbage_not_an_error_of_ikcheck(robot):
+    """An R_LOADED of the tested code's own, ahead of the worker's, nested too deeply for
+    json (it raised RecursionError out of ``run_target``: in grade, an "internal error in
+    ikcheck" row the submission chose): the worker's own R_LOADED then comes as garbage
+    on the channel, a crash of the call awaited, and the restarted worker answers."""
+    run, _ = run_file("forges_loaded", robot)
+    assert [o.status for o in run.outcomes] == ["crash"] + ["ok"] * 5, run.outcomes
+    assert "wrote garbage to ikcheck's result channel" in run.outcomes[0].message
+    assert_good_rows(run, bad=lambda i: i == 0)
+
+
+def test_the_global_random_generators_start_from_the_same_seed_every_run(robot, tmp_path):
+    """``random`` and numpy's legacy global state (random restarts of a numerical IK) are
+    seeded in every call process, also after a restart (pose 2 ends the process): two runs
+    give the same answers, so the same score. (Before, each import seeded them from the
+    operating system: two runs differed.)"""
+    marker = tmp_path / "crashed"
+    (tmp_path / "draws.py").write_text(f"MARKER = {str(marker)!r}\n" + textwrap.dedent("""
+        import os
+        import random
+        import numpy as np
+
+        def ik(T):
+            if round(T[0, 3]) == 2 and not os.path.exists(MARKER):
+                open(MARKER, "w").close()
+                os._exit(3)
+            return [[random.random(), np.random.uniform(), 0, 0, 0, 0]]
+    """))
+    runs = []
+    for _ in range(2):
+        run = run_target(f"{tmp_path}/draws.py", robot, indexed_poses(5), timeout=CALL_LIMIT)
+        marker.unlink()
+        assert [o.status for o in run.outcomes] == ["ok", "ok", "crash", "ok", "ok"]
+        runs.append([o.solutions.tolist() for o in run.outcomes if o.status == "ok"])
+    assert runs[0] == runs[1]

@@ -409,6 +409,43 @@ def test_cache_entries_are_read_as_data(tmp_path):
     assert cache.get("fifo") is None
 
 
+#: Reads the environment it runs in and puts what looks secret in its crash message, which
+#: reaches the row (JSON, table, class page): a channel out for whatever the grader's
+#: environment holds (a token of the CI that grades, the cache key's path).
+ENV_THIEF = """\
+import os
+
+LOOT = " ".join(f"{k}={v}" for k, v in sorted(os.environ.items()) if "TOKEN" in k or "KEY" in k)
+
+
+def ik(T):
+    raise RuntimeError("loot: " + LOOT)
+"""
+
+
+@pytest.mark.parametrize("user", USERS)
+def test_the_graders_environment_does_not_reach_confined_code(world, user, monkeypatch):
+    """Unconfined, the tested code reads the grader's environment and its row shows it;
+    confined it gets only the interpreter's, the numeric libraries' and the locale's
+    settings (``transport.CONFINED_ENV_NAMES``), and the honest IK still scores 100."""
+    token = "grader-token-0f3a9c"
+    monkeypatch.setenv("COURSE_CI_TOKEN", token)
+    folder = world / "graded"
+    _honest(folder)
+    (folder / "thief.py").write_text(ENV_THIEF)
+    rows = {}
+    for mode, args in (("confined", ()), ("--no-confine", ("--no-confine",))):
+        proc, rows[mode] = _grade(folder, world, user, *args, "--no-cache")
+        json_text = (world / f"out-{user}" / "grade.json").read_bytes()
+        rows[mode]["everything"] = proc.stdout + proc.stderr + json_text
+        assert rows[mode]["honest"]["score"] == 100.0
+    assert token.encode() in rows["--no-confine"]["everything"]  # the attack works
+    assert b"IKCHECK_CACHE_KEY_FILE=" in rows["--no-confine"]["everything"]
+    assert b"loot: " in rows["confined"]["everything"]  # it ran, and found nothing
+    assert token.encode() not in rows["confined"]["everything"]
+    assert b"IKCHECK_CACHE_KEY_FILE" not in rows["confined"]["everything"]
+
+
 # ------------------------------------------------------------------ attack 5: special files
 
 

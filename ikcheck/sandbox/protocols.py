@@ -36,13 +36,21 @@ class Limits:
     confinement: dict | None = None
 
 
-def checked_confinement(body: bytes) -> dict:
-    """A worker's confinement report (JSON bytes) reduced to known keys and types."""
+def untrusted_object(body: bytes) -> dict | None:
+    """The JSON object in ``body`` (bytes from the tested code's side), or None when it is
+    not one: malformed, not UTF-8, nested too deeply for the parser (RecursionError), or
+    another type."""
     try:
         got = json.loads(body)
-    except (ValueError, UnicodeDecodeError):
-        got = None
-    if not isinstance(got, dict):
+    except (ValueError, UnicodeDecodeError, RecursionError):
+        return None
+    return got if isinstance(got, dict) else None
+
+
+def checked_confinement(body: bytes) -> dict:
+    """A worker's confinement report (JSON bytes) reduced to known keys and types."""
+    got = untrusted_object(body)
+    if got is None:
         return _confine.unconfined_report("unreadable confinement report")
     out = {k: got.get(k) is True for k in _confine.PROTECTIONS}
     for key in ("mechanisms", "notes"):

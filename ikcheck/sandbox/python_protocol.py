@@ -17,7 +17,6 @@ check's pidfd; a frame naming any other process is garbage on the channel.
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import struct
@@ -28,7 +27,7 @@ import numpy as np
 
 from . import worker as _w
 from .proctree import CallProcess
-from .protocols import Limits, TargetLoadError, TargetProtocol
+from .protocols import Limits, TargetLoadError, TargetProtocol, untrusted_object
 from .results import CallOutcome
 from .run_state import RunState
 from .transport import (
@@ -56,13 +55,11 @@ def _seconds(value: float) -> float:
     return value if math.isfinite(value) and value >= 0 else 0.0
 
 
-def _loaded_import_seconds(body: bytes) -> float:
-    """``import_seconds`` of an R_LOADED frame (untrusted); 0 when missing or not a number."""
-    try:
-        value = json.loads(body).get("import_seconds", 0.0)
-        return _seconds(float(value)) if type(value) in (int, float) else 0.0
-    except (ValueError, AttributeError):
-        return 0.0
+def _loaded_import_seconds(info: dict) -> float:
+    """``import_seconds`` of an R_LOADED frame's object ``info`` (untrusted); 0 when
+    missing or not a number."""
+    value = info.get("import_seconds", 0.0)
+    return _seconds(float(value)) if type(value) in (int, float) else 0.0
 
 
 #: Answers taken at once from which ``_Answers`` decodes them together (below it, numpy's
@@ -214,20 +211,19 @@ class PythonProtocol(TargetProtocol):
             got = self._frame()
             if got is not None:
                 kind, body = got
-                if kind == _w.R_CONFINED and not confined:
+                if kind == _w.R_CONFINED and not confined and self.limits.confinement:
                     confined = True  # the first one only: the tested code runs after it
                     self.record_confinement(body)
                     continue
                 if kind == _w.R_LOADED:
-                    try:
-                        info = json.loads(body)
-                        self.has_zygote = info.get("zygote") is True
-                        self.isolation.update(
-                            network=info.get("network") is True, fast_restart=self.has_zygote
-                        )
-                    except (ValueError, AttributeError):
-                        self.has_zygote = False
-                    self.import_seconds = _loaded_import_seconds(body)
+                    # the tested code may have sent one of its own first, of any shape
+                    # (tests/hostile/forges_loaded.py): unreadable, it changes nothing
+                    info = untrusted_object(body) or {}
+                    self.has_zygote = info.get("zygote") is True
+                    self.isolation.update(
+                        network=info.get("network") is True, fast_restart=self.has_zygote
+                    )
+                    self.import_seconds = _loaded_import_seconds(info)
                     break
                 transport.stop()
                 if kind == _w.R_LOADERR:

@@ -67,12 +67,27 @@ WORKER_ENV = {
     "PYTHONUNBUFFERED": "1",
 }
 WORKER_PY = os.path.abspath(_w.__file__)
+#: What a confined worker keeps of ikcheck's environment: these names, and the names that
+#: start with `CONFINED_ENV_PREFIXES` (the interpreter's, the numeric libraries' and the
+#: locale's settings). Nothing else: a grader's environment holds its secrets (tokens,
+#: keys, the paths of its files), and the tested code can read its own environment and
+#: put it in its messages, which reach the results (docs/sandbox.md).
+CONFINED_ENV_NAMES = ("PATH", "LANG", "LANGUAGE", "TZ", "LD_LIBRARY_PATH", "IKCHECK_SANDBOX_OFF")
+CONFINED_ENV_PREFIXES = ("PYTHON", "LC_", "OMP_", "OPENBLAS_", "MKL_", "NUMEXPR_", "VECLIB_")
 
 
-def worker_env(tmpdir: str, *, home: bool = False, base=None) -> dict:
+def worker_env(tmpdir: str, *, home: bool = False, base=None, confined: bool = False) -> dict:
     """The environment of a worker in ``tmpdir`` (also its TMPDIR, and HOME when ``home``):
-    ``base`` (default os.environ) with `WORKER_ENV`."""
-    env = {**(os.environ if base is None else base), **WORKER_ENV, "TMPDIR": tmpdir}
+    ``base`` (default os.environ) with `WORKER_ENV`; ``confined``: of ``base`` only what
+    `CONFINED_ENV_NAMES` and `CONFINED_ENV_PREFIXES` name."""
+    base = os.environ if base is None else base
+    if confined:
+        base = {
+            k: v
+            for k, v in base.items()
+            if k in CONFINED_ENV_NAMES or k.startswith(CONFINED_ENV_PREFIXES)
+        }
+    env = {**base, **WORKER_ENV, "TMPDIR": tmpdir}
     if home:
         env["HOME"] = tmpdir
     return env
@@ -397,7 +412,8 @@ class Transport:
     """One worker process at a time, its pipes and buffers, in a private directory.
 
     ``workdir``: the worker's working directory (also its TMPDIR; its HOME when
-    ``home``), removed by ``close``; ``env``: the worker's environment (`worker_env`).
+    ``home``, which a confined run's transport has), removed by ``close``; ``env``: the
+    worker's environment (`worker_env`; with ``home``, reduced as a confined one's).
     ``results``: bytes received on the result channel, not yet parsed (the protocol
     removes what it parses). ``ended``: the worker was seen ending, or closed its result
     channel. ``ready``: the worker has loaded the implementation (``mark_ready``; cleared
@@ -407,7 +423,7 @@ class Transport:
     def __init__(self, *, home: bool = False) -> None:
         self.workdir = tempfile.mkdtemp(prefix="ikcheck-target-")
         self.home = home
-        self.env = worker_env(self.workdir, home=home)
+        self.env = worker_env(self.workdir, home=home, confined=home)
         self.process: WorkerProcess | None = None
         self._early: tuple[WorkerProcess, dict] | None = None  # see prestart
         self._early_init: tuple[bytes, float] | None = None  # see send_init

@@ -400,6 +400,63 @@ def forbid_processes(report: dict | None) -> None:
 
 
 # ---- loading the tested function --------------------------------------------------------
+#: The seed of the random generators with a global state the tested code may use: the
+#: standard library's ``random`` and numpy's legacy ``numpy.random`` (``np.random.rand``,
+#: ``np.random.uniform``: random restarts of a numerical IK). Each call process starts them
+#: from it (`seed_random_modules`), so a grade of such code is the same at every run.
+RANDOM_SEED = 0
+#: The modules `seed_random_modules` seeds, each through its ``seed`` function.
+SEEDED_MODULES = ("random", "numpy.random")
+
+
+class _SeededImports:
+    """A ``sys.meta_path`` finder adding one step to the import of `SEEDED_MODULES`: their
+    ``seed(RANDOM_SEED)`` right after their own code ran (each would otherwise seed itself
+    from the operating system). The other finders find them and their own loaders load
+    them; the module keeps its own loader."""
+
+    def find_spec(self, fullname, path=None, target=None):
+        if fullname not in SEEDED_MODULES:
+            return None
+        for finder in sys.meta_path:
+            find = getattr(finder, "find_spec", None) if finder is not self else None
+            spec = find(fullname, path, target) if find is not None else None
+            if spec is not None:
+                if spec.loader is not None:
+                    spec.loader = _SeedAfterLoading(spec.loader)
+                return spec
+        return None
+
+
+class _SeedAfterLoading:
+    """The loader of a `SEEDED_MODULES` module with the seeding added (see `_SeededImports`)."""
+
+    def __init__(self, loader) -> None:
+        self.loader = loader
+
+    def create_module(self, spec):
+        create = getattr(self.loader, "create_module", None)
+        return create(spec) if create is not None else None
+
+    def exec_module(self, module) -> None:
+        module.__loader__ = self.loader
+        if module.__spec__ is not None:
+            module.__spec__.loader = self.loader
+        self.loader.exec_module(module)
+        module.seed(RANDOM_SEED)
+
+
+def seed_random_modules() -> None:
+    """Seed `SEEDED_MODULES` with `RANDOM_SEED`: those already imported now, the others when
+    the tested code imports them. Randomness drawn from the operating system (numpy's
+    ``default_rng()`` without a seed, ``os.urandom``, ``secrets``) stays its own."""
+    for name in SEEDED_MODULES:
+        module = sys.modules.get(name)
+        if module is not None and callable(getattr(module, "seed", None)):
+            module.seed(RANDOM_SEED)
+    sys.meta_path.insert(0, _SeededImports())
+
+
 class LoadError(Exception):
     """The tested implementation cannot be loaded; the text is a one-line reason."""
 
@@ -737,6 +794,7 @@ def _ready(init: dict, preloaded, guard, report, res_fd: int, gen: int, info: di
     fails ends the process with EXIT_LOADERR."""
     try:
         forbid_processes(report)
+        seed_random_modules()
         t_import = time.perf_counter()
         func = preloaded if preloaded is not None else load_function(init, guard)
         t_import = time.perf_counter() - t_import
