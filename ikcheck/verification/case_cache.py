@@ -72,7 +72,7 @@ __all__ = [
 ]
 
 #: Bump when an entry's layout or meaning changes: old entries then stop matching.
-FORMAT = 1
+FORMAT = 2
 #: Environment variable naming the cache folder.
 ENV = "IKCHECK_CACHE_DIR"
 #: Largest entry read or written (bytes); samples 100 (7,325 cases) is about 6 MB.
@@ -134,6 +134,7 @@ JUDGING = {
     "shoulder": ("b", ("N",)),
     "boundary": ("b", ("N",)),
     "on_boundary": ("b", ("N", "K")),
+    "fold": ("b", ("N",)),
     "double_root": ("b", ("N",)),
     "is_family": ("b", ("N",)),
     "tol": ("f", ("N", "n")),

@@ -810,10 +810,25 @@ def _case_checks(
 
 
 def _rounding_decides(
-    robot, has_q, on_boundary, starts, count, S, reaches, q0, ref_q, tol, jtol
+    robot,
+    has_q,
+    on_boundary,
+    shoulder_fold,
+    ref_valid,
+    original_on_boundary,
+    starts,
+    count,
+    S,
+    reaches,
+    q0,
+    ref_q,
+    tol,
+    jtol,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Which configurations on the boundary (``on_boundary`` (N, K)) have an existence that
-    rounding alone decides, and per case (N,) whether the original's does.
+    """Which configurations on a fold (``on_boundary`` (N, K), the arm's; every valid one
+    (``ref_valid`` (N, K)) where ``shoulder_fold`` (N,), the UR family's shoulder
+    cylinder) have an existence that rounding alone decides, and per case (N,) whether
+    the original's does (``original_on_boundary`` (N,): it is on the arm's fold).
 
     At a fold the pose is a few ulps from the boundary, so whether its merging branches
     exist is rounding's call; but only theirs. A configuration whose arm solution (q1..q3
@@ -824,10 +839,17 @@ def _rounding_decides(
     shoulder cylinder, so the elbow branches on it do too). Neither is rounding's call:
     its absence is a failure. True where rounding decides (and for the cases that are
     not checked here: no row, or no configuration on the boundary).
+
+    The UR family: each (shoulder, wrist) branch has its own planar arm and so its own
+    elbow fold, so a returned branch shows nothing of another's: a configuration on the
+    arm's fold exists only when its own arm solution was returned. The q1 double root
+    at the shoulder cylinder is every branch's: any row with that q1 shows it.
     """
-    decided = on_boundary.copy()
+    parallel = robot_geometry(robot).kind is IkClass.PARALLEL
+    folds = on_boundary | (shoulder_fold[:, None] & ref_valid)
+    decided = folds.copy()
     original = np.ones(len(has_q), dtype=bool)
-    sel = np.flatnonzero(has_q & on_boundary.any(axis=1) & (count > 0))
+    sel = np.flatnonzero(has_q & folds.any(axis=1) & (count > 0))
     if not len(sel):
         return decided, original
     (P, R), _ = _padded(sel, starts, count, S, reaches)
@@ -836,16 +858,24 @@ def _rounding_decides(
     arm = loose.copy()
     arm[:, 3:] = np.inf
     anyrow, reaching = np.zeros(G, dtype=bool), np.ones(G, dtype=bool)
-    case, slot = np.nonzero(on_boundary[sel])
+    case, slot = np.nonzero(folds[sel])
     expected = ref_q[sel][case, slot]
     arm_hit, _ = _matches(expected, case, P, arm, R, anyrow, robot.revolute)
     reached, _ = _matches(expected, case, P, loose, R, reaching, robot.revolute)
     shown = np.bincount(case, weights=reached, minlength=G) > 0
     part = decided[sel]
-    part[case, slot] = ~arm_hit & ~shown[case]
-    decided[sel] = part
     original_arm, _ = _matches(q0[sel], local, P, arm, R, anyrow, robot.revolute)
-    original[sel] = ~original_arm & ~shown
+    if parallel:  # an arm's fold is shown only by its own branch (docstring)
+        first = np.full_like(loose, np.inf)
+        first[:, 0] = loose[:, 0]  # any row with the merged q1 shows the q1 root
+        q1_hit, _ = _matches(expected, case, P, first, R, anyrow, robot.revolute)
+        original_q1, _ = _matches(q0[sel], local, P, first, R, anyrow, robot.revolute)
+        part[case, slot] = ~arm_hit & (on_boundary[sel][case, slot] | ~q1_hit)
+        original[sel] = ~original_arm & (original_on_boundary[sel] | ~original_q1)
+    else:
+        part[case, slot] = ~arm_hit & ~shown[case]
+        original[sel] = ~original_arm & ~shown
+    decided[sel] = part
     return decided, original
 
 
@@ -1015,8 +1045,11 @@ def _judging(robot, cases, ref, jtol, solutions: str, near_radius: float) -> Sim
 
     From the sampled geometry and the reference's flags: ``wrist``, ``shoulder``,
     ``boundary`` families, ``is_family``, ``double_root``, ``family`` (its name), ``tol``
-    (N, n) the joint matching tolerance, and per reference slot ``on_boundary`` (N, K):
-    rounding decides whether it exists. For completeness: ``required`` (N, K) the in-limit
+    (N, n) the joint matching tolerance, per reference slot ``on_boundary`` (N, K): on a
+    fold of the arm (the elbow's), rounding decides whether it exists, and ``fold`` (N,):
+    the case is on a fold (the arm's, or the UR family's shoulder cylinder: then every
+    slot is on it, ``_shoulder_fold``), so that rounding may leave it without a
+    solution. For completeness: ``required`` (N, K) the in-limit
     reference slots clear of the limits, ``copies`` (N,) how often a vector may be listed,
     ``clear`` (N,) the original clear of the limits, ``loose`` (N, n) the matching
     tolerance of "one" (None for "all"), ``unambiguous`` (N,) with "one": the start makes
@@ -1040,6 +1073,12 @@ def _judging(robot, cases, ref, jtol, solutions: str, near_radius: float) -> Sim
         tol[near_wrist, j] = np.maximum(tol[near_wrist, j], widened)
     _widen_wrist_at_the_fold(robot, jtol, tol, boundary, wrist, cases.wrist_offset)
     double_root = boundary | (ref_offset <= DOUBLE_ROOT_BAND).any(axis=1)
+    on_boundary = ref_offset <= SINGULAR_FAMILY_TOL
+    # the reference's copy of an original on the fold is on it too, whatever rounding made
+    # of its double root: the acos of a cosine 8e-15 from 1 is 1.3e-7 (seen on the UR3e)
+    on_boundary |= boundary[:, None] & _same_configuration(robot, ref_q, cases.q, tol)
+    # the UR family's q1 double root (P on the shoulder cylinder) is a fold of every branch
+    fold = boundary | (shoulder & _shoulder_fold(robot))
     required = ref_valid & np.asarray(ref.within_limits, bool)
     required &= _clear_of_limits(robot, ref_q)  # at a limit: optional
     # "one" asks which configuration a (numerical) solver converged to: a row that reaches
@@ -1051,7 +1090,8 @@ def _judging(robot, cases, ref, jtol, solutions: str, near_radius: float) -> Sim
         wrist=wrist,
         shoulder=shoulder,
         boundary=boundary,
-        on_boundary=ref_offset <= SINGULAR_FAMILY_TOL,
+        on_boundary=on_boundary,
+        fold=fold,
         double_root=double_root,
         is_family=wrist | shoulder | boundary | near_wrist,
         tol=tol,
@@ -1066,6 +1106,22 @@ def _judging(robot, cases, ref, jtol, solutions: str, near_radius: float) -> Sim
             else None
         ),
     )
+
+
+def _same_configuration(robot, ref_q, q0, tol) -> np.ndarray:
+    """Which reference slots ``ref_q`` (N, K, n) are the original ``q0`` (N, n)'s
+    configuration: every joint within ``tol`` (N, n). (N, K) bool, False for NaN slots."""
+    with np.errstate(invalid="ignore"):
+        d = joint_diff(ref_q, q0[:, None, :], robot.revolute)
+        return (d <= tol[:, None, :]).all(axis=2)
+
+
+def _shoulder_fold(robot) -> bool:
+    """Whether the shoulder singularity is a fold of every configuration: the UR family's
+    q1 double root, P on the cylinder about axis 1 inside which no pose is reached (its
+    offset, ``cases.shoulder_distance``, a few ulps: rounding decides whether q1 exists).
+    A spherical wrist's W on axis 1 leaves q1 free instead (a family, not a fold)."""
+    return robot_geometry(robot).kind is IkClass.PARALLEL
 
 
 def _completeness(robot, cases, ref, a, f) -> SimpleNamespace:
@@ -1122,6 +1178,9 @@ def _notes(robot, cases, ref, a, f, c, jtol, strict) -> tuple[np.ndarray, np.nda
         robot,
         a.has_q,
         f.on_boundary,
+        f.shoulder & _shoulder_fold(robot),
+        np.asarray(ref.valid, bool),
+        f.boundary,
         a.starts,
         a.count,
         a.S,
@@ -1133,9 +1192,9 @@ def _notes(robot, cases, ref, a, f, c, jtol, strict) -> tuple[np.ndarray, np.nda
     )
     notes = np.zeros(N, dtype=int)
     noted_missing = c.missing & decided
-    empty = a.has_q & (a.count == 0) & f.boundary
+    empty = a.has_q & (a.count == 0) & f.fold
     notes[empty] |= NOTE_NO_SOLUTION
-    original_noted = c.original_missing & f.boundary & original_decided
+    original_noted = c.original_missing & f.fold & original_decided
     notes[original_noted & ~empty] |= NOTE_ORIGINAL
     notes[noted_missing.any(axis=1) & ~empty] |= NOTE_DOUBLE_ROOT
     barely = c.unreachable_with & (_per_case(a.owner, ~a.reaches, N) == 0)
@@ -1157,7 +1216,7 @@ def _solved(robot, cases, ref, a, f, c, notes, strict, solutions, near_radius):
     solved = _per_case(a.owner, a.reaches, N) > 0
     required_pose = cases.reachable & (f.required.any(axis=1) | f.clear)
     if not strict:
-        required_pose &= solved | ~f.boundary  # on the boundary to rounding: none is right too
+        required_pose &= solved | ~f.fold  # on the boundary to rounding: none is right too
     out = SimpleNamespace(
         solved=solved,
         required_pose=required_pose,

@@ -14,11 +14,13 @@ merged elbow and the other not, which no pose's solution set is): they must FAIL
 at every seed, and are marked so.  --bugs also runs every bug variant (make_ik(bug))
 at seed 0 and prints which counters it trips and which kinds fail. --strict also runs
 every IK with strict=True and checks that its strict failures are exactly its noted
-cases (the notes counted, nothing else). --boundary-bugs also runs the defects of
+cases (the notes counted, nothing else; a call with NaN slots is an invalid output
+under strict, and such cases are left out of the comparison). --boundary-bugs also runs the defects of
 tests/boundary_bugs/puma_special_cases.py (one wrong only at a double root) over the
 seeds: each must fail at every seed.
 """
 import argparse
+import importlib.util
 import json
 import os
 import subprocess
@@ -45,11 +47,35 @@ IKS = {
     "puma_cmd": ("puma560", "cmd", "puma_cmd.py"),
     "rtb_puma_ikine_a": ("puma560", "rtb", "rtb_puma_ikine_a.py"),
     "puma_per_shoulder": ("puma560", "py", "puma_per_shoulder.py"),
+    "ur5_classic": ("ur5", "py", "ur_classic.py"),
+    "ur3e_classic": ("ur3e", "py", "ur_classic.py"),
+    "ur10e_classic": ("ur10e", "py", "ur_classic.py"),
+    "ur5_vectorized": ("ur5", "py", "ur_vectorized.py"),
+    "ur3e_vectorized": ("ur3e", "py", "ur_vectorized.py"),
+    "ur10e_vectorized": ("ur10e", "py", "ur_vectorized.py"),
+    "ur5_per_config": ("ur5", "py", "ur_per_config.py"),
+    "ur3e_per_config": ("ur3e", "py", "ur_per_config.py"),
+    "ur10e_per_config": ("ur10e", "py", "ur_per_config.py"),
+    "ur5_eaik": ("ur5", "py", "ur_eaik.py"),
+    "g16_ssik": ("general6r_16", "py", "g6r_ssik.py"),
 }
 #: The IKs above that must fail at every seed (see the docstring); the others must pass.
 BRANCHWISE = {"rtb_puma_ikine_a", "puma_per_shoulder"}
 #: The IKs above without make_ik(bug).
 NO_BUGS = {"puma_per_shoulder"}
+#: The IKs above whose bugs are not BUGS (their module's BUGS, None left out).
+_UR_BUGS = BUGS + ["q6_threshold", "wrist_sign"]
+IK_BUGS = {
+    **{f"{r}_{s}": _UR_BUGS + (["q5_acos"] if s == "classic" else [])
+       for r in ("ur5", "ur3e", "ur10e") for s in ("classic", "vectorized", "per_config")},
+    "ur5_eaik": ["elbow_sign", "missing_flip", "atan", "unreachable", "duplicates"],
+    "g16_ssik": ["elbow_sign", "missing_flip", "atan", "duplicates"],
+}
+#: Peer wrappers that are not correct IKs (they fail at singularities: README), run for
+#: their figures; neither "must pass" nor "must fail".
+PEERS = {"ur5_eaik"}
+#: The IKs above that need an optional package (skipped without it).
+NEEDS = {"ur5_eaik": "eaik", "g16_ssik": "ssik"}
 
 
 def _env():
@@ -91,7 +117,12 @@ def run_strict(job):
     rep = ikcheck.verify(robot, os.path.join(HERE, what) + ":ik", seed=seed, strict=True)
     noted = {n["case"] for n in rep["notes"]}
     failing = {f["case"] for f in rep["failures"]}
-    return {"name": name, "seed": seed, "noted": len(noted), "same": noted == failing}
+    # strict also makes a call with empty (NaN) slots an invalid output (docs/tested-ik.md):
+    # such a case is judged on nothing else
+    slots = {f["case"] for f in rep["failures"] if f["status"] == "invalid"
+             and any("entirely NaN" in p for p in f["problems"])}
+    return {"name": name, "seed": seed, "noted": len(noted), "slots": len(slots),
+            "same": noted - slots == failing - slots}
 
 
 def run_one(job):
@@ -134,6 +165,8 @@ def main():
     ap.add_argument("--seeds", type=int, default=50, help="how many seeds (default 50)")
     ap.add_argument("--first-seed", type=int, default=0, help="the first seed (default 0)")
     ap.add_argument("--bugs", action="store_true", help="also run every bug variant at seed 0")
+    ap.add_argument("--bugs-every-seed", action="store_true",
+                    help="run the bug variants at every seed (with --bugs), not seed 0 only")
     ap.add_argument("--only", nargs="*", help="IK names to run (default all)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--json", help="write every result to this file")
@@ -148,11 +181,18 @@ def main():
         names.remove("rtb_puma_ikine_a")
     seeds = range(a.first_seed, a.first_seed + a.seeds)
     jobs = [(n, s, None) for n in names for s in seeds]
+    for n in [n for n in names if n in NEEDS]:
+        if importlib.util.find_spec(NEEDS[n]) is None:
+            print(f"(skipping {n}: no {NEEDS[n]})")
+            names.remove(n)
     if a.bugs:
-        jobs += [(n, 0, b) for n in names if n not in NO_BUGS for b in BUGS]
+        bug_seeds = seeds if a.bugs_every_seed else [0]
+        jobs += [(n, s, b) for n in names if n not in NO_BUGS for b in IK_BUGS.get(n, BUGS)
+                 for s in bug_seeds]
     if a.boundary_bugs:
         jobs += [("boundary", s, b) for b in BOUNDARY_BUGS for s in seeds]
-    strict_jobs = [(n, s) for n in names if IKS[n][1] == "py" and n not in BRANCHWISE
+    strict_jobs = [(n, s) for n in names
+                   if IKS[n][1] == "py" and n not in BRANCHWISE and n not in PEERS
                    for s in seeds]
     with ProcessPoolExecutor(a.jobs) as ex:
         results = list(ex.map(run_one, jobs))
@@ -161,7 +201,7 @@ def main():
         with open(a.json, "w") as f:
             json.dump(results, f, indent=1)
 
-    print(f"{'IK':<18} {'robot':<9} passed  failing kinds (seeds failing of {a.seeds}, "
+    print(f"{'IK':<18} {'robot':<12} passed  failing kinds (seeds failing of {a.seeds}, "
           f"seeds {seeds.start}..{seeds.stop - 1})")
     for n in names:
         rs = [r for r in results if r["name"] == n and r["bug"] is None]
@@ -171,8 +211,9 @@ def main():
             for k in r["failed_kinds"]:
                 kinds[k] = kinds.get(k, 0) + 1
         desc = ", ".join(f"{k}: {v}" for k, v in sorted(kinds.items())) or "-"
-        must = "  (must fail at every seed)" if n in BRANCHWISE else ""
-        print(f"{n:<18} {IKS[n][0]:<9} {ok:>3}/{len(rs):<3} {desc}{must}")
+        must = ("  (must fail at every seed)" if n in BRANCHWISE else
+                "  (peer: fails at singularities)" if n in PEERS else "")
+        print(f"{n:<18} {IKS[n][0]:<12} {ok:>3}/{len(rs):<3} {desc}{must}")
     print()
     print(f"per seed (P pass, F fail; seed {seeds.start} first):")
     for n in names:
@@ -192,9 +233,22 @@ def main():
         for n in sorted({r["name"] for r in stricts}, key=names.index):
             rs = sorted((r for r in stricts if r["name"] == n), key=lambda r: r["seed"])
             noted = sum(r["noted"] for r in rs)
+            slots = sum(r["slots"] for r in rs)
             print(f"  {n:<18} " + "".join("S" if r["same"] else "X" for r in rs)
-                  + f"  ({noted} noted cases in all)")
-    if a.bugs:
+                  + f"  ({noted} noted cases in all"
+                  + (f"; {slots} invalid for their NaN slots" if slots else "") + ")")
+    if a.bugs and a.bugs_every_seed:
+        print()
+        print(f"bug variants, per seed (P pass = a defect hidden, F fail; seed {seeds.start} "
+              "first), and the counters at the first seed:")
+        for n in names:
+            for b in IK_BUGS.get(n, BUGS) if n not in NO_BUGS else []:
+                rs = sorted((r for r in results if r["name"] == n and r["bug"] == b),
+                            key=lambda r: r["seed"])
+                cnt = ", ".join(f"{c} {v}" for c, v in rs[0]["totals"].items() if v)
+                print(f"  {n:<18} {b:<15} " + "".join("P" if r["passed"] else "F" for r in rs)
+                      + f"  {cnt or '-'}")
+    elif a.bugs:
         print()
         print("bug variants, seed 0 (non-zero counters; failing kinds):")
         for n in names:
