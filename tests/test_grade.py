@@ -887,3 +887,18 @@ def test_grade_options_carry_verify_options_and_keep_their_cache_key():
         GradeOptions(VerifyOptions(give_up=False))
     with pytest.raises(TypeError, match="total_timeout"):
         GradeOptions(total_timeout=3.0)
+
+
+def test_the_most_rows_a_call_may_have_get_a_score_not_an_internal_error(tmp_path):
+    """3.5 million wrong rows (4,096 on each of the 845 calls): judging them took up to
+    6 GB (the diagnosis's (rows, K, n) arrays, the checks' batch of 2 million rows), more
+    than the grading worker's address space (memory_mb + 1 GB), so the row read "ikcheck
+    ran out of memory": the submission chose an internal error instead of its 0. Judged
+    by parts, it is graded like any wrong IK."""
+    folder = tmp_path / "subs"
+    folder.mkdir()
+    shutil.copy(SUBMISSIONS / "most_rows.py", folder / "most_rows.py")
+    (row,) = grade(PUMA, folder, options=GradeOptions(memory_mb=512), jobs=1, use_cache=False)
+    assert "error" not in row.obj, row.obj.get("error")
+    assert row.obj["score"] == 0.0
+    assert row.obj["totals"]["wrong_solutions"] > 3_000_000

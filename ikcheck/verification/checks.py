@@ -1299,6 +1299,10 @@ def _chosen_slots(solved, owner, reaches, S, ref_q, ref_valid, tol, robot) -> np
 #: Towards the end the batches shrink to the calls still to come, so that little is left
 #: to check after the last call.
 CHECK_BATCH = 512
+#: Rows checked at once at most (a case's rows are never split): each row's FK and errors
+#: take ~0.3 KB, so an IK answering its 4,096-row maximum on every call is checked in
+#: parts of ~20 MB instead of a batch's GB.
+CHECK_ROWS = 1 << 16
 
 
 def _cases_slice(obj, s: slice, n_cases: int):
@@ -1395,6 +1399,19 @@ class _StreamingChecks:
         self.seconds = 0.0  # spent checking during the run
 
     def _check(self, end: int, outcomes) -> None:
+        """Check cases ``done .. end - 1``, in runs of at most `CHECK_ROWS` rows (one case
+        at least): an IK answering thousands of rows a call would make arrays of GBs."""
+        while self.done < end:
+            stop, rows = self.done, 0
+            while stop < end and (stop == self.done or rows <= CHECK_ROWS):
+                sol = outcomes[stop].solutions
+                rows += 0 if sol is None else len(sol)
+                stop += 1
+            if rows > CHECK_ROWS and stop - self.done > 1:
+                stop -= 1  # the case that went over starts the next run
+            self._check_range(stop, outcomes)
+
+    def _check_range(self, end: int, outcomes) -> None:
         robot, cases, ref, tol_t, tol_r = self.args
         s, N = slice(self.done, end), len(cases)
         part = run_checks(

@@ -45,6 +45,8 @@ CONCENTRATED = 0.95
 BACKGROUND = 0.8
 #: Entries kept in the lists of the diagnosis (messages, patterns).
 LISTED = 5
+#: Wrong rows diagnosed at once (the nearest configuration's arrays are rows x K x n).
+DIAGNOSED_AT_ONCE = 1 << 14
 #: A sign pattern must be unlikely by chance: the background share to the power of the
 #: number of failures sharing the sign at most this (8 of 8 at a background of 1/2; 3 at
 #: q5 = 0 exactly, which few cases have).
@@ -140,11 +142,21 @@ def _wrong_rows(robot, cases, ref, c):
     if not len(idx):
         return out, idx, np.zeros(0, int)
     owner = c.owner[idx]
-    ref_q, ref_valid = np.asarray(ref.q, float)[owner], np.asarray(ref.valid, bool)[owner]
-    slot = nearest_configurations(c.solutions[idx], ref_q, ref_valid, robot.revolute)
+    ref_q, ref_valid = np.asarray(ref.q, float), np.asarray(ref.valid, bool)
+    slot, codes = np.empty(len(idx), int), []
+    # by parts: an IK answering thousands of wrong rows a pose would need (rows, K, n)
+    # arrays at once (GBs); each row's slot and codes depend on that row alone
+    for start in range(0, len(idx), DIAGNOSED_AT_ONCE):
+        part = slice(start, start + DIAGNOSED_AT_ONCE)
+        rows, own = c.solutions[idx[part]], owner[part]
+        got = slot[part] = nearest_configurations(rows, ref_q[own], ref_valid[own], robot.revolute)
+        near = got >= 0
+        codes.append(
+            joint_patterns(rows[near], ref_q[own[near], got[near]], robot.revolute).astype(np.int8)
+        )
+    codes = np.concatenate(codes)
     names = _names(robot)
     near = np.flatnonzero(slot >= 0)
-    codes = joint_patterns(c.solutions[idx[near]], ref_q[near, slot[near]], robot.revolute)
     patterns = _pattern_counts(codes, names)
     matched = len(near)
     for j in range(len(names)):
@@ -236,30 +248,44 @@ def _shared_words(names: list[str], background: list[str]) -> list[dict]:
     return out
 
 
-def _sign_patterns(robot, values, background, what: str) -> list[dict]:
-    """Joints whose sign nearly all of ``values`` (M, n) share while ``background`` (B, n)
-    (or a function giving it) does not: ``{"joint", "sign": "< 0" | "= 0" | "> 0",
-    "percent", "of", "what"}``. Revolute values are wrapped to (-pi, pi] first; a pattern
-    that chance gives too often (``CHANCE``) is none."""
-    if len(values) < 3:
+def _sign_shares(robot, values, pick) -> tuple[int, np.ndarray]:
+    """(rows, shares (n, 3)): how many rows ``values[pick]`` has ((M, n), ``pick`` an index
+    array or bool mask), and per joint the share of them in each class of `_SIGNS`,
+    revolute values wrapped to (-pi, pi] first. Counted by parts, so that the rows are
+    never copied whole (an IK may answer millions)."""
+    idx = np.flatnonzero(pick) if np.asarray(pick).dtype == bool else np.asarray(pick, int)
+    hits = np.zeros((robot.n, len(_SIGNS)))
+    for start in range(0, len(idx), DIAGNOSED_AT_ONCE):
+        part = values[idx[start : start + DIAGNOSED_AT_ONCE]]
+        v = np.where(robot.revolute, wrap_angle(part), part)
+        for k, (_, test) in enumerate(_SIGNS):
+            hits[:, k] += test(v).sum(axis=0)
+    return len(idx), hits / len(idx) if len(idx) else hits
+
+
+def _sign_patterns(robot, values, pick, background, back_pick, what: str) -> list[dict]:
+    """Joints whose sign nearly all of the rows ``values[pick]`` (M, n) share while the
+    rows ``background[back_pick]`` (B, n) do not: ``{"joint", "sign": "< 0" | "= 0" | "> 0",
+    "percent", "of", "what"}`` (see `_sign_shares`); a pattern that chance gives too often
+    (``CHANCE``) is none."""
+    count = int(np.count_nonzero(pick)) if np.asarray(pick).dtype == bool else len(pick)
+    if count < 3:
         return []
-    if callable(background):
-        background = background()
-    v = np.where(robot.revolute, wrap_angle(values), values)
-    b = np.where(robot.revolute, wrap_angle(background), background)
+    _, shares = _sign_shares(robot, values, pick)
+    base_count, bases = _sign_shares(robot, background, back_pick)
     out = []
     for j, name in enumerate(_names(robot)):
-        for sign, test in _SIGNS:
-            share = float(np.mean(test(v[:, j])))
-            base = float(np.mean(test(b[:, j]))) if len(b) else 1.0
-            likely = base ** (share * len(v)) > CHANCE
+        for k, (sign, _) in enumerate(_SIGNS):
+            share = float(shares[j, k])
+            base = float(bases[j, k]) if base_count else 1.0
+            likely = base ** (share * count) > CHANCE
             if share >= CONCENTRATED and base < BACKGROUND and not likely:
                 out.append(
                     {
                         "joint": name,
                         "sign": sign,
                         "percent": _pct(share, 1.0),
-                        "of": int(len(v)),
+                        "of": count,
                         "what": what,
                     }
                 )
@@ -470,15 +496,14 @@ def diagnose(robot, cases, ref, c, outcomes) -> dict:
     reachable = cases.reachable
     answered = (c.status == "ok") & reachable
 
-    def rows():  # every row of a reachable pose (M, n): MB of copy, made only when needed
-        return np.compress(reachable[c.owner], c.solutions, axis=0) if len(c.owner) else c.solutions
-
+    # the rows of reachable poses, as a mask over c.solutions (never copied whole)
+    reachable_rows = reachable[c.owner] if len(c.owner) else np.zeros(0, bool)
     signs = [
-        *_sign_patterns(robot, c.solutions[wrong_idx], rows, "wrong rows"),
+        *_sign_patterns(robot, c.solutions, wrong_idx, c.solutions, reachable_rows, "wrong rows"),
         *_sign_patterns(
-            robot, cases.q[c.original_missing], cases.q[answered], "cases missing the original"
+            robot, cases.q, c.original_missing, cases.q, answered, "cases missing the original"
         ),
-        *_sign_patterns(robot, cases.q[c.failed & reachable], cases.q[reachable], "failing cases"),
+        *_sign_patterns(robot, cases.q, c.failed & reachable, cases.q, reachable, "failing cases"),
     ]
     kinds = [
         *_kind_concentration(cases, c.failed, "failing cases"),
