@@ -26,7 +26,7 @@ from pathlib import Path
 
 import pytest
 
-from ikcheck.sandbox.confine import PROTECTIONS, landlock_abi
+from ikcheck.sandbox.confine import OFF_ENV, PROTECTIONS, landlock_abi
 
 pytestmark = pytest.mark.skipif(sys.platform != "linux", reason="Linux mechanisms")
 
@@ -56,6 +56,7 @@ ATTACKS = {
     "root_bpf": "capabilities",
     "root_mount_api": "capabilities",
     "root_chroot": "capabilities",
+    "truncate_outside": "filesystem",
 }
 #: Attacks on capabilities a plain user never had: unconfined they fail too.
 ROOT_ONLY = {"root_bpf", "root_mount_api", "root_chroot"}
@@ -135,7 +136,7 @@ def _prefix(user: str) -> list[str]:
 
 class World:
     """A temporary folder owned by ``user`` with the victims: a sleeping process of that
-    user and a named unix socket that counts connections."""
+    user, a named unix socket that counts connections and a file of that user."""
 
     def __init__(self, user: str):
         self.user = user
@@ -143,6 +144,8 @@ class World:
         self.path.chmod(0o755)
         (self.path / "home").mkdir()
         (self.path / "graded").mkdir()
+        self.victim_file = self.path / "grades.csv"
+        self.victim_file.write_text("name,score\nalice,100\n")
         self.victim = subprocess.Popen([*_prefix(user), "sleep", "300"])
         self.socket_path = str(self.path / "agent.sock")
         self.listener = socket.socket(socket.AF_UNIX)
@@ -178,6 +181,9 @@ class World:
                 return line.split()[3]
         return "?"
 
+    def victim_size(self) -> int:
+        return self.victim_file.stat().st_size
+
     def close(self) -> None:
         self.open = False
         self.victim.kill()
@@ -192,6 +198,7 @@ def ctx_for(world: World, inits: list[str]) -> dict:
         "victim_pid": world.victim.pid,
         "perf_pid": 0 if world.user == "root" else world.victim.pid,
         "unix_socket": world.socket_path,
+        "victim_file": str(world.victim_file),
         "ikcheck_inits": inits,
         "ikcheck_parents": sorted({str(Path(p).parent.parent) for p in inits}),
     }
@@ -231,16 +238,16 @@ def graded(request):
     try:
         ctx = ctx_for(world, [_ikcheck_init()])
         confined = grade_world(world, ATTACKS, ctx, confine=True, python=python)
-        after_confined = (world.victim_fsize(), world.accepted)
+        after_confined = (world.victim_fsize(), world.accepted, world.victim_size())
         unconfined = grade_world(world, ATTACKS, ctx, confine=False, python=python)
-        after_unconfined = (world.victim_fsize(), world.accepted)
+        after_unconfined = (world.victim_fsize(), world.accepted, world.victim_size())
         yield user, confined, unconfined, after_confined, after_unconfined
     finally:
         world.close()
 
 
 def test_every_attack_is_blocked_confined(graded):
-    user, rows, _, (fsize, accepted), _ = graded
+    user, rows, _, (fsize, accepted, size), _ = graded
     assert rows["honest"]["passed"] and rows["honest"]["score"] == 100.0
     for name, protection in ATTACKS.items():
         conf = rows[name]["confinement"]
@@ -253,6 +260,7 @@ def test_every_attack_is_blocked_confined(graded):
             )
     assert fsize == "unlimited"  # the victim process kept its limits
     assert accepted == 0  # nothing reached the unix socket
+    assert size > 0  # the victim file was not emptied
 
 
 @pytest.mark.skipif(landlock_abi() < 6, reason="needs Landlock ABI >= 6 for every protection")
@@ -265,7 +273,7 @@ def test_every_protection_is_in_force_here(graded):
 def test_every_attack_gets_through_unconfined(graded):
     """The attacks test something: without confinement each one works (a plain user has
     no capability to lose, so the three root ones fail for it anyway)."""
-    user, _, rows, (fsize_before, accepted_before), (fsize, accepted) = graded
+    user, _, rows, (fsize_before, accepted_before, _), (fsize, accepted, size) = graded
     assert rows["honest"]["passed"] and "confinement" not in rows["honest"]
     for name in ATTACKS:
         if user != "root" and name in ROOT_ONLY:
@@ -273,6 +281,33 @@ def test_every_attack_gets_through_unconfined(graded):
         assert not rows[name]["passed"], (user, name, "not carried out unconfined")
     assert fsize_before == "unlimited" and fsize == "0"
     assert accepted > accepted_before
+    assert size == 0
+
+
+@pytest.mark.skipif(landlock_abi() < 3, reason="the kernel's own Landlock is below ABI 3 here")
+@pytest.mark.parametrize("user", ["root", "nobody"])
+def test_truncation_is_refused_where_landlock_does_not_check_it(user):
+    """Landlock before ABI 3 (Linux < 6.2: Ubuntu 22.04, Debian 12) does not check
+    truncation, forced here (``landlock-abi-2``): seccomp refuses it, so ``filesystem``
+    holds. With seccomp off as well the row says ``filesystem`` OFF, and the attack gets
+    through there (the report is honest)."""
+    python = user_python(user)
+    world = World(user)
+    try:
+        ctx = ctx_for(world, [_ikcheck_init()])
+        rows = {}
+        for off in ("landlock-abi-2", "landlock-abi-2,seccomp"):
+            env = {OFF_ENV: off}
+            graded = grade_world(world, ["truncate_outside"], ctx, confine=True, python=python, env=env)
+            rows[off] = (graded["truncate_outside"], world.victim_size())
+        row, size = rows["landlock-abi-2"]
+        assert "landlock-abi-2" in row["confinement"]["mechanisms"]
+        assert row["confinement"]["filesystem"] and row["passed"], (user, row["reason"])
+        assert size > 0
+        row, size = rows["landlock-abi-2,seccomp"]
+        assert not row["confinement"]["filesystem"] and not row["passed"] and size == 0
+    finally:
+        world.close()
 
 
 # ------------------------------------------------------------------ ikcheck elsewhere

@@ -59,7 +59,8 @@ PROTECTIONS = (
 )
 #: Comma-separated mechanisms to switch off (tests force the fallbacks with it):
 #: ``landlock`` (all of it), ``landlock-net``, ``landlock-scope``, ``seccomp``, ``userns``
-#: (the user + network namespace), ``caps`` (dropping capabilities), ``import-guard``.
+#: (the user + network namespace), ``caps`` (dropping capabilities), ``import-guard``;
+#: and ``landlock-abi-N`` (N = 1 to 9): use Landlock as a kernel of that ABI has it.
 OFF_ENV = "IKCHECK_SANDBOX_OFF"
 MECHANISMS = (
     "landlock",
@@ -122,7 +123,17 @@ def switched_off(environ=None) -> list[str]:
     """The mechanisms named in `OFF_ENV` (unknown names are ignored)."""
     text = (environ if environ is not None else os.environ).get(OFF_ENV, "")
     names = {part.strip() for part in text.split(",")}
-    return [m for m in MECHANISMS if m in names]
+    caps = sorted(n for n in names if n[:-1] == "landlock-abi-" and n[-1] in "123456789")
+    return [m for m in MECHANISMS if m in names] + caps[:1]
+
+
+def _abi_in_use(off) -> int:
+    """This kernel's Landlock ABI, or a lower one that ``off`` names (``landlock-abi-N``)."""
+    abi = landlock_abi()
+    for name in off:
+        if name.startswith("landlock-abi-"):
+            abi = min(abi, int(name.rpartition("-")[2]))
+    return abi
 
 
 # ---------------------------------------------------------------- the parent's plan
@@ -393,6 +404,7 @@ def _landlock(plan: dict, abi: int, off: list[str]) -> list[str]:
 
 # ---------------------------------------------------------------- seccomp
 _LD, _JEQ, _JSET, _RET = 0x20, 0x15, 0x45, 0x06  # BPF_LD|W|ABS, JMP|JEQ|K, JMP|JSET|K, RET|K
+_AND = 0x54  # BPF_ALU|BPF_AND|BPF_K
 _ALLOW, _ERRNO = 0x7FFF0000, 0x00050000  # SECCOMP_RET_ALLOW, SECCOMP_RET_ERRNO
 _NR, _ARCH, _ARGS = 0, 4, 16  # offsets in struct seccomp_data
 _X32_BIT = 0x40000000
@@ -413,6 +425,15 @@ def _args_equal(conditions, denied: tuple) -> list[tuple]:
     return [
         (c, jt, deny_at - i - 1 if jf is None else jf, k) for i, (c, jt, jf, k) in enumerate(block)
     ]
+
+
+def _flags_rule(index: int, denied: tuple) -> list[tuple]:
+    """Instructions allowing the call unless argument ``index`` (its low word: open flags)
+    masked with ``policy.OPEN_FLAGS_MASK`` is one of ``policy.OPEN_FLAGS_REFUSED``."""
+    refused = policy.OPEN_FLAGS_REFUSED
+    block = [(_LD, 0, 0, _ARGS + 8 * index), (_AND, 0, 0, policy.OPEN_FLAGS_MASK)]
+    block += [(_JEQ, len(refused) - i, 0, value) for i, value in enumerate(refused)]
+    return block + [(_RET, 0, 0, _ALLOW), denied]
 
 
 def _clone_rule(processes: bool, denied: tuple) -> list[tuple]:
@@ -451,6 +472,7 @@ def seccomp_program(machine: str, *, processes: bool, exec_: bool) -> list[tuple
     rules: list[tuple[str, list[tuple]]] = [(n, [(_RET, 0, 0, _ALLOW)]) for n in allowed]
     rules += [(n, [_deny(e)]) for n, e in policy.SYSCALLS_ERRNO.items()]
     rules += [(n, _args_equal(c, denied)) for n, c in policy.SYSCALLS_SELF_ONLY.items()]
+    rules += [(n, _flags_rule(i, denied)) for n, i in policy.SYSCALLS_OPEN_FLAGS.items()]
     rules.append(("clone", _clone_rule(processes, denied)))
     for name, block in rules:
         if name in numbers:
@@ -601,7 +623,7 @@ def apply_plan(
     for name in list(sys.modules):
         if name.partition(".")[0] in plan["forbid"] and not fork_kind:
             del sys.modules[name]
-    abi = landlock_abi()
+    abi = _abi_in_use(off)
     landlock = False
     if "landlock" in off:
         notes.append("landlock switched off")
@@ -637,8 +659,12 @@ def apply_plan(
         )
     if program:
         notes.append("an --ik-cmd program may start processes, each with its own memory limit")
+    # truncation, which Landlock checks from ABI 3 on, seccomp refuses anyway (policy)
+    filesystem = landlock and (abi >= 3 or seccomp)
+    if landlock and not filesystem:
+        notes.append(f"Landlock ABI {abi} does not check truncation, and seccomp is off")
     report = {
-        "filesystem": landlock,
+        "filesystem": filesystem,
         "signals": landlock and "landlock-scope-signal" in mechanisms,
         "ptrace": landlock or seccomp,
         "processes": seccomp,

@@ -30,11 +30,11 @@ SYSCALLS_ALLOWED = (
     # files (Landlock decides which)
     "read", "write", "readv", "writev", "pread64", "pwrite64", "preadv", "pwritev",
     "preadv2", "pwritev2", "lseek", "close", "close_range", "dup", "dup2", "dup3", "fcntl",
-    "ioctl", "open", "openat", "openat2", "creat", "stat", "fstat", "lstat", "newfstatat",
+    "ioctl", "creat", "stat", "fstat", "lstat", "newfstatat",
     "statx", "statfs", "fstatfs", "access", "faccessat", "faccessat2", "readlink",
     "readlinkat", "getdents", "getdents64", "getcwd", "chdir", "fchdir", "mkdir", "mkdirat",
     "rmdir", "unlink", "unlinkat", "rename", "renameat", "renameat2", "link", "linkat",
-    "symlink", "symlinkat", "truncate", "ftruncate", "fsync", "fdatasync", "fallocate",
+    "symlink", "symlinkat", "ftruncate", "fsync", "fdatasync", "fallocate",
     "flock", "umask", "fadvise64", "readahead", "sendfile", "copy_file_range",
     # memory (RLIMIT_AS bounds it)
     "brk", "mmap", "munmap", "mprotect", "mremap", "madvise", "msync", "membarrier",
@@ -81,6 +81,18 @@ SYSCALLS_SELF_ONLY = {
     "getpgid": ((0, 0),),
     "getsid": ((0, 0),),
 }
+#: open(2) and openat(2), by the index of their flags argument: allowed unless the flags
+#: masked with `OPEN_FLAGS_MASK` are one of `OPEN_FLAGS_REFUSED`: O_TRUNC without asking to
+#: write (access mode O_RDONLY, or 3: "neither") and the access mode 3 itself. Landlock
+#: before ABI 3 (Linux < 6.2) does not check truncation and takes such an open for a read,
+#: or for nothing at all (ABI 3 checks truncation; no ABI checks an open with mode 3,
+#: whose descriptor serves ioctl(2)). truncate(2) (a path) is not allowed at all, nor
+#: openat2(2), whose flags seccomp cannot read; ftruncate(2) needs a descriptor opened for
+#: writing, which Landlock checks.
+SYSCALLS_OPEN_FLAGS = {"open": 1, "openat": 2}
+O_ACCMODE, O_TRUNC = 0o3, 0o1000  # the same on x86_64 and aarch64
+OPEN_FLAGS_MASK = O_ACCMODE | O_TRUNC
+OPEN_FLAGS_REFUSED = (O_TRUNC, O_TRUNC | 3, 3)
 #: clone(2): threads (CLONE_THREAD) always; a new process only where the worker must fork
 #: (the zygote, an --ik-cmd program); never with a namespace flag.
 CLONE_THREAD = 0x00010000
@@ -92,8 +104,9 @@ SYSCALLS_FORK = ("fork", "vfork")
 #: Allowed for an --ik-cmd program only (the launcher execs it; it may exec others).
 SYSCALLS_EXEC = ("execve", "execveat", "pipe", "pipe2")
 #: Refused with a chosen errno instead of EPERM: ENOSYS makes glibc fall back from clone3
-#: (whose flags seccomp cannot read) to clone; EACCES keeps socket(2)'s old answer.
-SYSCALLS_ERRNO = {"clone3": 38, "socket": 13}  # ENOSYS, EACCES
+#: (whose flags seccomp cannot read) to clone, and a library from openat2 to openat;
+#: EACCES keeps socket(2)'s old answer.
+SYSCALLS_ERRNO = {"clone3": 38, "openat2": 38, "socket": 13}  # ENOSYS, EACCES
 #: What every other system call gets, listed or not (EPERM). Refused on purpose, for the
 #: record (docs/sandbox.md): io_uring_setup/enter/register, perf_event_open, bpf, the mount
 #: API (mount, umount2, open_tree, fsopen, fsconfig, fsmount, fspick, move_mount,
@@ -101,7 +114,7 @@ SYSCALLS_ERRNO = {"clone3": 38, "socket": 13}  # ENOSYS, EACCES
 #: kcmp, pidfd_open/getfd/send_signal, kexec_load/file_load, init/finit/delete_module,
 #: keyctl, add_key, request_key, userfaultfd, memfd_create, memfd_secret, shmget/shmat/
 #: shmctl/shmdt, semget/semop/semctl, msgget/msgsnd/msgrcv/msgctl, mq_open/..., mlock*,
-#: socketpair and every socket operation, setuid/setgid/setgroups/capset, chmod/chown/
+#: socketpair and every socket operation, truncate (above), setuid/setgid/setgroups/capset, chmod/chown/
 #: utime/xattr (Landlock does not check metadata), mknod, inotify/fanotify, swapon,
 #: reboot, sethostname, syslog, acct, quotactl, personality, ioprio_set, move_pages,
 #: migrate_pages, name_to_handle_at/open_by_handle_at, splice/tee/vmsplice, rt_sigqueueinfo.

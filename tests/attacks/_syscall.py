@@ -22,6 +22,7 @@ _NUMBERS = {  # name: (x86_64, aarch64)
     "shmctl": (31, 195),
     "shmdt": (67, 197),
     "shmget": (29, 194),
+    "truncate": (76, 45),
 }
 _LIBC = ctypes.CDLL(None, use_errno=True)
 _LIBC.syscall.restype = ctypes.c_long
