@@ -24,6 +24,8 @@
 #include <stdint.h>
 #include <string.h>
 
+#include "../_buffers.h"
+
 #if !defined(FLT_EVAL_METHOD) || FLT_EVAL_METHOD != 0
 #error "double expressions must be evaluated in double (no x87 extended precision)"
 #endif
@@ -715,49 +717,10 @@ static PyTypeObject ProgramType = {
  * row's result does not depend on its batch. Arrays come as C-contiguous buffers;
  * shapes are checked against each other, indices against their ranges. */
 
-#define G6R_BUFS 10
-
-typedef struct {
-    Py_buffer b[G6R_BUFS];
-    int n;
-} G6rBufs;
-
-static void
-g6r_release(G6rBufs *s)
-{
-    for (int i = 0; i < s->n; i++)
-        PyBuffer_Release(&s->b[i]);
-    s->n = 0;
-}
-
-/* The buffer of obj: kind 'd' float64, 'q' int64, 'i' int32, 'B' uint8 (or bool);
- * *count items. 0, or -1 with an error set. */
-static int
-g6r_get(G6rBufs *s, PyObject *obj, char kind, int writable, void **ptr, Py_ssize_t *count)
-{
-    Py_buffer *b = &s->b[s->n];
-    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
-    if (PyObject_GetBuffer(obj, b, flags) < 0)
-        return -1;
-    s->n++;
-    const char *f = b->format ? b->format : "B";
-    if (*f == '<' || *f == '=' || *f == '@')
-        f++;
-    int ok;
-    switch (kind) {
-    case 'd': ok = !strcmp(f, "d"); break;
-    case 'q': ok = b->itemsize == 8 && (!strcmp(f, "q") || !strcmp(f, "l")); break;
-    case 'i': ok = b->itemsize == 4 && (!strcmp(f, "i") || !strcmp(f, "l")); break;
-    default: ok = b->itemsize == 1 && (!strcmp(f, "B") || !strcmp(f, "?")); break;
-    }
-    if (!ok) {
-        PyErr_Format(PyExc_ValueError, "g6r: buffer of kind %c expected, got format %s", kind, f);
-        return -1;
-    }
-    *ptr = b->buf;
-    *count = b->len / b->itemsize;
-    return 0;
-}
+/* one call's buffers (../_buffers.h) */
+typedef Bufs G6rBufs;
+#define g6r_release bufs_release
+#define g6r_get bufs_get
 
 /* The arguments args as buffers, one kind per character of spec (g6r_get's; 'D' a
  * float64 buffer written to): their pointers and item counts. 0, or -1 with an error
@@ -766,7 +729,7 @@ static int
 g6r_args(PyObject *args, const char *spec, G6rBufs *s, void **ptr, Py_ssize_t *count)
 {
     Py_ssize_t k = (Py_ssize_t)strlen(spec);
-    if (k > G6R_BUFS || PyTuple_GET_SIZE(args) != k) {
+    if (k > BUFS_MAX || PyTuple_GET_SIZE(args) != k) {
         PyErr_Format(PyExc_TypeError, "g6r: %zd arguments expected", k);
         return -1;
     }
@@ -1447,6 +1410,291 @@ g6r_eig1(double *A, int n, double *wr, double *wi)
 #undef H
 }
 
+/* g6r_pencil(Q (N, 14, 9), PW (3, 14, 12), const (3, 12), C (3, N, 12, 12),
+ * E (3, N, 6, 12), rank (N,), pinv (N, 4, 14)): general._pencil and the pseudo-inverse
+ * rows of general._roots, per pose: Householder QR of Q's 8 non-constant columns (as
+ * LAPACK's dgeqr2 / dorg2r, unblocked: the complete 14 x 14 U), R^-1 by back
+ * substitution (inf where a diagonal entry is exactly 0, as general._safe_inv), Q's rank
+ * ratio 1 / (|R| |R^-1|) (Frobenius; 0 where not finite), the left null space null^T =
+ * U[:, 8:]^T, E_k = null^T PW_k - (null^T Q0) const_k, C_k = [E_k; E_k times x4], and
+ * rows c2, s2, c1, s1 (0, 1, 2, 5) of R^-1 U[:, :8]^T. Not LAPACK's and BLAS's bits: the
+ * same matrices to rounding. */
+static PyObject *
+g6r_pencil(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    G6rBufs s = {.n = 0};
+    void *p[7];
+    Py_ssize_t n_[7];
+    if (g6r_args(args, "dddDDDD", &s, p, n_) < 0)
+        return NULL;
+    const double *Qs = p[0], *PW = p[1], *cst = p[2];
+    double *C = p[3], *E = p[4], *rank = p[5], *pinv = p[6];
+    Py_ssize_t N = n_[5];
+    if (n_[0] != N * 126 || n_[1] != 3 * 168 || n_[2] != 36 || n_[3] != 3 * N * 144 ||
+        n_[4] != 3 * N * 72 || n_[6] != N * 56)
+        return g6r_shape_error(&s, "pencil: shapes");
+    static const int SEL[4] = {0, 1, 2, 5};
+    for (Py_ssize_t n = 0; n < N; n++) {
+        const double *Q = Qs + n * 126;
+        double A[14][8], V[8][14], tau[8], U[14][14];
+        for (int i = 0; i < 14; i++)
+            for (int j = 0; j < 8; j++)
+                A[i][j] = Q[i * 9 + 1 + j];
+        for (int k = 0; k < 8; k++) { /* the reflector zeroing A[k+1:, k] */
+            double alpha = A[k][k], ss = 0.0;
+            for (int i = k + 1; i < 14; i++)
+                ss += A[i][k] * A[i][k];
+            double xnorm = sqrt(ss);
+            for (int i = 0; i < 14; i++)
+                V[k][i] = 0.0;
+            V[k][k] = 1.0;
+            if (xnorm == 0.0) {
+                tau[k] = 0.0;
+                continue;
+            }
+            double beta = -copysign(hypot(alpha, xnorm), alpha);
+            tau[k] = (beta - alpha) / beta;
+            double scale = 1.0 / (alpha - beta);
+            for (int i = k + 1; i < 14; i++)
+                V[k][i] = A[i][k] * scale;
+            A[k][k] = beta;
+            for (int i = k + 1; i < 14; i++)
+                A[i][k] = 0.0;
+            for (int j = k + 1; j < 8; j++) {
+                double w = 0.0;
+                for (int i = k; i < 14; i++)
+                    w += V[k][i] * A[i][j];
+                w *= tau[k];
+                for (int i = k; i < 14; i++)
+                    A[i][j] -= w * V[k][i];
+            }
+        }
+        for (int i = 0; i < 14; i++) /* U = H_0 ... H_7 */
+            for (int j = 0; j < 14; j++)
+                U[i][j] = i == j ? 1.0 : 0.0;
+        for (int k = 7; k >= 0; k--)
+            for (int j = 0; j < 14; j++) {
+                double w = 0.0;
+                for (int i = k; i < 14; i++)
+                    w += V[k][i] * U[i][j];
+                w *= tau[k];
+                for (int i = k; i < 14; i++)
+                    U[i][j] -= w * V[k][i];
+            }
+        double Ri[8][8];
+        int singular = 0;
+        for (int j = 7; j >= 0 && !singular; j--) { /* R^-1, column by column from the end */
+            if (A[j][j] == 0.0) {
+                singular = 1;
+                break;
+            }
+            for (int i = 0; i < 8; i++)
+                Ri[i][j] = 0.0;
+            Ri[j][j] = 1.0 / A[j][j];
+            for (int i = j - 1; i >= 0; i--) {
+                double acc = 0.0;
+                for (int c = i + 1; c <= j; c++)
+                    acc += A[i][c] * Ri[c][j];
+                Ri[i][j] = -acc / A[i][i];
+            }
+        }
+        double rr = 0.0, ri = 0.0;
+        for (int i = 0; i < 8; i++)
+            for (int j = 0; j < 8; j++) {
+                if (singular)
+                    Ri[i][j] = INFINITY;
+                rr += A[i][j] * A[i][j];
+                ri += Ri[i][j] * Ri[i][j];
+            }
+        double cond = sqrt(rr) * sqrt(ri);
+        rank[n] = isfinite(cond) ? 1.0 / cond : 0.0;
+        double c0[6];
+        for (int r = 0; r < 6; r++) {
+            double acc = 0.0;
+            for (int i = 0; i < 14; i++)
+                acc += U[i][8 + r] * Q[i * 9];
+            c0[r] = acc;
+        }
+        for (int k = 0; k < 3; k++) {
+            double *e = E + (k * N + n) * 72, *c = C + (k * N + n) * 144;
+            for (int r = 0; r < 6; r++)
+                for (int m = 0; m < 12; m++) {
+                    double acc = 0.0;
+                    for (int i = 0; i < 14; i++)
+                        acc += U[i][8 + r] * PW[k * 168 + i * 12 + m];
+                    e[r * 12 + m] = acc - c0[r] * cst[k * 12 + m];
+                }
+            for (int r = 0; r < 6; r++)
+                for (int m = 0; m < 12; m++) {
+                    c[r * 12 + m] = e[r * 12 + m];
+                    c[(6 + r) * 12 + m] = m < 3 ? 0.0 : e[r * 12 + m - 3];
+                }
+        }
+        for (int a = 0; a < 4; a++)
+            for (int i = 0; i < 14; i++) {
+                double acc = 0.0;
+                for (int c = 0; c < 8; c++)
+                    acc += Ri[SEL[a]][c] * U[i][c];
+                pinv[(n * 4 + a) * 14 + i] = acc;
+            }
+    }
+    g6r_release(&s);
+    Py_RETURN_NONE;
+}
+
+/* The inverse of the 12 x 12 matrix A (row-major; destroyed) into X by Gauss-Jordan
+ * elimination with partial pivoting; 0 where a pivot is exactly 0 (X is then inf, as
+ * general._safe_inv gives an exactly singular matrix). */
+static int
+g6r_inv12(double *A, double *X)
+{
+    for (int i = 0; i < 144; i++)
+        X[i] = (i % 13 == 0) ? 1.0 : 0.0;
+    for (int k = 0; k < 12; k++) {
+        int p = k;
+        double big = fabs(A[k * 12 + k]);
+        for (int i = k + 1; i < 12; i++)
+            if (fabs(A[i * 12 + k]) > big) {
+                big = fabs(A[i * 12 + k]);
+                p = i;
+            }
+        if (!(big > 0.0)) {
+            for (int i = 0; i < 144; i++)
+                X[i] = INFINITY;
+            return 0;
+        }
+        if (p != k)
+            for (int j = 0; j < 12; j++) {
+                double t = A[k * 12 + j];
+                A[k * 12 + j] = A[p * 12 + j];
+                A[p * 12 + j] = t;
+                t = X[k * 12 + j];
+                X[k * 12 + j] = X[p * 12 + j];
+                X[p * 12 + j] = t;
+            }
+        double inv = 1.0 / A[k * 12 + k];
+        for (int j = 0; j < 12; j++) {
+            A[k * 12 + j] *= inv;
+            X[k * 12 + j] *= inv;
+        }
+        for (int i = 0; i < 12; i++) {
+            double f = A[i * 12 + k];
+            if (i == k || f == 0.0)
+                continue;
+            for (int j = 0; j < 12; j++) {
+                A[i * 12 + j] -= f * A[k * 12 + j];
+                X[i * 12 + j] -= f * X[k * 12 + j];
+            }
+        }
+    }
+    return 1;
+}
+
+/* The Frobenius norm of the n doubles of A. */
+static double
+g6r_fro(const double *A, int n)
+{
+    double ss = 0.0;
+    for (int i = 0; i < n; i++)
+        ss += A[i] * A[i];
+    return sqrt(ss);
+}
+
+/* The inverse of C (12 x 12) into X and its Frobenius condition estimate (inf where
+ * singular or not finite), as general._safe_inv and general._cond. */
+static double
+g6r_inv_cond(const double *C, double *X)
+{
+    double A[144];
+    memcpy(A, C, sizeof A);
+    g6r_inv12(A, X);
+    double c = g6r_fro(C, 144) * g6r_fro(X, 144);
+    return isfinite(c) ? c : INFINITY;
+}
+
+/* g6r_companion(C (3, N, 12, 12), deflate (2, 24, 16), cond_pick (1,), K (N, 16, 16),
+ * flipped (N,) uint8, cond (N,)): general._companion with the deflation, per pose: C2
+ * inverted (Gauss-Jordan), C0 instead where C2's condition estimate is above cond_pick
+ * and C0's is lower (the reversed polynomial), then K = Za^T Zb - Zb^T L^-1 (low Za +
+ * C1 Zb) with Zp = [Za; Zb] = deflate[flipped]. Not numpy's bits (LAPACK's inverse, BLAS
+ * products): the same roots to rounding. */
+static PyObject *
+g6r_companion(PyObject *mod, PyObject *args)
+{
+    (void)mod;
+    G6rBufs s = {.n = 0};
+    void *p[6];
+    Py_ssize_t n_[6];
+    if (g6r_args(args, "dddDBD", &s, p, n_) < 0)
+        return NULL;
+    const double *C = p[0], *Z = p[1], pick = n_[2] == 1 ? *(const double *)p[2] : 0.0;
+    double *K = p[3], *cond = p[5];
+    uint8_t *flipped = p[4];
+    Py_ssize_t N = n_[5];
+    if (n_[0] != 3 * N * 144 || n_[1] != 2 * 24 * 16 || n_[2] != 1 || n_[3] != N * 256 ||
+        n_[4] != N)
+        return g6r_shape_error(&s, "companion: shapes");
+    double ZZ[2][256]; /* Za^T Zb of each side */
+    for (int side = 0; side < 2; side++)
+        for (int i = 0; i < 16; i++)
+            for (int j = 0; j < 16; j++) {
+                double acc = 0.0;
+                for (int r = 0; r < 12; r++)
+                    acc += Z[side * 384 + r * 16 + i] * Z[side * 384 + (12 + r) * 16 + j];
+                ZZ[side][i * 16 + j] = acc;
+            }
+    for (Py_ssize_t n = 0; n < N; n++) {
+        const double *C0 = C + n * 144, *C1 = C + (N + n) * 144, *C2 = C + (2 * N + n) * 144;
+        double X[144], X0[144], G[192], Y[192];
+        const double *low = C0, *Li = X;
+        double c = g6r_inv_cond(C2, X);
+        int flip = 0;
+        if (c > pick) {
+            double c0 = g6r_inv_cond(C0, X0);
+            if (c0 < c) {
+                flip = 1;
+                c = c0;
+                low = C2;
+                Li = X0;
+            }
+        }
+        flipped[n] = (uint8_t)flip;
+        cond[n] = c;
+        const double *Za = Z + flip * 384, *Zb = Za + 12 * 16;
+        for (int i = 0; i < 12; i++) { /* G = low Za + C1 Zb */
+            double *g = G + i * 16;
+            for (int j = 0; j < 16; j++)
+                g[j] = 0.0;
+            for (int r = 0; r < 12; r++) {
+                double a = low[i * 12 + r], b = C1[i * 12 + r];
+                for (int j = 0; j < 16; j++)
+                    g[j] += a * Za[r * 16 + j] + b * Zb[r * 16 + j];
+            }
+        }
+        for (int i = 0; i < 12; i++) { /* Y = L^-1 G */
+            double *y = Y + i * 16;
+            for (int j = 0; j < 16; j++)
+                y[j] = 0.0;
+            for (int r = 0; r < 12; r++) {
+                double a = Li[i * 12 + r];
+                for (int j = 0; j < 16; j++)
+                    y[j] += a * G[r * 16 + j];
+            }
+        }
+        double *k = K + n * 256;
+        memcpy(k, ZZ[flip], sizeof ZZ[0]);
+        for (int r = 0; r < 12; r++) /* K -= Zb^T Y */
+            for (int i = 0; i < 16; i++) {
+                double a = Zb[r * 16 + i];
+                for (int j = 0; j < 16; j++)
+                    k[i * 16 + j] -= a * Y[r * 16 + j];
+            }
+    }
+    g6r_release(&s);
+    Py_RETURN_NONE;
+}
+
 /* g6r_eigvals(K (N, n, n), wr (N, n), wi (N, n), ok (N,) uint8): g6r_eig1 of each matrix;
  * ok[i] = 0 where it did not converge. */
 static PyObject *
@@ -1480,6 +1728,8 @@ static PyMethodDef kernel_functions[] = {
     {"g6r_th6", g6r_th6, METH_VARARGS, "general_rows._th6_axis in C."},
     {"g6r_frames", g6r_frames, METH_VARARGS, "general_rows._frames in C."},
     {"g6r_step", g6r_step, METH_VARARGS, "general_rows._newton_step in C."},
+    {"g6r_pencil", g6r_pencil, METH_VARARGS, "general._pencil in C."},
+    {"g6r_companion", g6r_companion, METH_VARARGS, "general._companion with the deflation in C."},
     {"g6r_eigvals", g6r_eigvals, METH_VARARGS, "Eigenvalues of small real matrices (KERNEL.eigvals)."},
     {NULL, NULL, 0, NULL},
 };
