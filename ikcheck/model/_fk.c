@@ -56,6 +56,40 @@ fail(Bufs *s, const char *what)
     return NULL;
 }
 
+/* The operations of code on a tile of w vectors (registers reg, FK_TILE doubles each).
+ * Where the compiler can, also built for AVX2 and picked at load time (packed IEEE
+ * operations round each element as the scalar ones do, and -ffp-contract=off keeps them
+ * unfused: the same bits on every CPU). */
+#if defined(__GNUC__) && defined(__x86_64__) && defined(__linux__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+static void
+run_ops(const int32_t *code, Py_ssize_t K, const double *consts, double *reg, int w)
+{
+    for (Py_ssize_t i = 0; i < K; i++) {
+        const int32_t *op = code + 4 * i;
+        double *d = reg + (Py_ssize_t)op[0] * FK_TILE;
+        const double *a = reg + (Py_ssize_t)op[1] * FK_TILE;
+        if (op[2] >= 3) {
+            double b = consts[op[3]];
+            if (op[2] == 3)
+                for (int j = 0; j < w; j++) d[j] = a[j] + b;
+            else if (op[2] == 4)
+                for (int j = 0; j < w; j++) d[j] = a[j] - b;
+            else
+                for (int j = 0; j < w; j++) d[j] = a[j] * b;
+        } else {
+            const double *b = reg + (Py_ssize_t)op[3] * FK_TILE;
+            if (op[2] == 0)
+                for (int j = 0; j < w; j++) d[j] = a[j] + b[j];
+            else if (op[2] == 1)
+                for (int j = 0; j < w; j++) d[j] = a[j] - b[j];
+            else
+                for (int j = 0; j < w; j++) d[j] = a[j] * b[j];
+        }
+    }
+}
+
 /* frames(code (K, 4) int32, consts float64, outs (E, 2) int32, revolute (n,) uint8,
  *        q (N, width) float64, out (N, E / 12, 4, 4) float64, c, s):
  * code: destination register, left register, operator, right operand of each operation
@@ -143,28 +177,7 @@ fk_frames(PyObject *mod, PyObject *args)
                     sn[j] = sq[k * N + lo + j];
                 }
         }
-        for (Py_ssize_t i = 0; i < K; i++) {
-            const int32_t *op = code + 4 * i;
-            double *d = reg + (Py_ssize_t)op[0] * FK_TILE;
-            const double *a = reg + (Py_ssize_t)op[1] * FK_TILE;
-            if (op[2] >= 3) {
-                double b = consts[op[3]];
-                if (op[2] == 3)
-                    for (int j = 0; j < w; j++) d[j] = a[j] + b;
-                else if (op[2] == 4)
-                    for (int j = 0; j < w; j++) d[j] = a[j] - b;
-                else
-                    for (int j = 0; j < w; j++) d[j] = a[j] * b;
-            } else {
-                const double *b = reg + (Py_ssize_t)op[3] * FK_TILE;
-                if (op[2] == 0)
-                    for (int j = 0; j < w; j++) d[j] = a[j] + b[j];
-                else if (op[2] == 1)
-                    for (int j = 0; j < w; j++) d[j] = a[j] - b[j];
-                else
-                    for (int j = 0; j < w; j++) d[j] = a[j] * b[j];
-            }
-        }
+        run_ops(code, K, consts, reg, w);
         for (int j = 0; j < w; j++) {
             double *row = out + (lo + j) * 16 * F;
             for (Py_ssize_t f = 0; f < F; f++) {
