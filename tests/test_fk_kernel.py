@@ -76,7 +76,7 @@ def test_the_compiled_fk_is_the_numpy_program_to_the_bit(name, monkeypatch):
     monkeypatch.setattr(fk_kernel, "ENABLED", False)
     reference = _every_entry_point(robot, q)
     monkeypatch.setattr(fk_kernel, "ENABLED", True)
-    for libm in (True, False) if fk_kernel.LIBM_TRIG else (False,):
+    for libm in (True, False) if fk_kernel.libm_trig() else (False,):
         monkeypatch.setattr(fk_kernel, "LIBM_TRIG", libm)
         got = _every_entry_point(robot, q)
         assert [g == r for g, r in zip(got, reference)] == [True] * len(reference), libm
@@ -121,7 +121,7 @@ def test_the_registers_are_reused_and_the_libm_check_is_of_numpy():
     fk_kernel._fk.trig(x, c, s)
     with np.errstate(invalid="ignore"):
         same = c.tobytes() == np.cos(x).tobytes() and s.tobytes() == np.sin(x).tobytes()
-    assert fk_kernel.LIBM_TRIG == same
+    assert fk_kernel.libm_trig() == same
 
 
 @needs_fk

@@ -9,8 +9,8 @@ the (N, F, 4, 4) result: FK of 100,000 PUMA 560 vectors in about two thirds of t
 Bit for bit the numpy program: ``+ - *`` are correctly rounded in C as in numpy and the
 extension is built with ``-ffp-contract=off`` (no FMA). The cosines and sines are
 numpy's bits either way: libm's ``cos`` and ``sin`` computed in C where they equal
-numpy's float64 ``np.cos`` and ``np.sin`` (numpy calls libm there; ``LIBM_TRIG``,
-checked once on ``_PROBES`` when this module loads), else numpy's, computed per chunk and
+numpy's float64 ``np.cos`` and ``np.sin`` (numpy calls libm there; ``libm_trig()``,
+checked once on ``_probes()`` at the first FK, not at import: ~0.6 ms), else numpy's, computed per chunk and
 handed to C. ``tests/test_fk_kernel.py`` compares every byte with the numpy program on
 random, special and non-finite joint values, for every bundled robot, in both modes.
 
@@ -29,7 +29,7 @@ try:
 except ImportError:  # not built: the numpy program
     _fk = None
 
-__all__ = ["BUILT", "ENABLED", "LIBM_TRIG", "fill"]
+__all__ = ["BUILT", "ENABLED", "fill", "libm_trig"]
 
 #: Whether the extension is importable.
 BUILT = _fk is not None
@@ -41,12 +41,13 @@ CHUNK = 4096
 
 
 def _probes() -> np.ndarray:
-    """Angles on which libm's cos and sin must equal numpy's: random ones over the
+    """Angles on which libm's cos and sin must equal numpy's: well spread ones over the
     ranges of libm's branches, multiples of pi / 8, tiny, huge and non-finite values."""
-    rng = np.random.default_rng(2027)
+    spread = np.modf(np.arange(1, 2049) * 0.6180339887498949)[0]  # in [0, 1), no
+    # numpy.random: its import alone would cost ~10 ms at the first FK
     parts = [
-        rng.uniform(-7.0, 7.0, 8192),
-        rng.uniform(-1e3, 1e3, 1024),
+        spread * 14.0 - 7.0,
+        spread[:256] * 2e3 - 1e3,
         np.arange(-64, 65) * (np.pi / 8),
         np.array([0.0, -0.0, 5e-324, 1e-300, 1e-8, 0.5, 0.855469, 2.426265, 105414350.0]),
         np.array([1e22, -1e300, np.inf, -np.inf, np.nan]),
@@ -64,8 +65,17 @@ def _libm_is_numpy() -> bool:
     return c.tobytes() == nc.tobytes() and s.tobytes() == ns.tobytes()
 
 
-#: Whether the C loop computes the cosines and sines itself (libm's are numpy's bits).
-LIBM_TRIG = BUILT and _libm_is_numpy()
+#: Whether the C loop computes the cosines and sines itself (libm's are numpy's bits):
+#: None until ``libm_trig`` first checks (tests set it to run both ways).
+LIBM_TRIG: bool | None = None
+
+
+def libm_trig() -> bool:
+    """``LIBM_TRIG``, checked on the first call."""
+    global LIBM_TRIG
+    if LIBM_TRIG is None:
+        LIBM_TRIG = BUILT and _libm_is_numpy()
+    return LIBM_TRIG
 
 
 #: ``code``'s results by the program's id (the program held, so its id is not reused):
@@ -142,7 +152,7 @@ def fill(program, q: np.ndarray, out: np.ndarray) -> bool:
     whether every joint value the program reads was finite."""
     ops, consts, outs, revolute, size = code(program)
     q = np.ascontiguousarray(q, dtype=float)
-    if LIBM_TRIG:
+    if libm_trig():
         return _fk.frames(ops, consts, outs, revolute, q, out, None, None, size)
     finite = True
     with np.errstate(invalid="ignore"):  # as the numpy program: no warning
