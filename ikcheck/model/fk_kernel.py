@@ -10,9 +10,10 @@ Bit for bit the numpy program: ``+ - *`` are correctly rounded in C as in numpy 
 extension is built with ``-ffp-contract=off`` (no FMA). The cosines and sines are
 numpy's bits either way: libm's ``cos`` and ``sin`` computed in C where they equal
 numpy's float64 ``np.cos`` and ``np.sin`` (numpy calls libm there; ``libm_trig()``,
-checked once on ``_probes()`` at the first FK, not at import: ~0.6 ms), else numpy's, computed per chunk and
-handed to C. ``tests/test_fk_kernel.py`` compares every byte with the numpy program on
-random, special and non-finite joint values, for every bundled robot, in both modes.
+checked once on ``_probes()`` at the first FK, not at import: ~1 ms), else numpy's,
+computed per chunk and handed to C. ``tests/test_fk_kernel.py`` compares every byte with
+the numpy program on random, special and non-finite joint values, for every bundled
+robot, in both modes.
 
 Used when the extension is built and ``IKCHECK_KERNEL`` is not ``0`` (``ENABLED``, the
 switch of ``solver/kernel.py`` too); without it the numpy program runs.
@@ -159,7 +160,6 @@ def fill(program, q: np.ndarray, out: np.ndarray) -> bool:
         for lo in range(0, len(q), CHUNK):
             part = q[lo : lo + CHUNK]
             qt = np.ascontiguousarray(part[:, : program.count].T)
-            finite &= _fk.frames(
-                ops, consts, outs, revolute, part, out[lo : lo + CHUNK], np.cos(qt), np.sin(qt), size
-            )
+            c, s, rows = np.cos(qt), np.sin(qt), out[lo : lo + CHUNK]
+            finite &= _fk.frames(ops, consts, outs, revolute, part, rows, c, s, size)
     return finite
