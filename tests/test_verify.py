@@ -199,12 +199,17 @@ def test_joined_checks_are_the_concatenation_of_their_parts(puma, synthetic):
     """``_JoinedChecks`` fills buffers part by part: the same arrays as concatenating the
     parts, when a later part has more rows per case than the first (the buffers grow)
     and a longer string dtype (they are promoted, as ``np.concatenate`` promotes)."""
+    cases, ref, answers = synthetic
+    few = [a[:1] if i < 5 else np.concatenate([a, a]) for i, a in enumerate(answers)]
+    many = [np.concatenate([a] * 3) if i < 5 else a for i, a in enumerate(answers)]
+    for rows in (few, many):  # more rows later / more than ROOM_PER_CASE a case first
+        _check_joined(puma, cases, ref, run_checks(puma, cases, ref, _ok(rows), 1e-6, 1e-6))
+
+
+def _check_joined(puma, cases, ref, whole):
     from ikcheck.verification.checks import _JoinedChecks
 
-    cases, ref, answers = synthetic
     N = len(cases)
-    few = [a[:1] if i < 5 else np.concatenate([a, a]) for i, a in enumerate(answers)]
-    whole = run_checks(puma, cases, ref, _ok(few), 1e-6, 1e-6)
     per_solution = {"solutions", "owner", "translation_error", "rotation_error", "wrong"}
 
     def part(a: int, b: int) -> Checks:

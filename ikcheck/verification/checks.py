@@ -1254,6 +1254,11 @@ def _cases_slice(obj, s: slice, n_cases: int):
     return replace(obj, **cut) if is_dataclass(obj) else SimpleNamespace(**{**vars(obj), **cut})
 
 
+#: Rows per case ``_JoinedChecks`` reserves at most before they come (a 6-DOF arm has at
+#: most 16 configurations).
+ROOM_PER_CASE = 16
+
+
 class _JoinedChecks:
     """The ``Checks`` of consecutive case ranges, joined as each range's comes in: every
     field is per case or per solution, so the whole is each field's concatenation, with
@@ -1287,8 +1292,11 @@ class _JoinedChecks:
         buf, used = self.buffers.get(name), self.rows.get(name, 0)
         need = used + len(a)
         if buf is None:
-            # room for every case at this part's rows per case (exact for per-case fields)
-            room = max(need, -(-len(a) * self.n_cases // max(cases, 1)))
+            # room for every case at this part's rows per case (exact for per-case fields),
+            # at most ROOM_PER_CASE a case ahead (an IK answering thousands of rows in its
+            # first batch must not reserve GB: the buffers grow as needed)
+            per_case = min(-(-len(a) // max(cases, 1)), ROOM_PER_CASE)
+            room = max(need, per_case * self.n_cases)
             buf = np.empty((room, *a.shape[1:]), a.dtype)
         elif need > len(buf) or np.result_type(buf, a) != buf.dtype:
             bigger = np.empty((max(need, len(buf) + len(buf) // 2), *buf.shape[1:]),
