@@ -112,6 +112,7 @@ def _pattern_one_by_one(row, ref, revolute) -> list[str]:
     """The rule of ``joint_pattern`` joint by joint, in plain Python floats."""
     out = []
     for j, (x, r) in enumerate(zip(row.tolist(), ref.tolist())):
+
         def diff(a, b, j=j):
             d = a - b
             return float(wrap_angle(np.float64(d))) if revolute[j] else d

@@ -713,6 +713,8 @@ def test_the_reports_percentile_is_numpys():
                        np.full(n, 3.25), rng.exponential(1e-3, n)):  # fmt: skip
             for q in (5, 50, 95, 99):
                 assert _percentile(values, q) == float(np.percentile(values, q)), (n, q)
+
+
 def test_the_reports_median_is_numpys():
     """``_median`` (one partition, no ``np.median``) and ``_median_of_sorted``: the same
     float as ``np.median`` on every size, ties, a constant array, spread values, NaN."""
@@ -757,5 +759,3 @@ def test_the_reports_index_of_a_name_is_a_dictionarys():
         want = np.array([where.get(v, -1) for v in values.tolist()], dtype=int)
         assert np.array_equal(_index_of(values, names), want)
     assert np.array_equal(_index_of(pool, []), np.full(len(pool), -1))
-
-
