@@ -1335,7 +1335,6 @@ class _JoinedChecks:
         self.n_cases = n_cases
         self.buffers: dict[str, np.ndarray] = {}
         self.rows: dict[str, int] = {}
-        self.cases = 0  # cases added so far
         self.parts = 0
 
     def add(self, first: int, part: Checks) -> None:
@@ -1344,7 +1343,6 @@ class _JoinedChecks:
         for f in fields(Checks):
             a = getattr(part, f.name)
             self._append(f.name, a + first if f.name == "owner" else a, cases)
-        self.cases += cases
         self.parts += 1
 
     def _append(self, name: str, a: np.ndarray, cases: int) -> None:
@@ -1358,8 +1356,8 @@ class _JoinedChecks:
             room = max(need, per_case * self.n_cases)
             buf = np.empty((room, *a.shape[1:]), a.dtype)
         elif need > len(buf) or np.result_type(buf, a) != buf.dtype:
-            bigger = np.empty((max(need, len(buf) + len(buf) // 2), *buf.shape[1:]),
-                              np.result_type(buf, a))  # fmt: skip
+            room = len(buf) if need <= len(buf) else need + need // 2  # (copies: O(rows))
+            bigger = np.empty((room, *buf.shape[1:]), np.result_type(buf, a))
             bigger[:used] = buf[:used]
             buf = bigger
         buf[used:need] = a
