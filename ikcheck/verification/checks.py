@@ -1313,6 +1313,11 @@ def _cases_slice(obj, s: slice, n_cases: int):
     return replace(obj, **cut) if is_dataclass(obj) else SimpleNamespace(**{**vars(obj), **cut})
 
 
+#: Rows per case ``_JoinedChecks`` reserves at most before they come (a 6-DOF arm has at
+#: most 16 configurations).
+ROOM_PER_CASE = 16
+
+
 class _JoinedChecks:
     """The ``Checks`` of consecutive case ranges, joined as each range's comes in: every
     field is per case or per solution, so the whole is each field's concatenation, with
@@ -1330,7 +1335,6 @@ class _JoinedChecks:
         self.n_cases = n_cases
         self.buffers: dict[str, np.ndarray] = {}
         self.rows: dict[str, int] = {}
-        self.cases = 0  # cases added so far
         self.parts = 0
 
     def add(self, first: int, part: Checks) -> None:
@@ -1339,19 +1343,21 @@ class _JoinedChecks:
         for f in fields(Checks):
             a = getattr(part, f.name)
             self._append(f.name, a + first if f.name == "owner" else a, cases)
-        self.cases += cases
         self.parts += 1
 
     def _append(self, name: str, a: np.ndarray, cases: int) -> None:
         buf, used = self.buffers.get(name), self.rows.get(name, 0)
         need = used + len(a)
         if buf is None:
-            # room for every case at this part's rows per case (exact for per-case fields)
-            room = max(need, -(-len(a) * self.n_cases // max(cases, 1)))
+            # room for every case at this part's rows per case (exact for per-case fields),
+            # at most ROOM_PER_CASE a case ahead (an IK answering thousands of rows in its
+            # first batch must not reserve GB: the buffers grow as needed)
+            per_case = min(-(-len(a) // max(cases, 1)), ROOM_PER_CASE)
+            room = max(need, per_case * self.n_cases)
             buf = np.empty((room, *a.shape[1:]), a.dtype)
         elif need > len(buf) or np.result_type(buf, a) != buf.dtype:
-            bigger = np.empty((max(need, len(buf) + len(buf) // 2), *buf.shape[1:]),
-                              np.result_type(buf, a))  # fmt: skip
+            room = len(buf) if need <= len(buf) else need + need // 2  # (copies: O(rows))
+            bigger = np.empty((room, *buf.shape[1:]), np.result_type(buf, a))
             bigger[:used] = buf[:used]
             buf = bigger
         buf[used:need] = a
