@@ -897,7 +897,7 @@ def test_the_most_rows_a_call_may_have_get_a_score_not_an_internal_error(tmp_pat
     by parts, it is graded like any wrong IK."""
     folder = tmp_path / "subs"
     folder.mkdir()
-    shutil.copy(SUBMISSIONS / "most_rows.py", folder / "most_rows.py")
+    shutil.copy(Path(__file__).parent / "hostile" / "returns_most_rows.py", folder / "most_rows.py")
     (row,) = grade(PUMA, folder, options=GradeOptions(memory_mb=512), jobs=1, use_cache=False)
     assert "error" not in row.obj, row.obj.get("error")
     assert row.obj["score"] == 0.0
