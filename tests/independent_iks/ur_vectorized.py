@@ -15,8 +15,10 @@ Deliberate style: every configuration is a slot of an (8,) array, shoulder x
 wrist x elbow; cosines clipped to [-1, 1] and a configuration refused only when
 the unclipped cosine is beyond 1 + 1e-9; always 8 rows, a configuration that
 does not exist is a row of NaN (docs/tested-ik.md, fixed slots).  t6 by atan2
-of the signed numerators (no division by s5).  At the wrist singularity
-(|s5| < 1e-7, as far as the acos resolves q5) t6 is free for the flange but moves
+of the signed numerators (no division by s5).  At the wrist singularity (|s5| <
+1e-10 from the orientation: the acos of the position formula resolves q5 only to ~1e-7
+there, and a test on it missed the singularity of ur10e seed 7004 case 666, where a t6
+made of rounding put the elbow out of reach) q5 = 0 or pi and t6 is free for the flange but moves
 frame 4 on a circle of radius d5: the t6 of a 48-value grid whose elbow cosine is
 smallest, so the elbow reaches whenever some t6 does.
 """
@@ -56,8 +58,8 @@ def _inv_batch(A):
     return out
 
 
-#: |sin q5| below this: the wrist singularity to the accuracy of the acos of q5.
-SINGULAR = 1e-7
+#: |sin q5| (from the orientation) below this: the wrist singularity.
+SINGULAR = 1e-10
 #: The t6 tried there.
 GRID = np.linspace(-np.pi, np.pi, 48, endpoint=False)
 
@@ -103,9 +105,12 @@ def make_ik(bug=None):
         if bug == "q6_threshold":
             t6 = np.where(np.abs(s5) < 1e-6, 0.0, t6)
         if bug != "q6_threshold":
-            # singular wrist (q5 = 0 or pi; acos fixes q5 only to ~1.5e-8 there): t6 free,
-            # but frame 4 moves with it, so the t6 of GRID whose elbow is most inside reach
-            sing = np.flatnonzero(np.abs(s5) < SINGULAR)
+            # singular wrist (q5 = 0 or pi): told by the orientation, |(x6' . z1, y6' . z1)|
+            # = |s5| exact to rounding (the acos of the position formula fixes q5 only to
+            # ~1e-7 there); q5 = 0 or pi exactly, and t6 free, but frame 4 moves with it,
+            # so the t6 of GRID whose elbow is most inside reach
+            sing = np.flatnonzero(np.hypot(xs, ys) < SINGULAR)
+            t5[sing] = np.where(c5[sing] >= 0, 0.0, np.pi)
             if len(sing):
                 k = len(GRID)
                 cand = _planar(T06, np.repeat(t1[sing], k), np.repeat(t5[sing], k),
