@@ -10,8 +10,8 @@ threads the tested code starts cannot lend it theirs): time computing, sleeping 
 blocked on anything but the CPU all count, so a call that sleeps or hangs still times out
 after the limit.
 
-Reading costs a pass over the process's threads, so a call is looked at only once it has
-run ``FIRST_LOOK`` of its limit (fast calls never are). That first part counts in full
+Reading costs a file read, so a call is looked at only once it has run ``FIRST_LOOK`` of
+its limit (fast calls never are). That first part counts in full
 (its delay is unknown); after it, each look subtracts the delay since the last. The wall
 time of a call stays below ``MAX_STRETCH`` times its limit whatever the delay, which
 keeps a run bounded. Where there is no schedstat (another OS, a kernel without it) the

@@ -268,10 +268,9 @@ def _sign_patterns(robot, values, pick, background, back_pick, what: str) -> lis
     rows ``background[back_pick]`` (B, n) do not: ``{"joint", "sign": "< 0" | "= 0" | "> 0",
     "percent", "of", "what"}`` (see `_sign_shares`); a pattern that chance gives too often
     (``CHANCE``) is none."""
-    count = int(np.count_nonzero(pick)) if np.asarray(pick).dtype == bool else len(pick)
+    count, shares = _sign_shares(robot, values, pick)
     if count < 3:
         return []
-    _, shares = _sign_shares(robot, values, pick)
     base_count, bases = _sign_shares(robot, background, back_pick)
     out = []
     for j, name in enumerate(_names(robot)):
