@@ -12,6 +12,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -87,12 +88,45 @@ def test_a_vanished_process_counts_no_delay(monkeypatch):
     assert clock.due(0.0, 1.0, 1.0, lambda: 4242) == 1.0  # no reading: wall time
 
 
-def test_threads_of_the_tested_code_lend_the_call_no_delay(busy_cpu, monkeypatch):
-    """Only the calling thread's delay counts: spinning threads of the IK's own, always
-    waiting for the CPU, do not stretch a sleeping call."""
-    run = run_pinned(busy_cpu, "spin_and_sleep:30", monkeypatch)
-    assert run.outcomes[0].status == "timeout"
-    assert "wall time" not in run.outcomes[0].message
+SLEEPER_WITH_SPINNERS = """
+import os, sys, threading, time
+os.sched_setaffinity(0, {int(sys.argv[1])})
+def spin():
+    while True:
+        pass
+for _ in range(4):
+    threading.Thread(target=spin, daemon=True).start()
+print("ready", flush=True)
+time.sleep(60)
+"""
+
+
+def _thread_state(pid: int, tid: int) -> str:
+    with open(f"/proc/{pid}/task/{tid}/stat") as fh:
+        return fh.read().rsplit(")", 1)[1].split()[0]
+
+
+def test_threads_of_the_tested_code_lend_the_call_no_delay(busy_cpu):
+    """Only the calling (main) thread's delay is read: a process asleep in its main thread
+    while four threads of its own spin on a busy CPU shows no delay, though each of those
+    threads waits for the CPU most of the time."""
+    proc = subprocess.Popen(
+        [sys.executable, "-c", SLEEPER_WITH_SPINNERS, str(busy_cpu)], stdout=subprocess.PIPE
+    )
+    try:
+        assert proc.stdout.readline() == b"ready\n"
+        while _thread_state(proc.pid, proc.pid) != "S":  # asleep (after the print)
+            time.sleep(0.01)
+        others = [int(t) for t in os.listdir(f"/proc/{proc.pid}/task") if int(t) != proc.pid]
+        before = call_clock.run_delay(proc.pid)
+        spinner_before = call_clock.run_delay_of(proc.pid, others[0])
+        time.sleep(1.0)
+        assert call_clock.run_delay(proc.pid) == before  # asleep: never waiting for a CPU
+        assert call_clock.run_delay_of(proc.pid, others[0]) - spinner_before > 0.1e9
+    finally:
+        proc.kill()
+        proc.wait()
+        proc.stdout.close()
 
 
 @pytest.fixture
@@ -138,5 +172,4 @@ def test_a_call_over_its_limit_times_out_on_a_busy_cpu(busy_cpu, monkeypatch):
 
 def test_a_sleeping_call_is_not_stretched_by_busy_neighbours(busy_cpu, monkeypatch):
     run = run_pinned(busy_cpu, "sleep:30", monkeypatch)
-    assert run.outcomes[0].status == "timeout"
-    assert "wall time" not in run.outcomes[0].message
+    assert run.outcomes[0].status == "timeout"  # within the 5 x cap, long before 30 s

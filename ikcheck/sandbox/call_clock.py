@@ -33,8 +33,13 @@ HAVE_SCHEDSTAT = os.path.exists("/proc/self/schedstat")
 
 def run_delay(pid: int) -> int | None:
     """Run delay (ns) of the main thread of process ``pid``, None if it cannot be read."""
+    return run_delay_of(pid, pid)
+
+
+def run_delay_of(pid: int, tid: int) -> int | None:
+    """Run delay (ns) of thread ``tid`` of process ``pid``, None if it cannot be read."""
     try:
-        fd = os.open(f"/proc/{pid}/task/{pid}/schedstat", os.O_RDONLY)
+        fd = os.open(f"/proc/{pid}/task/{tid}/schedstat", os.O_RDONLY)
     except OSError:
         return None
     try:

@@ -3,30 +3,18 @@
 At import it pins itself to the CPU named by IKCHECK_TEST_CPU. Each call does what
 IKCHECK_TEST_CALL says: ``work:S`` computes for S seconds of its own CPU time (thread
 time, so however long the machine keeps it waiting), ``sleep:S`` sleeps S seconds; then
-it answers one row of zeros. ``spin_and_sleep:S`` sleeps too, with four spinning threads
-started at import (so that the calling thread is asleep throughout the call).
+it answers one row of zeros.
 """
 
 import os
-import threading
 import time
 
 os.sched_setaffinity(0, {int(os.environ["IKCHECK_TEST_CPU"])})
 WHAT, SECONDS = os.environ["IKCHECK_TEST_CALL"].split(":")
 
 
-def _spin():
-    while True:
-        pass
-
-
-if WHAT == "spin_and_sleep":
-    for _ in range(4):
-        threading.Thread(target=_spin, daemon=True).start()
-
-
 def ik(T):
-    if WHAT in ("sleep", "spin_and_sleep"):
+    if WHAT == "sleep":
         time.sleep(float(SECONDS))
     else:
         end = time.thread_time() + float(SECONDS)
